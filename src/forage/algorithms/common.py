@@ -1,0 +1,290 @@
+"""Behaviours every algorithm shares (compiled): navigation goals, the waypoint stack, obstacle
+handling (SPEC section 3, paper section II), approaching and picking up a target, dropping off at
+home, and the randomized search about a location.
+
+Functions take the robot's record ``rob`` (a row of ``robots``, read and written in place) and the
+arrays they touch. Obstacle handling: on an Obstacle Detection event the robot pushes its current
+goal onto a stack and drives to an alternate location to the side away from the obstacle; while
+events keep coming it keeps side-stepping (pushing each side step); when they stop and the side step
+is reached (or abandoned after ``sidestep_timeout``), its goal becomes the *oldest* entry of the stack
+and it resumes. Only the oldest entry is ever resumed, so the stack is stored as that entry
+(``resume_x``, ``resume_y``, ``resume_motion``): the behaviour of the stack, without its dead entries.
+"""
+
+from __future__ import annotations
+
+import math
+
+from ..engine.codes import (
+    CARRIED,
+    DELIVERED,
+    DRIVE,
+    DROPPING,
+    EV_DELIVERED,
+    EV_PICKED_UP,
+    NO_ACTION,
+    ON_GROUND,
+    PICKING,
+    STOP,
+)
+from ..engine.geometry import clamp, inside_square
+from ..engine.jit import jit
+from ..engine.recording import log_event
+from ..engine.rng import uniform
+from ..engine.sensors import SONAR_LEFT, SONAR_RIGHT
+
+# Outcomes of one step of approaching a target.
+APPROACHING = 0
+PICKED = 1
+NOT_THERE = 2
+
+_GOAL_MARGIN = 0.02  # m: goals are kept this far inside the square a robot centre can reach
+
+
+# ------------------------------------------------------------------------------------------- goals
+@jit
+def set_goal(p, rob, x, y, motion):
+    """Give the robot a new goal (clipped to where its centre can go) and forget obstacle history."""
+    limit = p.reach - _GOAL_MARGIN
+    rob.goal_x = clamp(x, -limit, limit)
+    rob.goal_y = clamp(y, -limit, limit)
+    rob.motion = motion
+    rob.goal_episodes = 0
+    rob.avoiding = False
+
+
+@jit
+def stand_still(rob):
+    rob.motion = STOP
+    rob.avoiding = False
+
+
+@jit
+def distance_to_goal(rob):
+    """Distance (m) from where the robot believes it is to its goal."""
+    return math.hypot(rob.goal_x - rob.est_x, rob.goal_y - rob.est_y)
+
+
+@jit
+def goal_reached(p, rob):
+    return distance_to_goal(rob) < p.goal_tolerance
+
+
+@jit
+def gave_up_goal(p, rob):
+    """True if obstacles have interrupted the current goal ``give_up_after`` times (0 = never)."""
+    if p.give_up_after <= 0:
+        return False
+    return rob.goal_episodes >= p.give_up_after
+
+
+@jit
+def random_goal_near(p, rob, cx, cy, radius):
+    """Send the robot to a point drawn uniformly in the disc of ``radius`` about (cx, cy)."""
+    angle = 2.0 * math.pi * uniform(rob.rng)
+    dist = radius * math.sqrt(uniform(rob.rng))
+    set_goal(p, rob, cx + dist * math.cos(angle), cy + dist * math.sin(angle), DRIVE)
+
+
+@jit
+def go_park(p, rob):
+    """Head for the robot's parking place (its start position, beside the nest) to stop there."""
+    set_goal(p, rob, rob.park_x, rob.park_y, DRIVE)
+
+
+# ---------------------------------------------------------------------------------- waypoint stack
+@jit
+def head_for_waypoint(p, rob, waypoints, motion):
+    """Make the top of the robot's waypoint stack its goal; False if the stack is empty."""
+    if rob.wp_next >= rob.wp_end:
+        return False
+    set_goal(p, rob, waypoints[rob.wp_next, 0], waypoints[rob.wp_next, 1], motion)
+    return True
+
+
+@jit
+def pop_waypoint(rob):
+    if rob.wp_next < rob.wp_end:
+        rob.wp_next += 1
+
+
+# ------------------------------------------------------------------------------- obstacle handling
+@jit
+def handle_obstacles(p, rob, sonar_mask, sonar_range):
+    """Obstacle handling for one step: True while the robot side-steps (the algorithm's own
+    navigation is then suspended), False when it may navigate.
+
+    An Obstacle Detection event needs a goal (a moving robot), a ray interrupted nearer than the
+    trigger distance, and that obstacle nearer than the goal. The first event of an episode is
+    counted (and, within ``nest_area_radius`` of the nest centre, counted as a nest-area event).
+    """
+    if rob.motion == STOP:
+        return False
+    if sonar_mask != 0 and sonar_range < distance_to_goal(rob):
+        if not rob.avoiding:
+            rob.avoiding = True
+            rob.resume_x = rob.goal_x
+            rob.resume_y = rob.goal_y
+            rob.resume_motion = rob.motion
+            rob.goal_episodes += 1
+            rob.obstacle_events += 1
+            if math.hypot(rob.x, rob.y) <= p.nest_area_radius:
+                rob.nest_obstacle_events += 1
+        # Side-step away from the obstacle: to the right unless only the right ray is blocked.
+        turn = -p.sidestep_angle
+        if (sonar_mask & SONAR_RIGHT) and not (sonar_mask & SONAR_LEFT):
+            turn = p.sidestep_angle
+        heading = rob.est_theta + turn
+        limit = p.reach - _GOAL_MARGIN
+        rob.goal_x = clamp(rob.est_x + p.sidestep_distance * math.cos(heading), -limit, limit)
+        rob.goal_y = clamp(rob.est_y + p.sidestep_distance * math.sin(heading), -limit, limit)
+        rob.motion = DRIVE
+        rob.sidestep_left = p.sidestep_steps
+        return True
+    if rob.avoiding:
+        rob.sidestep_left -= 1
+        if goal_reached(p, rob) or rob.sidestep_left <= 0:
+            rob.avoiding = False
+            rob.goal_x = rob.resume_x
+            rob.goal_y = rob.resume_y
+            rob.motion = rob.resume_motion
+            return False
+        return True
+    return False
+
+
+# ------------------------------------------------------------------------------ pick-up, drop-off
+@jit
+def gripper_position(p, rob):
+    """True position of the robot's gripper point."""
+    return rob.x + p.gripper_offset * math.cos(rob.theta), rob.y + p.gripper_offset * math.sin(rob.theta)
+
+
+@jit
+def begin_approach(p, rob, t, x, y):
+    """Start driving to target ``t``, believed to be at (x, y)."""
+    rob.approach_target = t
+    rob.approach_x = x
+    rob.approach_y = y
+    set_goal(p, rob, x, y, DRIVE)
+
+
+@jit
+def _remove_from_ground(targets, target_grid, t):
+    tgt = targets[t]
+    if tgt.grid_prev == -1:
+        target_grid[tgt.grid_cell] = tgt.grid_next
+    else:
+        targets[tgt.grid_prev].grid_next = tgt.grid_next
+    if tgt.grid_next != -1:
+        targets[tgt.grid_next].grid_prev = tgt.grid_prev
+    tgt.grid_next = -1
+    tgt.grid_prev = -1
+    tgt.grid_cell = -1
+
+
+@jit
+def begin_pickup(p, c, rob, r, cargo, targets, target_grid, events, t, step):
+    """Robot ``r`` takes target ``t`` off the ground and stands still for the pick-up duration."""
+    _remove_from_ground(targets, target_grid, t)
+    tgt = targets[t]
+    tgt.state = CARRIED
+    tgt.holder = r
+    tgt.picked_step = step
+    tgt.picked_by = r
+    cargo[r, rob.n_carried] = t
+    rob.n_carried += 1
+    rob.pickups += 1
+    rob.approach_target = -1
+    rob.action = PICKING
+    rob.action_left = p.pickup_steps
+    stand_still(rob)
+    log_event(c, events, step, t, EV_PICKED_UP, r)
+
+
+@jit
+def approach(p, c, rob, r, cargo, targets, target_grid, events, seen, n_seen, step):
+    """One step of approaching the robot's target: pick it up when the gripper reaches it (PICKED),
+    give up when the robot is where it believed the target to be and it is not there (NOT_THERE),
+    else keep going (APPROACHING), steering on the camera's view of it while it is in sight."""
+    t = rob.approach_target
+    tgt = targets[t]
+    if tgt.state == ON_GROUND and rob.n_carried < p.capacity:
+        gx, gy = gripper_position(p, rob)
+        if math.hypot(tgt.x - gx, tgt.y - gy) <= p.pickup_radius:
+            begin_pickup(p, c, rob, r, cargo, targets, target_grid, events, t, step)
+            return PICKED
+    for k in range(n_seen):
+        if seen[k] == t:  # re-aim where the camera sees it, relative to the robot's own estimate
+            rob.approach_x = rob.est_x + tgt.x - rob.x
+            rob.approach_y = rob.est_y + tgt.y - rob.y
+            if rob.avoiding:
+                rob.resume_x = rob.approach_x
+                rob.resume_y = rob.approach_y
+            else:
+                rob.goal_x = rob.approach_x
+                rob.goal_y = rob.approach_y
+    if rob.avoiding:
+        return APPROACHING
+    gx = rob.est_x + p.gripper_offset * math.cos(rob.est_theta)
+    gy = rob.est_y + p.gripper_offset * math.sin(rob.est_theta)
+    if math.hypot(rob.approach_x - gx, rob.approach_y - gy) < p.pickup_radius or \
+            math.hypot(rob.approach_x - rob.est_x, rob.approach_y - rob.est_y) < p.goal_tolerance:
+        rob.approach_target = -1
+        return NOT_THERE
+    return APPROACHING
+
+
+@jit
+def can_drop_off(p, rob, home_seen):
+    """True if the robot carries something, sees home tags and its gripper is over the nest."""
+    if rob.n_carried == 0 or not home_seen:
+        return False
+    gx, gy = gripper_position(p, rob)
+    return inside_square(gx, gy, p.nest_half)
+
+
+@jit
+def head_home(p, rob, home_seen):
+    """One step of bringing cargo home: begin the drop-off when possible (True); at the nest centre
+    without home tags in view, search randomly about it."""
+    if can_drop_off(p, rob, home_seen):
+        rob.action = DROPPING
+        rob.action_left = p.dropoff_steps
+        stand_still(rob)
+        return True
+    if goal_reached(p, rob):
+        random_goal_near(p, rob, 0.0, 0.0, p.home_search_radius)
+    return False
+
+
+@jit
+def tick_action(rob):
+    """Advance the robot's timed action. Returns (busy, completed): busy while the action lasts;
+    completed is the action (PICKING or DROPPING) that ended at this step, else NO_ACTION."""
+    action = rob.action
+    if action == NO_ACTION:
+        return False, NO_ACTION
+    rob.action_left -= 1
+    if rob.action_left > 0:
+        return True, NO_ACTION
+    rob.action = NO_ACTION
+    return False, action
+
+
+@jit
+def deliver_cargo(c, rob, r, cargo, targets, events, step):
+    """The drop-off of robot ``r`` completes: everything it carries is delivered at ``step``, and
+    its cargo row is emptied."""
+    for k in range(rob.n_carried):
+        t = cargo[r, k]
+        tgt = targets[t]
+        tgt.state = DELIVERED
+        tgt.holder = -1
+        tgt.delivered_step = step
+        tgt.delivered_by = r
+        c.delivered += 1
+        rob.deliveries += 1
+        log_event(c, events, step, t, EV_DELIVERED, r)
+        cargo[r, k] = -1
+    rob.n_carried = 0

@@ -1,0 +1,181 @@
+"""DDSA, the Distributed Deterministic Spiral Search Algorithm (Fricke et al., IROS 2016), as SPEC
+section 4 describes it (after the BCLab-UNM reference code).
+
+Robot i of N (i = 1..N) drives to the nest centre, then follows a clockwise square spiral of moves
+north, east, south, west whose lengths, in units of the gap g, are for circuit j = 0, 1, 2, ...
+
+    N_j = E_j = i                 S_j = W_j = 2 i               (j = 0)
+    N_j = E_j = 2 i + (2 j - 1) N  S_j = W_j = 2 i + 2 j N       (j >= 1)
+
+so after circuit j it stands at (-(i + jN), -(i + jN)) g and the N robots' rings interleave g apart.
+Corners beyond the wall margin are clipped to it; the pattern ends with the first circuit whose ring
+reaches the margin. A robot that sees a target (while it has room) picks up the nearest in view,
+returns it to the nest, drives back to the pick-up point and resumes the spiral. DDSA robots share
+nothing and publish no messages. With its pattern exhausted a robot goes home (its start position
+beside the nest) and stops.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ..engine.codes import (
+    ACT_COLLECTING,
+    ACT_IDLE,
+    ACT_SEARCHING,
+    DRIVE,
+    DROPPING,
+    PICKING,
+    PIVOT,
+    ROLE_FORAGER,
+)
+from ..engine.jit import jit
+from ..scenario import Scenario
+from . import common
+from .registry import Plan
+
+# State-machine states (robots.mode).
+GO_TO_NEST = 0  # drive to the nest centre, where every spiral starts
+SEARCH = 1  # follow the spiral waypoints, pivoting at each corner
+APPROACH = 2  # drive to a target in view
+RETURN = 3  # carry it to the nest
+GO_BACK = 4  # drive back to the pick-up point
+FINISH = 5  # pattern exhausted: go home
+STOPPED = 6
+MODE_NAMES = ("go_to_nest", "search", "approach", "return", "go_back", "finish", "stopped")
+MODE_ACTIVITY = np.array(
+    [ACT_SEARCHING, ACT_SEARCHING, ACT_COLLECTING, ACT_COLLECTING, ACT_COLLECTING, ACT_SEARCHING, ACT_IDLE],
+    dtype=np.int8,
+)
+
+
+# --------------------------------------------------------------------------------------- planning
+def spiral_legs(robot: int, n_robots: int, circuits: int) -> list[tuple[str, int]]:
+    """The legs (direction, length in gaps) of robot ``robot`` (1..N) for ``circuits`` circuits."""
+    legs = []
+    for j in range(circuits):
+        north = robot if j == 0 else 2 * robot + (2 * j - 1) * n_robots
+        south = 2 * robot if j == 0 else 2 * robot + 2 * j * n_robots
+        legs += [("N", north), ("E", north), ("S", south), ("W", south)]
+    return legs
+
+
+_DIRECTIONS = {"N": (0.0, 1.0), "E": (1.0, 0.0), "S": (0.0, -1.0), "W": (-1.0, 0.0)}
+
+
+def spiral_waypoints(robot: int, n_robots: int, gap: float, limit: float) -> np.ndarray:
+    """Corner waypoints (k, 2) of robot ``robot``'s spiral from the nest centre, clipped to
+    |x|, |y| <= ``limit``; circuits continue until one reaches the limit."""
+    circuits = 1
+    while (robot + (circuits - 1) * n_robots) * gap < limit:
+        circuits += 1
+    position = np.zeros(2)
+    corners = []
+    for direction, length in spiral_legs(robot, n_robots, circuits):
+        position = position + gap * length * np.asarray(_DIRECTIONS[direction])
+        corner = np.clip(position, -limit, limit)
+        if not corners or not np.array_equal(corner, corners[-1]):
+            corners.append(corner)
+    return np.asarray(corners, dtype=np.float64).reshape(-1, 2)
+
+
+def plan(scenario: Scenario) -> Plan:
+    """Every robot's spiral corners; paths keep ``targets.wall_margin`` from the walls."""
+    limit = scenario.arena.size / 2 - scenario.targets.wall_margin
+    n = scenario.robots.count
+    return Plan([spiral_waypoints(i + 1, n, scenario.ddsa.gap, limit) for i in range(n)])
+
+
+# -------------------------------------------------------------------------------------- decisions
+@jit
+def start(p, robots, waypoints):
+    for r in range(robots.shape[0]):
+        robots[r].role = ROLE_FORAGER
+        robots[r].mode = GO_TO_NEST
+        common.set_goal(p, robots[r], 0.0, 0.0, DRIVE)
+
+
+@jit
+def _finish(p, rob):
+    """Pattern exhausted: take any cargo home, else go and park."""
+    if rob.n_carried > 0:
+        rob.mode = RETURN
+        common.set_goal(p, rob, 0.0, 0.0, DRIVE)
+    else:
+        rob.mode = FINISH
+        common.go_park(p, rob)
+
+
+@jit
+def _resume(p, rob, mem, waypoints, mode):
+    """Enter a navigation mode with its goal."""
+    rob.mode = mode
+    if mode == GO_TO_NEST:
+        common.set_goal(p, rob, 0.0, 0.0, DRIVE)
+    elif mode == SEARCH:
+        if not common.head_for_waypoint(p, rob, waypoints, PIVOT):
+            _finish(p, rob)
+    elif mode == GO_BACK:
+        common.set_goal(p, rob, mem.pickup_x, mem.pickup_y, DRIVE)
+    elif mode == FINISH:
+        _finish(p, rob)
+
+
+@jit
+def decide(p, c, robots, r, cargo, waypoints, targets, target_grid, events, memory, step,
+           seen, n_seen, home_seen, sonar_mask, sonar_range, completed):
+    """One DDSA decision of robot ``r`` at ``step`` (see the module docstring). ``memory`` holds
+    DDSA's per-robot fields (``state.DDSA_ROBOT``)."""
+    rob = robots[r]
+    mem = memory[r]
+    if completed == PICKING:
+        mem.pickup_x = rob.est_x
+        mem.pickup_y = rob.est_y
+        if rob.n_carried < p.capacity:
+            _resume(p, rob, mem, waypoints, mem.before_approach)
+        else:
+            rob.mode = RETURN
+            common.set_goal(p, rob, 0.0, 0.0, DRIVE)
+    elif completed == DROPPING:
+        common.deliver_cargo(c, rob, r, cargo, targets, events, step)
+        _resume(p, rob, mem, waypoints, GO_BACK)
+
+    mode = rob.mode
+    if mode == STOPPED:
+        return
+    # A target in view and room to carry it: go for the nearest one.
+    if n_seen > 0 and rob.n_carried < p.capacity and mode != APPROACH and mode != RETURN:
+        t = seen[0]
+        mem.before_approach = mode
+        rob.mode = APPROACH
+        common.begin_approach(p, rob, t, rob.est_x + targets[t].x - rob.x, rob.est_y + targets[t].y - rob.y)
+        mode = APPROACH
+    if mode == APPROACH:
+        outcome = common.approach(p, c, rob, r, cargo, targets, target_grid, events, seen, n_seen, step)
+        if outcome == common.PICKED:
+            return
+        if outcome == common.NOT_THERE:
+            _resume(p, rob, mem, waypoints, mem.before_approach)
+            mode = rob.mode
+    if common.handle_obstacles(p, rob, sonar_mask, sonar_range):
+        return
+    done = common.goal_reached(p, rob)
+    if mode == GO_TO_NEST or mode == GO_BACK:
+        if done or common.gave_up_goal(p, rob):
+            _resume(p, rob, mem, waypoints, SEARCH)
+    elif mode == SEARCH:
+        if done or common.gave_up_goal(p, rob):
+            common.pop_waypoint(rob)
+            _resume(p, rob, mem, waypoints, SEARCH)
+    elif mode == RETURN:
+        common.head_home(p, rob, home_seen)
+    elif mode == FINISH:
+        if done:
+            rob.mode = STOPPED
+            common.stand_still(rob)
+
+
+@jit
+def finished(rob):
+    """True once the robot can never act again."""
+    return rob.mode == STOPPED

@@ -1,0 +1,497 @@
+"""MMDF, the Multimodal Distributed Foraging algorithm (Dolan-Stern, Scrivnor, Isaacs), as SPEC
+sections 2 and 3 read the paper (its Algorithms 1 and 2). See ``docs/mmdf.md`` for the partition
+formulas as printed, why they cannot be taken literally, and the reading implemented here.
+
+**Searchers.** The arena of side S is cut into N nested squares of equal area, l(k) = S sqrt(k/N);
+robot i searches region i (between l(i-1) and l(i)) alone, on an inward counter-clockwise square
+spiral from the region's upper-left corner whose passes are at most one search spacing apart (the
+first half a spacing inside the region's outer edge, the last half a spacing outside its inner edge,
+both within the band where targets may lie). Every UNKNOWN target in view is broadcast ``detected``.
+Searchers never pick up; with the waypoint stack empty a searcher becomes a collector.
+
+**Collectors** (states GO_TO_TARGET, GO_TO_HOME, OBSTACLE of Algorithm 2, with the pick-up and
+drop-off actions, the randomized searches and the waiting made explicit):
+
+* needing a target, claim the closest DETECTED target of its own table lying outside every sector
+  claimed by another robot (angle ``sector_angle_deg``, apex at the nest, bisected by the bearing of
+  the claimed target) and broadcast ``claimed``; if every DETECTED target is in a locked sector, wait
+  outside the nest and try again every ``claim_retry_interval``; with none left, park and idle (an
+  idle collector wakes up when new targets are reported);
+* on the way, any UNKNOWN or DETECTED target in view is picked up instead (``unclaimed`` for the old
+  claim; the sector moves with ``picked_up``); at the expected location with nothing in view, search
+  randomly about it, and after ``search_timeout`` release the claim and mark the target lost;
+* on pick-up broadcast ``picked_up`` and go home; with home tags not in view at the nest centre, search
+  randomly about it; drop off and broadcast ``dropped_off``, which releases the sector.
+
+**Conflicts.** Claims are ordered by publication step, then robot id. A robot whose standing claim
+conflicts with an *earlier* claim it learns of (the same target, or a target inside the other's
+sector) withdraws it with ``unclaimed`` and claims again; so does a robot that learns its target was
+picked up by another. With latency or loss, robots act on what they have received, so conflicts are
+real and resolved only as fast as messages arrive.
+"""
+
+from __future__ import annotations
+
+import math
+import numpy as np
+
+from ..engine.bus import publish, sector_view, target_view, visible
+from ..engine.codes import (
+    ACT_COLLECTING,
+    ACT_IDLE,
+    ACT_SEARCHING,
+    ACT_WAITING,
+    CLAIMED,
+    DETECTED,
+    DRIVE,
+    DROPPED_OFF,
+    DROPPING,
+    EV_CLAIMED,
+    EV_MARKED_LOST,
+    EV_UNCLAIMED,
+    MARK_LOST,
+    PICKED_UP,
+    PICKING,
+    PIVOT,
+    ROLE_COLLECTOR,
+    ROLE_SEARCHER,
+    T_CLAIMED,
+    T_DETECTED,
+    T_UNKNOWN,
+    UNCLAIMED,
+)
+from ..engine.geometry import angle_between
+from ..engine.jit import jit
+from ..engine.recording import log_event
+from ..scenario import Scenario
+from . import common
+from .registry import Plan
+
+# State-machine states (robots.mode).
+SEARCH = 0  # searcher: follow the spiral
+NEED_TARGET = 1  # collector: about to claim (never seen at the end of a step)
+GO_TO_TARGET = 2  # drive to the claimed target's expected location
+SEARCH_TARGET = 3  # randomized search about the expected location
+APPROACH = 4  # a target is in view: drive to it and pick it up
+GO_TO_HOME = 5  # carry cargo home (randomized search about home if the tags are not in view)
+WAIT = 6  # every remaining target lies in a claimed sector: wait outside the nest
+PARK = 7  # nothing left: drive to the parking place
+IDLE = 8  # parked; wakes up when new targets are reported
+MODE_NAMES = (
+    "search", "need_target", "go_to_target", "search_target", "approach", "go_to_home", "wait", "park", "idle",
+)
+MODE_ACTIVITY = np.array(
+    [ACT_SEARCHING, ACT_COLLECTING, ACT_COLLECTING, ACT_COLLECTING, ACT_COLLECTING, ACT_COLLECTING,
+     ACT_WAITING, ACT_IDLE, ACT_IDLE],
+    dtype=np.int8,
+)
+
+
+# --------------------------------------------------------------------------------------- planning
+def partition_sides(arena_size: float, n_robots: int) -> np.ndarray:
+    """Sides l(0..N) of the nested equal-area squares: l(k) = S sqrt(k / N), (N + 1,) metres."""
+    return arena_size * np.sqrt(np.arange(n_robots + 1) / n_robots)
+
+
+def pass_half_widths(outer: float, inner: float, spacing: float, band_outer: float, band_inner: float) -> np.ndarray:
+    """Half-widths (descending) of the square passes covering the ring between half-widths ``inner``
+    and ``outer``, restricted to the band [band_inner, band_outer] where targets may lie.
+
+    The first pass is half a spacing inside the outer edge, the last half a spacing outside the inner
+    edge, passes equally spaced and never more than ``spacing`` apart; a ring no wider than a spacing
+    gets one pass along its middle. Empty if the ring misses the band.
+    """
+    top = min(outer, band_outer + spacing / 2)
+    bottom = max(inner, band_inner - spacing / 2)
+    if top <= bottom:
+        return np.zeros(0)
+    width = top - bottom
+    if width <= spacing:
+        return np.array([(top + bottom) / 2])
+    count = math.ceil((width - spacing) / spacing - 1e-9) + 1
+    return np.linspace(top - spacing / 2, bottom + spacing / 2, count)
+
+
+def spiral_through(half_widths: np.ndarray) -> np.ndarray:
+    """Waypoints (k, 2) of an inward counter-clockwise square spiral through the given passes,
+    starting at the upper-left corner of the outermost: down the left side, east along the bottom,
+    up the right side, west along the top to the next pass's left side, and so on."""
+    points: list[tuple[float, float]] = []
+    for k, h in enumerate(half_widths):
+        top = h if k == 0 else half_widths[k - 1]
+        points += [(-h, top), (-h, -h), (h, -h), (h, h)]
+    if len(half_widths):
+        h = half_widths[-1]
+        points.append((-h, h))
+    return np.asarray(points, dtype=np.float64).reshape(-1, 2)
+
+
+def plan(scenario: Scenario) -> Plan:
+    """Each robot's region and spiral. The search band excludes ``targets.wall_margin`` next to the
+    walls and ``targets.nest_margin`` around the nest, where no target lies."""
+    n = scenario.robots.count
+    sides = partition_sides(scenario.arena.size, n)
+    band_outer = scenario.arena.size / 2 - scenario.targets.wall_margin
+    band_inner = scenario.arena.nest_size / 2 + scenario.targets.nest_margin
+    waypoints, regions = [], []
+    for k in range(1, n + 1):
+        outer, inner = sides[k] / 2, sides[k - 1] / 2
+        passes = pass_half_widths(outer, inner, scenario.mmdf.search_spacing, band_outer, band_inner)
+        waypoints.append(spiral_through(passes))
+        regions.append((float(outer), float(inner)))
+    return Plan(waypoints, regions)
+
+
+# ------------------------------------------------------------------------ the nearest-target search
+@jit
+def _locked_sectors(p, c, messages, robots, claimers, locked, r, step):
+    """Bearings of the sectors robot ``r`` knows to be claimed by others; returns how many."""
+    n = 0
+    for k in range(c.claimers):
+        j = claimers[k]
+        if j != r:
+            is_locked, bearing = sector_view(p, messages, robots, j, r, step)
+            if is_locked:
+                locked[n] = bearing
+                n += 1
+    return n
+
+
+@jit
+def _is_locked(locked, n_locked, half, bearing):
+    for k in range(n_locked):
+        if angle_between(bearing, locked[k]) < half:
+            return True
+    return False
+
+
+@jit
+def _bucket_locked(locked, n_locked, half, lo, hi):
+    """True if the whole bearing interval [lo, hi] lies in one locked sector. (A bucket straddling
+    two overlapping sectors is scanned anyway, target by target.)"""
+    mid = 0.5 * (lo + hi)
+    for k in range(n_locked):
+        if angle_between(lo, locked[k]) <= half and angle_between(hi, locked[k]) <= half:
+            if angle_between(mid, locked[k]) <= half:
+                return True
+    return False
+
+
+@jit
+def _scan_cell(p, messages, targets, report_heads, r, step, cell, px, py, locked, n_locked, best, only_exists):
+    """Examine the reports in one polar cell. ``best`` = [d2, target, x, y, exists] is updated with
+    the nearest claimable target and whether any DETECTED target was met (claimable or not)."""
+    m = report_heads[cell]
+    while m != -1:
+        if visible(p, messages, m, r, step):
+            t = messages[m].target
+            view, bx, by, report, _ = target_view(p, messages, targets, t, r, step)
+            if view == T_DETECTED and report == m:
+                best[4] = 1.0
+                if only_exists:
+                    return
+                if not _is_locked(locked, n_locked, p.sector_half, math.atan2(by, bx)):
+                    d2 = (bx - px) ** 2 + (by - py) ** 2
+                    if d2 < best[0] or (d2 == best[0] and t < best[1]):
+                        best[0] = d2
+                        best[1] = t
+                        best[2] = bx
+                        best[3] = by
+        m = messages[m].report_next
+
+
+@jit
+def nearest_claimable(p, c, messages, targets, robots, report_heads, claimers, locked, best, r, step, px, py):
+    """The DETECTED target of robot ``r``'s table nearest to (px, py) outside every sector claimed
+    by another robot. Fills ``best`` = [d2, target (-1 if none), x, y, exists], where exists tells
+    whether any DETECTED target is left at all (claimable or in a locked sector).
+
+    Reports are indexed in polar cells about the nest. Bearing buckets are visited outward from the
+    robot's own bearing and, within a bucket, rings outward from its range; a bucket (or ring) whose
+    nearest possible point is farther than the best found so far ends the sweep in that direction,
+    and buckets wholly inside a locked sector are skipped, so the search stays local.
+    """
+    best[0] = math.inf
+    best[1] = -1.0
+    best[4] = 0.0
+    n_locked = _locked_sectors(p, c, messages, robots, claimers, locked, r, step)
+    nb = p.n_bearings
+    width = 2.0 * math.pi / nb
+    rho = math.hypot(px, py)
+    b0 = min(max(int((math.atan2(py, px) + math.pi) / width), 0), nb - 1)
+    ring0 = min(int(rho / p.ring_width), p.n_rings - 1)
+    for offset in range(nb // 2 + 1):
+        delta = max(0, offset - 1) * width  # least angle between the robot and this bucket
+        wedge_bound = rho
+        if delta < 0.5 * math.pi:
+            wedge_bound = rho * math.sin(delta)
+        if wedge_bound * wedge_bound > best[0]:
+            break
+        for side in range(2):
+            if side == 1 and (offset == 0 or 2 * offset == nb):
+                continue
+            b = (b0 + offset) % nb
+            if side == 1:
+                b = (b0 - offset) % nb
+            lo = -math.pi + b * width
+            if n_locked > 0 and _bucket_locked(locked, n_locked, p.sector_half, lo, lo + width):
+                continue
+            for direction in range(2):
+                ring = ring0 - direction
+                while 0 <= ring < p.n_rings:
+                    radial = max(0.0, ring * p.ring_width - rho)
+                    if direction == 1:
+                        radial = max(0.0, rho - (ring + 1) * p.ring_width)
+                    bound = max(radial, wedge_bound)
+                    if bound * bound > best[0]:
+                        break
+                    _scan_cell(p, messages, targets, report_heads, r, step, ring * nb + b, px, py,
+                               locked, n_locked, best, False)
+                    ring += 1 - 2 * direction
+    if best[1] < 0 and best[4] == 0.0 and n_locked > 0:  # anything left in the locked buckets?
+        for b in range(nb):
+            lo = -math.pi + b * width
+            if _bucket_locked(locked, n_locked, p.sector_half, lo, lo + width):
+                for ring in range(p.n_rings):
+                    _scan_cell(p, messages, targets, report_heads, r, step, ring * nb + b, px, py,
+                               locked, n_locked, best, True)
+                    if best[4] > 0.0:
+                        return
+
+
+# -------------------------------------------------------------------------------------- decisions
+@jit
+def start(p, robots, waypoints):
+    for r in range(robots.shape[0]):
+        rob = robots[r]
+        rob.role = ROLE_SEARCHER
+        rob.mode = SEARCH
+        if not common.head_for_waypoint(p, rob, waypoints, DRIVE):
+            rob.role = ROLE_COLLECTOR  # an empty region: collect straight away
+            rob.mode = NEED_TARGET
+
+
+@jit
+def _believed_position(rob, tgt):
+    """Where a robot places a target it sees: the camera's relative offset, from its own estimate."""
+    return rob.est_x + tgt.x - rob.x, rob.est_y + tgt.y - rob.y
+
+
+@jit
+def _register_claimer(c, claimers, mem, r):
+    if not mem.is_claimer:
+        mem.is_claimer = True
+        claimers[c.claimers] = r
+        c.claimers += 1
+
+
+@jit
+def _release(p, c, messages, targets, robots, report_heads, events, mem, r, step, lost):
+    """Release robot ``r``'s claim (``unclaimed``), optionally noting the target lost in its table."""
+    t = mem.claimed
+    if t < 0:
+        return
+    publish(p, c, messages, targets, robots, report_heads, UNCLAIMED, r, t, mem.claim_x, mem.claim_y, step)
+    log_event(c, events, step, t, EV_UNCLAIMED, r)
+    if lost:
+        publish(p, c, messages, targets, robots, report_heads, MARK_LOST, r, t, mem.claim_x, mem.claim_y, step)
+        log_event(c, events, step, t, EV_MARKED_LOST, r)
+    mem.claimed = -1
+
+
+@jit
+def _go_wait(p, rob, mem, step):
+    """Wait for a sector to free up, outside the nest: at least ``wait_radius`` from its centre."""
+    rob.mode = WAIT
+    mem.retry_at = step + p.retry_steps
+    rho = math.hypot(rob.est_x, rob.est_y)
+    if rho >= p.wait_radius:
+        common.stand_still(rob)
+    elif rho > 1e-9:
+        common.set_goal(p, rob, rob.est_x * p.wait_radius / rho, rob.est_y * p.wait_radius / rho, DRIVE)
+    else:
+        common.set_goal(p, rob, p.wait_radius * math.cos(rob.est_theta), p.wait_radius * math.sin(rob.est_theta), DRIVE)
+
+
+@jit
+def _claim_next(p, c, robots, r, targets, messages, report_heads, claimers, events, mem, locked, best, step):
+    """Needing a target: claim the nearest claimable one, else go home with cargo, wait, or park."""
+    rob = robots[r]
+    nearest_claimable(p, c, messages, targets, robots, report_heads, claimers, locked, best, r, step, rob.est_x, rob.est_y)
+    t = int(best[1])
+    if t >= 0:
+        x = best[2]
+        y = best[3]
+        publish(p, c, messages, targets, robots, report_heads, CLAIMED, r, t, x, y, step)
+        log_event(c, events, step, t, EV_CLAIMED, r)
+        tgt = targets[t]
+        if tgt.claimed_step < 0:
+            tgt.claimed_step = step
+            tgt.claimed_by = r
+        tgt.n_claims += 1
+        _register_claimer(c, claimers, mem, r)
+        mem.claimed = t
+        mem.claim_step = step
+        mem.claim_x = x
+        mem.claim_y = y
+        rob.mode = GO_TO_TARGET
+        common.set_goal(p, rob, x, y, DRIVE)
+    elif rob.n_carried > 0:
+        rob.mode = GO_TO_HOME
+        common.set_goal(p, rob, 0.0, 0.0, DRIVE)
+    elif best[4] > 0.0:
+        _go_wait(p, rob, mem, step)
+    else:
+        rob.mode = PARK
+        common.go_park(p, rob)
+
+
+@jit
+def _claim_still_stands(p, c, messages, mem, r, step):
+    """False if a message reaching robot ``r`` now shows its unpicked claim must go: an earlier
+    conflicting claim (the same target, or either target inside the other's sector), or the target
+    picked up by someone else."""
+    bearing = math.atan2(mem.claim_y, mem.claim_x)
+    for m in range(c.window_lo, c.window_hi):
+        msg = messages[m]
+        if msg.sender == r or not visible(p, messages, m, r, step):
+            continue
+        if msg.topic == PICKED_UP and msg.target == mem.claimed:
+            return False
+        if msg.topic == CLAIMED:
+            earlier = msg.step < mem.claim_step or (msg.step == mem.claim_step and msg.sender < r)
+            if earlier:
+                if msg.target == mem.claimed or angle_between(math.atan2(msg.y, msg.x), bearing) < p.sector_half:
+                    return False
+    return True
+
+
+@jit
+def _news_for_idle(p, c, messages, r, step):
+    """True if a message reaching robot ``r`` now may have made a target claimable (a new report, or
+    a claim released)."""
+    for m in range(c.window_lo, c.window_hi):
+        msg = messages[m]
+        if (msg.topic == DETECTED or msg.topic == UNCLAIMED) and msg.sender != r:
+            if visible(p, messages, m, r, step):
+                return True
+    return False
+
+
+@jit
+def _alternative_in_view(p, messages, targets, mem, r, step, seen, n_seen):
+    """Algorithm 1, lines 9-14: the claimed target if in view, else the nearest UNKNOWN or DETECTED
+    target in view (to pick up instead), else -1."""
+    for k in range(n_seen):
+        if seen[k] == mem.claimed:
+            return seen[k]
+    for k in range(n_seen):
+        view = target_view(p, messages, targets, seen[k], r, step)[0]
+        if view == T_DETECTED or view == T_UNKNOWN:
+            return seen[k]
+    return -1
+
+
+@jit
+def decide(p, c, robots, r, cargo, waypoints, targets, target_grid, messages, report_heads, claimers,
+           events, memory, locked, best, step, seen, n_seen, home_seen, sonar_mask, sonar_range, completed):
+    """One MMDF decision of robot ``r`` at ``step`` (see the module docstring). ``memory`` holds
+    MMDF's per-robot fields (``state.MMDF_ROBOT``)."""
+    rob = robots[r]
+    mem = memory[r]
+    if completed == PICKING:
+        mem.claimed = -1
+        if rob.n_carried < p.capacity:
+            rob.mode = NEED_TARGET
+        else:
+            rob.mode = GO_TO_HOME
+            common.set_goal(p, rob, 0.0, 0.0, DRIVE)
+    elif completed == DROPPING:
+        for k in range(rob.n_carried):
+            publish(p, c, messages, targets, robots, report_heads, DROPPED_OFF, r, cargo[r, k], 0.0, 0.0, step)
+        common.deliver_cargo(c, rob, r, cargo, targets, events, step)
+        rob.mode = NEED_TARGET
+
+    # Algorithm 1, lines 1-3: report every target in view that the robot's table has UNKNOWN.
+    for k in range(n_seen):
+        t = seen[k]
+        if target_view(p, messages, targets, t, r, step)[0] == T_UNKNOWN:
+            x, y = _believed_position(rob, targets[t])
+            publish(p, c, messages, targets, robots, report_heads, DETECTED, r, t, x, y, step)
+
+    mode = rob.mode
+    if mode == SEARCH:
+        if common.handle_obstacles(p, rob, sonar_mask, sonar_range):
+            return
+        if not (common.goal_reached(p, rob) or common.gave_up_goal(p, rob)):
+            return
+        common.pop_waypoint(rob)
+        if common.head_for_waypoint(p, rob, waypoints, PIVOT):
+            return
+        rob.role = ROLE_COLLECTOR
+        mode = NEED_TARGET
+
+    # ---- collector
+    travelling = mode == GO_TO_TARGET or mode == SEARCH_TARGET
+    if travelling and not _claim_still_stands(p, c, messages, mem, r, step):
+        _release(p, c, messages, targets, robots, report_heads, events, mem, r, step, False)
+        mode = NEED_TARGET
+        travelling = False
+    if travelling and rob.n_carried < p.capacity:
+        t = _alternative_in_view(p, messages, targets, mem, r, step, seen, n_seen)
+        if t >= 0:
+            if t != mem.claimed:
+                _release(p, c, messages, targets, robots, report_heads, events, mem, r, step, False)
+            x, y = _believed_position(rob, targets[t])
+            common.begin_approach(p, rob, t, x, y)
+            mode = APPROACH
+    if mode == APPROACH:
+        t = rob.approach_target
+        outcome = common.approach(p, c, rob, r, cargo, targets, target_grid, events, seen, n_seen, step)
+        if outcome == common.PICKED:
+            rob.mode = APPROACH  # until the pick-up completes
+            mem.claimed = t
+            x, y = _believed_position(rob, targets[t])
+            publish(p, c, messages, targets, robots, report_heads, PICKED_UP, r, t, x, y, step)
+            _register_claimer(c, claimers, mem, r)
+            return
+        if outcome == common.NOT_THERE:  # it was taken from under its nose
+            _release(p, c, messages, targets, robots, report_heads, events, mem, r, step, False)
+            mode = NEED_TARGET
+    rob.mode = mode
+    if mode == NEED_TARGET:
+        _claim_next(p, c, robots, r, targets, messages, report_heads, claimers, events, mem, locked, best, step)
+        mode = rob.mode
+    if common.handle_obstacles(p, rob, sonar_mask, sonar_range):
+        return
+    done = common.goal_reached(p, rob)
+    if mode == GO_TO_TARGET:
+        if done:
+            rob.mode = SEARCH_TARGET
+            mem.deadline = step + p.search_timeout_steps
+            common.random_goal_near(p, rob, mem.claim_x, mem.claim_y, p.random_radius)
+    elif mode == SEARCH_TARGET:
+        if step >= mem.deadline:
+            _release(p, c, messages, targets, robots, report_heads, events, mem, r, step, True)
+            _claim_next(p, c, robots, r, targets, messages, report_heads, claimers, events, mem, locked, best, step)
+        elif done:
+            common.random_goal_near(p, rob, mem.claim_x, mem.claim_y, p.random_radius)
+    elif mode == GO_TO_HOME:
+        common.head_home(p, rob, home_seen)
+    elif mode == WAIT:
+        if step >= mem.retry_at:
+            _claim_next(p, c, robots, r, targets, messages, report_heads, claimers, events, mem, locked, best, step)
+        elif done:
+            common.stand_still(rob)
+    elif mode == PARK or mode == IDLE:
+        if _news_for_idle(p, c, messages, r, step):
+            _claim_next(p, c, robots, r, targets, messages, report_heads, claimers, events, mem, locked, best, step)
+        elif mode == PARK and done:
+            rob.mode = IDLE
+            common.stand_still(rob)
+
+
+@jit
+def finished(rob):
+    """MMDF robots never finish for good: an idle collector may be woken by new reports."""
+    return False

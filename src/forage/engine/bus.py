@@ -1,0 +1,186 @@
+"""The message bus and the robots' target tables (compiled).
+
+Every message ever published is appended once to a log (``messages``, dtype ``state.MESSAGE``). Delivery is a rule, not a
+copy: message m, published at step s by robot j, reaches robot r != j at step s + latency_steps
+unless it is lost for r; whether it is lost is a hash of (run key, m, r) compared with the loss
+probability, so the outcome does not depend on the order in which anything is evaluated. A sender
+sees its own messages at once.
+
+A robot's **target table** is then exactly what SPEC asks for, "updated only from what it sees and
+what it receives": the entry of target t for robot r is the fold, in publication order, of the
+messages about t that have reached r (its own included; what a robot sees itself it publishes, and a
+collector's private MARK_LOST note is a message only its sender can read). Tables are evaluated on
+demand, so a broadcast costs O(1) instead of O(N) and memory grows with messages, not with N x M.
+
+The log keeps three chains: messages per target (for tables), *sector* messages per sender (claimed,
+unclaimed, picked_up, dropped_off: for MMDF's sector locks), and detection reports per polar cell
+around the nest (for the nearest-target search).
+"""
+
+from __future__ import annotations
+
+import math
+
+from .codes import (
+    CLAIMED,
+    DETECTED,
+    DROPPED_OFF,
+    MARK_LOST,
+    PICKED_UP,
+    T_CARRIED,
+    T_CLAIMED,
+    T_DELIVERED,
+    T_DETECTED,
+    T_LOST,
+    T_UNKNOWN,
+    UNCLAIMED,
+)
+from .jit import jit
+from .rng import hash_uniform
+
+
+@jit
+def report_cell(p, x, y):
+    """Polar cell (bearing bucket, range ring about the nest) of a position."""
+    b = int((math.atan2(y, x) + math.pi) / (2.0 * math.pi) * p.n_bearings)
+    b = min(max(b, 0), p.n_bearings - 1)
+    ring = min(int(math.sqrt(x * x + y * y) / p.ring_width), p.n_rings - 1)
+    return ring * p.n_bearings + b
+
+
+@jit
+def publish(p, c, messages, targets, robots, report_heads, topic, sender, target, x, y, step):
+    """Append a message to the log and return its index. The caller guarantees free space."""
+    m = c.messages
+    c.messages = m + 1
+    msg = messages[m]
+    msg.topic = topic
+    msg.sender = sender
+    msg.target = target
+    msg.x = x
+    msg.y = y
+    msg.step = step
+    msg.next_same_target = -1
+    tgt = targets[target]
+    if tgt.last_msg == -1:
+        tgt.first_msg = m
+    else:
+        messages[tgt.last_msg].next_same_target = m
+    tgt.last_msg = m
+    if topic == CLAIMED or topic == UNCLAIMED or topic == PICKED_UP or topic == DROPPED_OFF:
+        msg.prev_same_sender = robots[sender].last_sector_msg
+        robots[sender].last_sector_msg = m
+    if topic == DETECTED or topic == CLAIMED:
+        cell = report_cell(p, x, y)
+        msg.report_next = report_heads[cell]
+        report_heads[cell] = m
+    if topic != MARK_LOST:
+        c.published[topic] += 1
+    return m
+
+
+@jit
+def is_lost(p, m, r):
+    """True if message ``m`` never reaches robot ``r`` (independent of evaluation order)."""
+    if p.loss <= 0.0:
+        return False
+    return hash_uniform(p.loss_key, m, r) < p.loss
+
+
+@jit
+def visible(p, messages, m, r, step):
+    """True if robot ``r`` has message ``m`` in hand at ``step``."""
+    msg = messages[m]
+    if msg.sender == r:
+        return msg.step <= step
+    if msg.topic == MARK_LOST or step < msg.step + p.latency_steps:
+        return False
+    return not is_lost(p, m, r)
+
+
+@jit
+def advance_window(p, c, messages, step):
+    """Set the counters' window to the messages that reach the other robots at ``step`` for the
+    first time (those published at step - latency_steps). Call once per step, in step order."""
+    due = step - p.latency_steps
+    lo = c.window_hi
+    while lo < c.messages and messages[lo].step < due:
+        lo += 1
+    hi = lo
+    while hi < c.messages and messages[hi].step == due:
+        hi += 1
+    c.window_lo = lo
+    c.window_hi = hi
+
+
+@jit
+def target_view(p, messages, targets, t, r, step):
+    """Robot ``r``'s table entry for target ``t`` at ``step``.
+
+    Returns (state T_*, believed x, believed y, defining report, holder): the position and report
+    come from the first detection (or claim) that reached r; holder is the robot whose claim stands
+    (claims are ordered by publication step, then robot id: the earliest stands) or who carries it.
+    """
+    state = T_UNKNOWN
+    bx = math.nan
+    by = math.nan
+    report = -1
+    holder = -1
+    holder_step = -1
+    m = targets[t].first_msg
+    while m != -1:
+        msg = messages[m]
+        if visible(p, messages, m, r, step):
+            topic = msg.topic
+            sender = msg.sender
+            if report == -1 and (topic == DETECTED or topic == CLAIMED):
+                bx = msg.x
+                by = msg.y
+                report = m
+            if topic == DETECTED:
+                if state == T_UNKNOWN:
+                    state = T_DETECTED
+            elif topic == CLAIMED:
+                if state == T_UNKNOWN or state == T_DETECTED:
+                    state = T_CLAIMED
+                    holder = sender
+                    holder_step = msg.step
+                elif state == T_CLAIMED and (msg.step < holder_step or (msg.step == holder_step and sender < holder)):
+                    holder = sender
+                    holder_step = msg.step
+            elif topic == UNCLAIMED:
+                if state == T_CLAIMED and holder == sender:
+                    state = T_DETECTED
+                    holder = -1
+            elif topic == PICKED_UP:
+                if state != T_DELIVERED:
+                    state = T_CARRIED
+                    holder = sender
+                    if report == -1:
+                        bx = msg.x
+                        by = msg.y
+            elif topic == DROPPED_OFF:
+                state = T_DELIVERED
+            elif topic == MARK_LOST:
+                if state == T_DETECTED or state == T_CLAIMED:
+                    state = T_LOST
+                    holder = -1
+        m = msg.next_same_target
+    return state, bx, by, report, holder
+
+
+@jit
+def sector_view(p, messages, robots, j, r, step):
+    """Robot ``r``'s knowledge of robot ``j``'s sector at ``step``: (locked, bearing of its centre).
+
+    A sector is locked from j's claim (or pick-up) until its drop-off (or release) reaches r.
+    """
+    m = robots[j].last_sector_msg
+    while m != -1:
+        msg = messages[m]
+        if visible(p, messages, m, r, step):
+            if msg.topic == CLAIMED or msg.topic == PICKED_UP:
+                return True, math.atan2(msg.y, msg.x)
+            return False, 0.0
+        m = msg.prev_same_sender
+    return False, 0.0

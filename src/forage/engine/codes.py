@@ -1,0 +1,71 @@
+"""Integer codes shared by the compiled engine, the algorithms and the result tables.
+
+Compiled code sees these module constants as compile-time constants; the ``*_NAMES`` tuples turn them
+back into words for tables, plots and the replay.
+"""
+
+from __future__ import annotations
+
+# True state of a target in the world (never seen by robots directly).
+ON_GROUND = 0
+CARRIED = 1
+DELIVERED = 2
+TRUE_STATE_NAMES = ("on_ground", "carried", "delivered")
+
+# Motion commanded to the low-level controller.
+STOP = 0  # stand still
+DRIVE = 1  # waypoint controller (paper eq. 2): turn in place if far off heading, else drive
+PIVOT = 2  # rotation pivot controller: rotate in place to face the goal, then DRIVE
+
+# Timed actions during which a robot stands still.
+NO_ACTION = 0
+PICKING = 1
+DROPPING = 2
+
+# Message topics of the bus (the paper's ROS topics). MARK_LOST is private: it records, in the
+# sender's own target table, that it gave up a target; it is never sent to others nor counted.
+DETECTED = 0
+CLAIMED = 1
+UNCLAIMED = 2
+PICKED_UP = 3
+DROPPED_OFF = 4
+MARK_LOST = 5
+N_TOPICS = 5
+TOPIC_NAMES = ("detected", "claimed", "unclaimed", "picked_up", "dropped_off", "mark_lost")
+
+# A target as one robot believes it to be (its own target table; paper Fig. 1).
+T_UNKNOWN = 0
+T_DETECTED = 1
+T_CLAIMED = 2
+T_CARRIED = 3
+T_DELIVERED = 4
+T_LOST = 5
+BELIEF_NAMES = ("unknown", "detected", "claimed", "carried", "delivered", "lost")
+
+# Events of the target log (what happened to a target in the world, for tables and replay).
+EV_DETECTED = 0  # first seen by any robot
+EV_CLAIMED = 1
+EV_UNCLAIMED = 2
+EV_PICKED_UP = 3
+EV_DELIVERED = 4
+EV_MARKED_LOST = 5  # a collector gave up looking for it
+EVENT_NAMES = ("detected", "claimed", "unclaimed", "picked_up", "delivered", "marked_lost")
+
+# Roles (for display and the search/collect time split).
+ROLE_FORAGER = 0  # DDSA: searches and collects
+ROLE_SEARCHER = 1  # MMDF
+ROLE_COLLECTOR = 2  # MMDF
+ROLE_NAMES = ("forager", "searcher", "collector")
+
+# What a robot is spending its time on (per-robot time accounting).
+ACT_SEARCHING = 0
+ACT_COLLECTING = 1
+ACT_WAITING = 2
+ACT_IDLE = 3
+N_ACTIVITIES = 4
+ACTIVITY_NAMES = ("searching", "collecting", "waiting", "idle")
+
+# Status returned by a chunk of the compiled loop.
+RUNNING = 0  # the chunk's last step was reached
+FINISHED = 1  # every target delivered: the run is over
+NEEDS_SPACE = 2  # a log is nearly full: grow it and call again

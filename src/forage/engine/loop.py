@@ -1,0 +1,173 @@
+"""The compiled time loop and its Python driver.
+
+One step, for every robot in index order: tick its timed action; sense (camera, home tags, sonar, on
+the state at the start of the step); decide (its algorithm). Then, for all robots: command (the
+controllers), integrate (paper eq. 1), resolve contacts, update pose estimates, count contacts,
+rebuild the robot hash. Trajectories are sampled at the start of a step. A message published at step
+s reaches others at step s + latency_steps or later, so decisions within a step do not depend on the
+robot order, except for true-world conflicts (two robots taking one target: the lower index wins).
+
+The loop runs in chunks: it returns early when a log is nearly full (the driver grows it and calls
+again) and at chunk boundaries chosen by the driver for progress reporting. Results do not depend
+on the chunking.
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Callable
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..algorithms import ddsa, mmdf
+from ..algorithms.common import tick_action
+from ..algorithms.registry import get_algorithm
+from .bus import advance_window
+from .codes import EV_DETECTED, FINISHED, NEEDS_SPACE, RUNNING
+from .jit import jit
+from .physics import command, count_contacts, integrate, odometer, resolve_contacts, update_estimate
+from .recording import log_event, sample_trajectories
+from .sensors import build_robot_grid, camera, sees_home, sonar
+from .state import World, grown
+
+DDSA = get_algorithm("ddsa").code
+MMDF = get_algorithm("mmdf").code
+
+
+@jit
+def _mode_activity(p, mode):
+    if p.algorithm == DDSA:
+        return ddsa.MODE_ACTIVITY[mode]
+    return mmdf.MODE_ACTIVITY[mode]
+
+
+@jit
+def _all_finished(p, robots):
+    for r in range(robots.shape[0]):
+        if p.algorithm == DDSA:
+            if not ddsa.finished(robots[r]):
+                return False
+        elif not mmdf.finished(robots[r]):
+            return False
+    return True
+
+
+@jit
+def _sense_and_decide(p, c, w, step):
+    """Sense and decide, robot after robot, on the state at the start of the step."""
+    robots = w.robots
+    for r in range(robots.shape[0]):
+        rob = robots[r]
+        busy, completed = tick_action(rob)
+        if not busy:
+            n_seen = camera(p, w.targets, w.target_grid, rob.x, rob.y, rob.theta, w.seen, w.seen_d2)
+            for k in range(n_seen):
+                t = w.seen[k]
+                if w.targets[t].detected_step < 0:
+                    w.targets[t].detected_step = step
+                    w.targets[t].detected_by = r
+                    log_event(c, w.events, step, t, EV_DETECTED, r)
+            home_seen = sees_home(p, rob.x, rob.y, rob.theta)
+            sonar_mask, sonar_range = sonar(p, robots, w.robot_buckets, w.robot_order, r, w.near)
+            if p.algorithm == DDSA:
+                ddsa.decide(p, c, robots, r, w.cargo, w.waypoints, w.targets, w.target_grid, w.events, w.ddsa,
+                            step, w.seen, n_seen, home_seen, sonar_mask, sonar_range, completed)
+            else:
+                mmdf.decide(p, c, robots, r, w.cargo, w.waypoints, w.targets, w.target_grid, w.messages,
+                            w.report_heads, w.claimers, w.events, w.mmdf, w.locked, w.best, step, w.seen,
+                            n_seen, home_seen, sonar_mask, sonar_range, completed)
+            rob.activity = _mode_activity(p, rob.mode)
+        rob.activity_steps[rob.activity] += 1
+
+
+@jit
+def run_steps(w, first, last, message_room, event_room):
+    """Run steps ``first`` .. ``last - 1`` of the World ``w``; returns (next step, RUNNING |
+    FINISHED | NEEDS_SPACE). Stops early when the message log has fewer than ``message_room`` free
+    rows or the event log fewer than ``event_room`` (the most one step can use)."""
+    p = w.params[0]
+    c = w.counters[0]
+    robots = w.robots
+    n = robots.shape[0]
+    for step in range(first, last):
+        if w.messages.shape[0] - c.messages < message_room or w.events.shape[0] - c.events < event_room:
+            return step, NEEDS_SPACE
+        if p.record_every > 0 and step % p.record_every == 0:
+            sample_trajectories(c, w.trajectory, robots)
+        advance_window(p, c, w.messages, step)
+        _sense_and_decide(p, c, w, step)
+        for r in range(n):
+            command(p, robots[r])
+            integrate(p, robots[r])
+        resolve_contacts(p, robots, w.robot_buckets, w.robot_order, w.near, w.shift)
+        for r in range(n):
+            update_estimate(robots[r])
+            odometer(robots[r])
+        build_robot_grid(p, robots, w.robot_buckets, w.robot_order)
+        count_contacts(p, robots, w.robot_buckets, w.robot_order, w.near, c.contact_tally)
+        if c.delivered == w.targets.shape[0] or _all_finished(p, robots):
+            return step + 1, FINISHED
+    return last, RUNNING
+
+
+@jit
+def prepare(w):
+    """Initial modes and goals, and the first robot hash."""
+    p = w.params[0]
+    if p.algorithm == DDSA:
+        ddsa.start(p, w.robots, w.waypoints)
+    else:
+        mmdf.start(p, w.robots, w.waypoints)
+    build_robot_grid(p, w.robots, w.robot_buckets, w.robot_order)
+
+
+@jit
+def finish(w):
+    """Record the final state as the last trajectory sample."""
+    sample_trajectories(w.counters[0], w.trajectory, w.robots)
+
+
+@dataclass
+class Outcome:
+    """The World after the run, and how the run went."""
+
+    world: World
+    steps: int  # steps simulated
+    finished_early: bool  # every target delivered (or nothing left to do) before the duration
+    wall_time: float  # s spent in the loop
+
+
+def run(world: World, uses_bus: bool, progress: Callable[[int], None] | None = None, chunk_steps: int = 0) -> Outcome:
+    """Drive the compiled loop to the end of the run.
+
+    Args:
+        uses_bus: whether the algorithm publishes messages (if not, the bus never needs room).
+        progress: called with the number of steps done after every chunk.
+        chunk_steps: steps per chunk when ``progress`` is given (0 = one chunk).
+    """
+    p = world.params[0]
+    n = len(world.robots)
+    n_steps = int(p.n_steps)
+    event_room = n * (int(p.cam_max) + 8) + 16
+    message_room = event_room if uses_bus else 0
+    started = time.perf_counter()
+    step = 0
+    status = RUNNING
+    with np.errstate(over="ignore"):  # uint64 hashing wraps by design (matters without the JIT)
+        prepare(world)
+        while step < n_steps:
+            stop = n_steps if not (progress and chunk_steps) else min(n_steps, step + chunk_steps)
+            step, status = run_steps(world, step, stop, message_room, event_room)
+            if status == NEEDS_SPACE:
+                world = world._replace(
+                    messages=grown(world.messages, 2 * len(world.messages) + message_room),
+                    events=grown(world.events, 2 * len(world.events) + event_room),
+                )
+                continue
+            if progress is not None:
+                progress(step)
+            if status == FINISHED:
+                break
+        finish(world)
+    return Outcome(world, int(step), status == FINISHED, time.perf_counter() - started)

@@ -1,0 +1,241 @@
+"""Motion (compiled): the controllers, the kinematics of paper eq. 1, and hard contacts.
+
+Contacts are hard and symmetric. After every robot has integrated its command, overlaps are removed
+by undoing, for each touching pair, the part of each robot's own motion that went *into* the other
+robot (a robot that stood still is not pushed; two robots closing on each other share the correction
+in proportion to how much each approached). Tangential motion is kept, so a blocked robot stops or
+slides; nothing is teleported. Walls clamp the same way. If a tangle of several robots still overlaps
+after a few Jacobi passes, the robots involved keep their positions of the step before, which were
+overlap-free: the invariant "no two robots overlap, no robot leaves the arena" holds at every step.
+"""
+
+from __future__ import annotations
+
+import math
+
+from .codes import DRIVE, PIVOT, STOP
+from .geometry import clamp, wrap_angle
+from .jit import jit
+from .sensors import neighbours
+from .state import MAX_TOUCHING
+
+_CONTACT_PASSES = 6
+_TOUCH_SLACK = 1e-6  # m: discs closer than 2 r + this are touching
+
+
+# ------------------------------------------------------------------------------------- controllers
+@jit
+def _turn_toward(p, error):
+    """Turn rate (rad/s) rotating in place toward a heading ``error`` away, without overshooting."""
+    rate = min(p.turn_rate, abs(error) / p.dt)
+    if error < 0.0:
+        return -rate
+    return rate
+
+
+@jit
+def command(p, rob):
+    """Set the command (v, w) of robot ``rob`` from its motion mode, goal and *estimated* pose.
+
+    DRIVE is the waypoint controller of paper eq. 2: rotate in place while the heading error exceeds
+    ``heading_tolerance``, else drive at cruise speed with w = heading_gain * error (limited).
+    PIVOT rotates in place until facing the goal within ``pivot_tolerance``, then becomes DRIVE.
+    """
+    if rob.motion == STOP:
+        rob.v = 0.0
+        rob.w = 0.0
+        return
+    error = wrap_angle(math.atan2(rob.goal_y - rob.est_y, rob.goal_x - rob.est_x) - rob.est_theta)
+    if rob.motion == PIVOT:
+        if abs(error) > p.pivot_tolerance:
+            rob.v = 0.0
+            rob.w = _turn_toward(p, error)
+            return
+        rob.motion = DRIVE
+    if abs(error) > p.heading_tolerance:
+        rob.v = 0.0
+        rob.w = _turn_toward(p, error)
+    else:
+        rob.v = p.speed
+        rob.w = clamp(p.heading_gain * error, -p.turn_rate, p.turn_rate)
+
+
+@jit
+def integrate(p, rob):
+    """Advance the true pose by one step of the unicycle model (paper eq. 1), exact to second order
+    (midpoint heading). The position is only tentative until contacts are resolved."""
+    mid = rob.theta + 0.5 * rob.w * p.dt
+    rob.start_x = rob.x
+    rob.start_y = rob.y
+    rob.x += rob.v * math.cos(mid) * p.dt
+    rob.y += rob.v * math.sin(mid) * p.dt
+    rob.theta = wrap_angle(rob.theta + rob.w * p.dt)
+
+
+@jit
+def update_estimate(rob):
+    """Noise-free localisation: the estimate is the true pose."""
+    rob.est_x = rob.x
+    rob.est_y = rob.y
+    rob.est_theta = rob.theta
+
+
+@jit
+def odometer(rob):
+    """Add the distance actually driven this step (after contacts) to the robot's total."""
+    rob.distance += math.hypot(rob.x - rob.start_x, rob.y - rob.start_y)
+
+
+# ---------------------------------------------------------------------------------------- contacts
+@jit
+def _clamp_to_walls(p, rob):
+    rob.x = clamp(rob.x, -p.reach, p.reach)
+    rob.y = clamp(rob.y, -p.reach, p.reach)
+
+
+@jit
+def resolve_contacts(p, robots, buckets, order, near, shift):
+    """Remove every overlap created by this step's motion (see the module docstring).
+
+    ``near`` (N + 6,) int64 and ``shift`` (N, 2) float64 are scratch space. The robot hash must hold
+    the cells of the start of the step (robots moved less than a cell since).
+    """
+    n = robots.shape[0]
+    diameter = 2.0 * p.radius
+    for r in range(n):
+        _clamp_to_walls(p, robots[r])
+    for _ in range(_CONTACT_PASSES):
+        overlapping = False
+        shift[:, :] = 0.0
+        for r in range(n):
+            a = robots[r]
+            count = neighbours(p, robots, buckets, order, r, near)
+            for k in range(count):
+                b = robots[near[k]]
+                dx = b.x - a.x
+                dy = b.y - a.y
+                d2 = dx * dx + dy * dy
+                if d2 >= diameter * diameter:
+                    continue
+                overlapping = True
+                dist = math.sqrt(d2)
+                if dist > 1e-12:
+                    nx = dx / dist
+                    ny = dy / dist
+                else:  # exactly coincident: separate along the index order, deterministically
+                    nx = 1.0
+                    if r > near[k]:
+                        nx = -1.0
+                    ny = 0.0
+                # How far each robot moved into the other this step.
+                approach_a = max(0.0, (a.x - a.start_x) * nx + (a.y - a.start_y) * ny)
+                approach_b = max(0.0, -(b.x - b.start_x) * nx - (b.y - b.start_y) * ny)
+                share = 0.5
+                if approach_a + approach_b > 0.0:
+                    share = approach_a / (approach_a + approach_b)
+                depth = diameter - dist
+                shift[r, 0] -= nx * depth * share
+                shift[r, 1] -= ny * depth * share
+        if not overlapping:
+            return
+        for r in range(n):
+            robots[r].x += shift[r, 0]
+            robots[r].y += shift[r, 1]
+            _clamp_to_walls(p, robots[r])
+    _restore_overlapping(p, robots, buckets, order, near)
+
+
+@jit
+def _restore(rob):
+    """Put a robot back at its start-of-step position; False if it was there already."""
+    if rob.x == rob.start_x and rob.y == rob.start_y:
+        return False
+    rob.x = rob.start_x
+    rob.y = rob.start_y
+    return True
+
+
+@jit
+def _restore_overlapping(p, robots, buckets, order, near):
+    """Last resort: robots still overlapping return to their (overlap-free) start-of-step positions,
+    repeatedly, until no overlap is left. Terminates: at worst every robot is restored."""
+    n = robots.shape[0]
+    limit = (2.0 * p.radius) ** 2 - 1e-12
+    changed = True
+    while changed:
+        changed = False
+        for r in range(n):
+            count = neighbours(p, robots, buckets, order, r, near)
+            for k in range(count):
+                j = near[k]
+                if (robots[j].x - robots[r].x) ** 2 + (robots[j].y - robots[r].y) ** 2 < limit:
+                    moved_r = _restore(robots[r])
+                    moved_j = _restore(robots[j])
+                    changed = changed or moved_r or moved_j
+
+
+@jit
+def count_contacts(p, robots, buckets, order, near, tally):
+    """Count the contacts that began this step and remember who touches whom for the next step.
+
+    A robot-robot contact begins when two robots touch that did not touch at the end of the last
+    step; a wall contact when a robot touches a wall it did not touch. Per robot, every contact it is
+    part of counts; ``tally`` (4,) counts each once: [robot pairs, of which within nest_area_radius
+    (pair midpoint), walls, of which within nest_area_radius]. The robot hash must be current.
+    """
+    n = robots.shape[0]
+    touch2 = (2.0 * p.radius + _TOUCH_SLACK) ** 2
+    wall = p.reach - _TOUCH_SLACK
+    nest2 = p.nest_area_radius * p.nest_area_radius
+    for r in range(n):
+        rob = robots[r]
+        in_nest_area = rob.x * rob.x + rob.y * rob.y <= nest2
+        walls = 0
+        if rob.x <= -wall:
+            walls |= 1
+        if rob.x >= wall:
+            walls |= 2
+        if rob.y <= -wall:
+            walls |= 4
+        if rob.y >= wall:
+            walls |= 8
+        fresh_walls = walls & ~rob.wall_touch
+        while fresh_walls:
+            if fresh_walls & 1:
+                rob.wall_contacts += 1
+                tally[2] += 1
+                if in_nest_area:
+                    rob.nest_contacts += 1
+                    tally[3] += 1
+            fresh_walls >>= 1
+        rob.wall_touch = walls
+        count = neighbours(p, robots, buckets, order, r, near)
+        slot = 0
+        for k in range(count):
+            j = near[k]
+            dx = robots[j].x - rob.x
+            dy = robots[j].y - rob.y
+            if dx * dx + dy * dy > touch2:
+                continue
+            known = False
+            for q in range(MAX_TOUCHING):
+                if rob.touching[q] == j:
+                    known = True
+            if not known:
+                rob.robot_contacts += 1
+                mx = rob.x + 0.5 * dx
+                my = rob.y + 0.5 * dy
+                pair_in_nest = mx * mx + my * my <= nest2
+                if pair_in_nest:
+                    rob.nest_contacts += 1
+                if r < j:
+                    tally[0] += 1
+                    if pair_in_nest:
+                        tally[1] += 1
+            if slot < MAX_TOUCHING:
+                near[count + slot] = j  # stash after the neighbour list
+                slot += 1
+        for q in range(MAX_TOUCHING):
+            rob.touching[q] = -1
+            if q < slot:
+                rob.touching[q] = near[count + q]

@@ -1,0 +1,34 @@
+"""Recording inside the loop (compiled): the target event log and trajectory samples."""
+
+from __future__ import annotations
+
+from .jit import jit
+
+
+@jit
+def log_event(c, events, step, target, kind, robot):
+    """Append (step, target, EV_* kind, robot) to the event log. The caller guarantees space."""
+    e = events[c.events]
+    e.step = step
+    e.target = target
+    e.kind = kind
+    e.robot = robot
+    c.events += 1
+
+
+@jit
+def sample_trajectories(c, trajectory, robots):
+    """Store every robot's true pose, mode, role and load as the next trajectory sample."""
+    s = c.samples
+    if s >= trajectory.shape[0]:
+        return
+    for r in range(robots.shape[0]):
+        rob = robots[r]
+        sample = trajectory[s, r]
+        sample.x = rob.x
+        sample.y = rob.y
+        sample.theta = rob.theta
+        sample.mode = rob.mode
+        sample.role = rob.role
+        sample.carried = rob.n_carried
+    c.samples = s + 1

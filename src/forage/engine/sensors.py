@@ -1,0 +1,182 @@
+"""What a robot senses (compiled): the target camera, home tags and the three-ray sonar.
+
+Sensors read the *true* world (positions of targets, robots and walls) relative to the robot's true
+pose: they measure geometry, they do not know where the robot thinks it is. The robot spatial hash
+used by the sonar and by contacts also lives here.
+"""
+
+from __future__ import annotations
+
+import math
+
+from .geometry import in_trapezoid, ray_hits_disc, ray_to_walls, segment_meets_trapezoid, to_robot_frame
+from .jit import jit
+
+SONAR_LEFT = 1
+SONAR_CENTRE = 2
+SONAR_RIGHT = 4
+
+
+# ------------------------------------------------------------------------------- robot spatial hash
+@jit
+def _bucket(p, cx, cy):
+    return ((cx * 73856093) ^ (cy * 19349663)) & p.robot_mask
+
+
+@jit
+def build_robot_grid(p, robots, buckets, order):
+    """Counting sort of the robots (by true position) into the hash ``buckets`` (B + 1,), robot ids
+    sorted by bucket into ``order`` (N,); each robot's cell is stored in its record."""
+    n = robots.shape[0]
+    buckets[:] = 0
+    for r in range(n):
+        rob = robots[r]
+        rob.cell_x = int(math.floor(rob.x / p.robot_cell))
+        rob.cell_y = int(math.floor(rob.y / p.robot_cell))
+        buckets[_bucket(p, rob.cell_x, rob.cell_y)] += 1
+    total = 0
+    for b in range(p.robot_mask + 1):  # exclusive prefix sum: buckets[b] = first slot of bucket b
+        count = buckets[b]
+        buckets[b] = total
+        total += count
+    for r in range(n):  # place robots; buckets[b] advances to the end of bucket b
+        b = _bucket(p, robots[r].cell_x, robots[r].cell_y)
+        order[buckets[b]] = r
+        buckets[b] += 1
+    for b in range(p.robot_mask + 1, 0, -1):  # shift back: buckets[b] = first slot of bucket b
+        buckets[b] = buckets[b - 1]
+    buckets[0] = 0
+
+
+@jit
+def neighbours(p, robots, buckets, order, r, out):
+    """Robots (other than ``r``) in the 3 x 3 hash cells around robot ``r``'s cell, written to
+    ``out``; returns how many. Every robot within ``p.robot_cell`` of ``r`` is among them."""
+    count = 0
+    cx0 = robots[r].cell_x
+    cy0 = robots[r].cell_y
+    for dx in range(-1, 2):
+        for dy in range(-1, 2):
+            cx = cx0 + dx
+            cy = cy0 + dy
+            b = _bucket(p, cx, cy)
+            for k in range(buckets[b], buckets[b + 1]):
+                j = order[k]
+                if j != r and robots[j].cell_x == cx and robots[j].cell_y == cy:
+                    out[count] = j
+                    count += 1
+    return count
+
+
+# ------------------------------------------------------------------------------------------ camera
+@jit
+def camera(p, targets, target_grid, x, y, theta, seen, seen_d2):
+    """Targets on the ground inside the camera trapezoid of a robot at (x, y, theta).
+
+    Writes up to ``p.cam_max`` target ids to ``seen``, nearest (to the robot centre) first, with their
+    squared distances in ``seen_d2``; returns how many.
+    """
+    c = math.cos(theta)
+    s = math.sin(theta)
+    xmin = math.inf
+    xmax = -math.inf
+    ymin = math.inf
+    ymax = -math.inf
+    for corner in range(4):
+        ahead = p.cam_near if corner < 2 else p.cam_far
+        half = p.cam_near_half if corner < 2 else p.cam_far_half
+        left = half if corner % 2 == 0 else -half
+        wx = x + c * ahead - s * left
+        wy = y + s * ahead + c * left
+        xmin = min(xmin, wx)
+        xmax = max(xmax, wx)
+        ymin = min(ymin, wy)
+        ymax = max(ymax, wy)
+    g = p.grid_n
+    size = p.grid_size
+    origin = -p.arena_half
+    ix0 = max(0, int((xmin - origin) / size))
+    ix1 = min(g - 1, int((xmax - origin) / size))
+    iy0 = max(0, int((ymin - origin) / size))
+    iy1 = min(g - 1, int((ymax - origin) / size))
+    n = 0
+    for iy in range(iy0, iy1 + 1):
+        for ix in range(ix0, ix1 + 1):
+            t = target_grid[iy * g + ix]
+            while t != -1:
+                tx = targets[t].x
+                ty = targets[t].y
+                ahead, left = to_robot_frame(x, y, theta, tx, ty)
+                if in_trapezoid(ahead, left, p.cam_near, p.cam_far, p.cam_near_half, p.cam_far_half):
+                    d2 = (tx - x) ** 2 + (ty - y) ** 2
+                    n = _insert_nearest(seen, seen_d2, n, p.cam_max, t, d2)
+                t = targets[t].grid_next
+    return n
+
+
+@jit
+def _insert_nearest(ids, d2s, n, capacity, t, d2):
+    """Insert (t, d2) into the sorted prefix ids[:n] (ties by id), keeping at most ``capacity``."""
+    if n == capacity and (d2 > d2s[n - 1] or (d2 == d2s[n - 1] and t > ids[n - 1])):
+        return n
+    k = n if n < capacity else capacity - 1
+    while k > 0 and (d2s[k - 1] > d2 or (d2s[k - 1] == d2 and ids[k - 1] > t)):
+        ids[k] = ids[k - 1]
+        d2s[k] = d2s[k - 1]
+        k -= 1
+    ids[k] = t
+    d2s[k] = d2
+    return n + 1 if n < capacity else n
+
+
+@jit
+def sees_home(p, x, y, theta):
+    """True if the nest border (the home tags) meets the camera footprint."""
+    h = p.nest_half
+    for edge in range(4):
+        if edge == 0:
+            x0, y0, x1, y1 = -h, -h, h, -h
+        elif edge == 1:
+            x0, y0, x1, y1 = h, -h, h, h
+        elif edge == 2:
+            x0, y0, x1, y1 = h, h, -h, h
+        else:
+            x0, y0, x1, y1 = -h, h, -h, -h
+        a0, l0 = to_robot_frame(x, y, theta, x0, y0)
+        a1, l1 = to_robot_frame(x, y, theta, x1, y1)
+        if segment_meets_trapezoid(a0, l0, a1, l1, p.cam_near, p.cam_far, p.cam_near_half, p.cam_far_half):
+            return True
+    return False
+
+
+# ------------------------------------------------------------------------------------------- sonar
+@jit
+def sonar(p, robots, buckets, order, r, near):
+    """The three sonar rays of robot ``r``: (bitmask of rays nearer than the trigger distance,
+    nearest range over the rays in m). Rays start at the robot centre and stop at walls and at other
+    robots' discs; ``near`` is scratch space for the neighbour list."""
+    x = robots[r].x
+    y = robots[r].y
+    theta = robots[r].theta
+    count = neighbours(p, robots, buckets, order, r, near)
+    mask = 0
+    nearest = p.sonar_range
+    for k in range(3):
+        if k == 0:
+            angle, bit = theta + p.sonar_side, SONAR_LEFT
+        elif k == 1:
+            angle, bit = theta, SONAR_CENTRE
+        else:
+            angle, bit = theta - p.sonar_side, SONAR_RIGHT
+        dx = math.cos(angle)
+        dy = math.sin(angle)
+        d = min(p.sonar_range, ray_to_walls(x, y, dx, dy, p.arena_half))
+        for i in range(count):
+            j = near[i]
+            hit = ray_hits_disc(x, y, dx, dy, robots[j].x, robots[j].y, p.radius)
+            if 0.0 <= hit < d:
+                d = hit
+        if d < p.sonar_trigger:
+            mask |= bit
+        nearest = min(nearest, d)
+    return mask, nearest

@@ -1,0 +1,144 @@
+"""From a Scenario to the engine's initial state: start poses, loop parameters, containers."""
+
+from __future__ import annotations
+
+import math
+import numpy as np
+
+from ..algorithms.registry import Plan, get_algorithm
+from ..errors import ConfigError
+from ..scenario import Scenario
+from . import state as st
+from .rng import seed_streams
+
+# SPEC section 1: the first ring holds the cardinal axes, then the diagonals.
+_FIRST_RING_ANGLES = (0.0, 90.0, 180.0, 270.0, 45.0, 135.0, 225.0, 315.0)
+
+
+def start_poses(scenario: Scenario) -> np.ndarray:
+    """Start poses (N, 3): robot k on +x, +y, -x, -y, then the diagonals, at ``robots.start_radius``
+    from the centre; further robots evenly spread on rings ``robots.start_spacing`` apart (and at
+    least that far apart along a ring); every robot faces the centre."""
+    rob = scenario.robots
+    poses = []
+    ring = 0
+    while len(poses) < rob.count:
+        radius = rob.start_radius + ring * rob.start_spacing
+        if ring == 0:
+            angles = np.radians(_FIRST_RING_ANGLES)
+            if 2 * radius * math.sin(math.pi / 8) < 2 * rob.radius:
+                raise ConfigError(f"robots.start_radius must be >= {rob.radius / math.sin(math.pi / 8):.3g} m "
+                                  f"for eight robots of radius {rob.radius:g} m to fit on the first ring")
+        else:
+            slots = int(2 * math.pi * radius / rob.start_spacing)
+            angles = np.arange(slots) * (2 * math.pi / slots)
+        if radius + rob.radius > scenario.arena.size / 2:
+            raise ConfigError(
+                f"robots.count = {rob.count} robots do not fit in a {scenario.arena.size:g} m arena "
+                f"(start rings {rob.start_spacing:g} m apart from {rob.start_radius:g} m): lower robots.count, "
+                "robots.start_spacing, or enlarge arena.size"
+            )
+        for angle in angles[: rob.count - len(poses)]:
+            x, y = radius * math.cos(angle), radius * math.sin(angle)
+            poses.append((x, y, math.atan2(-y, -x)))
+        ring += 1
+    return np.asarray(poses, dtype=np.float64).reshape(-1, 3)
+
+
+def make_params(scenario: Scenario, n_targets: int, loss_key: np.uint64) -> np.recarray:
+    """The loop's scalar parameters, in loop units (steps, radians), as a one-row record array."""
+    s = scenario
+    half = s.arena.size / 2
+    grid_size, grid_n = st.target_grid_shape(half, n_targets)
+    n_bearings, ring_width, n_rings = st.report_index_shape(half)
+    return st.records(
+        1, st.PARAMS,
+        dt=s.dt,
+        n_steps=s.steps,
+        arena_half=half,
+        reach=half - s.robots.radius,
+        nest_half=s.arena.nest_size / 2,
+        radius=s.robots.radius,
+        speed=s.robots.speed,
+        turn_rate=s.robots.turn_rate,
+        heading_tolerance=s.controller.heading_tolerance,
+        heading_gain=s.controller.heading_gain,
+        goal_tolerance=s.controller.goal_tolerance,
+        pivot_tolerance=s.controller.pivot_tolerance,
+        cam_near=s.camera.near,
+        cam_far=s.camera.far,
+        cam_near_half=s.camera.near_half_width,
+        cam_far_half=s.camera.far_half_width,
+        cam_max=s.camera.max_targets,
+        sonar_side=math.radians(s.sonar.side_angle_deg),
+        sonar_range=s.sonar.range,
+        sonar_trigger=s.sonar.trigger_distance,
+        sidestep_distance=s.avoidance.sidestep_distance,
+        sidestep_angle=math.radians(s.avoidance.sidestep_angle_deg),
+        sidestep_steps=max(1, s.duration_steps(s.avoidance.sidestep_timeout)),
+        give_up_after=s.avoidance.give_up_after,
+        capacity=s.handling.capacity,
+        gripper_offset=s.handling.gripper_offset,
+        pickup_radius=s.handling.pickup_radius,
+        pickup_steps=s.duration_steps(s.handling.pickup_duration),
+        dropoff_steps=s.duration_steps(s.handling.dropoff_duration),
+        home_search_radius=s.handling.home_search_radius,
+        latency_steps=max(1, s.duration_steps(s.comms.latency)),
+        loss=s.comms.loss,
+        loss_key=loss_key,
+        record_every=0 if s.recording.rate == 0 else max(1, round(1.0 / (s.recording.rate * s.dt))),
+        nest_area_radius=s.recording.nest_area_radius,
+        algorithm=get_algorithm(s.algorithm).code,
+        grid_size=grid_size,
+        grid_n=grid_n,
+        # The robot hash must hold every interaction: contacts (2 r, plus a step of motion for each
+        # robot) and sonar events (trigger distance plus the other robot's radius).
+        robot_cell=max(2 * s.robots.radius + 2 * s.robots.speed * s.dt, s.sonar.trigger_distance + s.robots.radius),
+        robot_mask=st.robot_hash_buckets(s.robots.count) - 1,
+        n_bearings=n_bearings,
+        ring_width=ring_width,
+        n_rings=n_rings,
+        sector_half=math.radians(s.mmdf.sector_angle_deg) / 2,
+        search_timeout_steps=s.duration_steps(s.mmdf.search_timeout),
+        random_radius=s.mmdf.random_search_radius,
+        retry_steps=max(1, s.duration_steps(s.mmdf.claim_retry_interval)),
+        wait_radius=s.mmdf.wait_radius,
+    )
+
+
+def initial_world(scenario: Scenario, positions: np.ndarray, plan: Plan, seeds: np.random.SeedSequence) -> st.World:
+    """Every array of a run of ``scenario`` with targets at ``positions`` (M, 2) following ``plan``,
+    at step 0; random streams come from ``seeds`` (the run's SeedSequence child for the engine)."""
+    robot_seeds, bus_seed = seeds.spawn(2)
+    n, m = scenario.robots.count, len(positions)
+    params = make_params(scenario, m, bus_seed.generate_state(1, dtype=np.uint64)[0])
+    p = params[0]
+    robots, waypoints = st.allocate_robots(start_poses(scenario), plan.waypoints, seed_streams(robot_seeds, n))
+    targets, target_grid = st.allocate_targets(positions, float(p.arena_half))
+    samples = 0 if p.record_every == 0 else int(p.n_steps) // int(p.record_every) + 2
+    uses_bus = get_algorithm(scenario.algorithm).uses_bus
+    cam_max = int(p.cam_max)
+    return st.World(
+        params=params,
+        counters=st.records(1, st.COUNTERS),
+        robots=robots,
+        cargo=np.full((n, scenario.handling.capacity), -1, dtype=np.int64),
+        waypoints=waypoints,
+        targets=targets,
+        target_grid=target_grid,
+        robot_buckets=np.zeros(int(p.robot_mask) + 2, dtype=np.int64),
+        robot_order=np.zeros(n, dtype=np.int64),
+        messages=st.empty_messages(6 * m + 64 * n if uses_bus else 0),
+        report_heads=np.full(int(p.n_bearings) * int(p.n_rings), -1, dtype=np.int64),
+        claimers=np.zeros(n, dtype=np.int64),
+        events=st.empty_events(4 * m + 64),
+        trajectory=np.zeros((samples, n), dtype=st.SAMPLE).view(np.recarray),
+        ddsa=st.records(n if scenario.algorithm == "ddsa" else 0, st.DDSA_ROBOT),
+        mmdf=st.records(n if scenario.algorithm == "mmdf" else 0, st.MMDF_ROBOT, claimed=-1, claim_step=-1),
+        seen=np.zeros(cam_max, dtype=np.int64),
+        seen_d2=np.zeros(cam_max),
+        near=np.zeros(n + st.MAX_TOUCHING, dtype=np.int64),
+        shift=np.zeros((n, 2)),
+        locked=np.zeros(max(n, 1)),
+        best=np.zeros(5),
+    )

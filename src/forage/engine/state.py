@@ -1,0 +1,248 @@
+"""The simulation state: one NumPy record array per kind of entity, passed into compiled code.
+
+Every robot is a row of ``robots`` (dtype :data:`ROBOT`), every target a row of ``targets``
+(:data:`TARGET`), every message a row of the bus log (:data:`MESSAGE`), and so on; compiled code reads
+and writes fields by name (``rob = robots[r]; rob.goal_x = 1.0``). Scalar parameters are the one row
+of ``params`` (:data:`PARAMS`) and running totals the one row of ``counters`` (:data:`COUNTERS`).
+
+Why records and not a NamedTuple of one array per field: a call between compiled functions passes a
+record array as one pointer-sized struct and a record as one pointer, while a NamedTuple of 40 arrays
+is flattened into about 300 arguments, copied on every call (measured: 0.3 us per robot decision).
+
+Units are SI (metres, seconds, radians, counter-clockwise from +x); times are whole steps of
+``params.dt``; ids are 0-based (robots are numbered from 1 only in outputs). Shapes use N robots,
+M targets, K message-log capacity, E event-log capacity, S trajectory samples.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import NamedTuple
+
+import numpy as np
+
+from . import codes
+
+MAX_TOUCHING = 6  # a disc touches at most six equal discs
+f8, i8, i1, b1, u8, f4 = np.float64, np.int64, np.int8, np.bool_, np.uint64, np.float32
+
+PARAMS = np.dtype([
+    ("dt", f8),  # s, time step
+    ("n_steps", i8),  # steps of the full duration
+    ("arena_half", f8),  # m, walls at +-arena_half
+    ("reach", f8),  # m, largest |x| or |y| of a robot centre (arena_half - radius)
+    ("nest_half", f8),  # m
+    ("radius", f8),  # m, robot disc
+    ("speed", f8),  # m/s, cruise speed
+    ("turn_rate", f8),  # rad/s, max |omega|
+    ("heading_tolerance", f8),  # rad
+    ("heading_gain", f8),  # 1/s
+    ("goal_tolerance", f8),  # m
+    ("pivot_tolerance", f8),  # rad
+    ("cam_near", f8), ("cam_far", f8), ("cam_near_half", f8), ("cam_far_half", f8),  # m
+    ("cam_max", i8),  # targets reported per frame
+    ("sonar_side", f8),  # rad, side-ray angle
+    ("sonar_range", f8), ("sonar_trigger", f8),  # m
+    ("sidestep_distance", f8), ("sidestep_angle", f8),  # m, rad
+    ("sidestep_steps", i8), ("give_up_after", i8),
+    ("capacity", i8),
+    ("gripper_offset", f8), ("pickup_radius", f8),  # m
+    ("pickup_steps", i8), ("dropoff_steps", i8),
+    ("home_search_radius", f8),  # m
+    ("latency_steps", i8),  # >= 1
+    ("loss", f8),  # probability
+    ("loss_key", u8),  # key of the loss hash
+    ("record_every", i8),  # steps between trajectory samples (0 = none)
+    ("nest_area_radius", f8),  # m
+    ("algorithm", i8),  # registry code
+    ("grid_size", f8), ("grid_n", i8),  # target grid: cell side (m), cells per side
+    ("robot_cell", f8), ("robot_mask", i8),  # robot hash: cell side (m), buckets - 1
+    ("n_bearings", i8), ("ring_width", f8), ("n_rings", i8),  # polar index of reports
+    ("sector_half", f8),  # rad, MMDF: half the sector angle
+    ("search_timeout_steps", i8), ("random_radius", f8), ("retry_steps", i8), ("wait_radius", f8),  # MMDF
+], align=True)
+
+ROBOT = np.dtype([
+    ("x", f8), ("y", f8), ("theta", f8),  # true pose
+    ("est_x", f8), ("est_y", f8), ("est_theta", f8),  # the robot's own pose estimate (its belief)
+    ("start_x", f8), ("start_y", f8),  # true position at the start of the step
+    ("park_x", f8), ("park_y", f8),  # start position, where it parks when it stops
+    ("cell_x", i8), ("cell_y", i8),  # robot-hash cell, as of the last rebuild
+    ("v", f8), ("w", f8),  # command: m/s, rad/s
+    ("motion", i1),  # STOP, DRIVE or PIVOT
+    ("goal_x", f8), ("goal_y", f8),  # navigation goal
+    ("mode", i1), ("role", i1), ("activity", i1),  # algorithm state, ROLE_*, ACT_*
+    ("wp_next", i8), ("wp_end", i8),  # waypoint stack: rows wp_next .. wp_end-1 of the waypoints
+    ("avoiding", b1),  # side-stepping an obstacle
+    ("resume_x", f8), ("resume_y", f8), ("resume_motion", i1),  # oldest goal of the obstacle stack
+    ("sidestep_left", i8),  # steps before the side step is abandoned
+    ("goal_episodes", i8),  # obstacle episodes since the goal was set
+    ("action", i1), ("action_left", i8),  # NO_ACTION / PICKING / DROPPING, steps left
+    ("n_carried", i8),  # targets in the cargo row
+    ("approach_target", i8), ("approach_x", f8), ("approach_y", f8),  # target being approached
+    ("touching", i8, (MAX_TOUCHING,)), ("wall_touch", i8),  # contacts at the end of the last step
+    ("last_sector_msg", i8),  # latest claimed/unclaimed/picked_up/dropped_off message sent
+    ("rng", u8, (4,)),  # behaviour random stream (xoshiro256**)
+    ("distance", f8),  # m driven
+    ("robot_contacts", i8), ("wall_contacts", i8), ("nest_contacts", i8),
+    ("obstacle_events", i8), ("nest_obstacle_events", i8),
+    ("pickups", i8), ("deliveries", i8),
+    ("activity_steps", i8, (codes.N_ACTIVITIES,)),
+], align=True)
+
+TARGET = np.dtype([
+    ("x", f8), ("y", f8),  # true position
+    ("state", i1),  # ON_GROUND, CARRIED, DELIVERED
+    ("holder", i8),  # robot carrying it (-1 = none)
+    ("grid_next", i8), ("grid_prev", i8), ("grid_cell", i8),  # linked list of its ground cell
+    ("first_msg", i8), ("last_msg", i8),  # messages about it (-1 = none)
+    ("detected_step", i8), ("detected_by", i8),  # first seen (-1 = never)
+    ("claimed_step", i8), ("claimed_by", i8), ("n_claims", i8),
+    ("picked_step", i8), ("picked_by", i8),
+    ("delivered_step", i8), ("delivered_by", i8),
+], align=True)
+
+MESSAGE = np.dtype([
+    ("topic", i1), ("sender", i8), ("target", i8), ("step", i8),
+    ("x", f8), ("y", f8),  # the target position it carries
+    ("next_same_target", i8),  # next message about the same target
+    ("prev_same_sender", i8),  # previous sector message of the same sender
+    ("report_next", i8),  # next report in the same polar cell
+], align=True)
+
+EVENT = np.dtype([("step", i8), ("target", i8), ("kind", i1), ("robot", i8)], align=True)
+
+SAMPLE = np.dtype([("x", f4), ("y", f4), ("theta", f4), ("mode", i1), ("role", i1), ("carried", i1)])
+
+COUNTERS = np.dtype([
+    ("messages", i8), ("events", i8), ("samples", i8), ("delivered", i8),
+    ("window_lo", i8), ("window_hi", i8),  # messages others receive for the first time this step
+    ("claimers", i8),  # rows used in the claimers array
+    ("published", i8, (codes.N_TOPICS,)),
+    ("contact_tally", i8, (4,)),  # robot pairs, of which in the nest area; walls, of which in the nest area
+], align=True)
+
+DDSA_ROBOT = np.dtype([("pickup_x", f8), ("pickup_y", f8), ("before_approach", i1)], align=True)
+
+MMDF_ROBOT = np.dtype([
+    ("claimed", i8),  # target claimed or being picked up (-1 = none)
+    ("claim_step", i8),  # publication step of the claim
+    ("claim_x", f8), ("claim_y", f8),  # where the robot believes the target is
+    ("deadline", i8),  # end of the randomized search for it
+    ("retry_at", i8),  # next claim attempt while waiting
+    ("is_claimer", b1),  # has published sector messages (listed in ``claimers``)
+], align=True)
+
+
+class World(NamedTuple):
+    """Every array of a run. Compiled functions take the arrays they use, not the whole World."""
+
+    params: np.recarray  # (1,) PARAMS
+    counters: np.recarray  # (1,) COUNTERS
+    robots: np.recarray  # (N,) ROBOT
+    cargo: np.ndarray  # (N, capacity) int64: carried target ids (-1 = free slot)
+    waypoints: np.ndarray  # (W, 2) float64: every robot's planned waypoints, concatenated
+    targets: np.recarray  # (M,) TARGET
+    target_grid: np.ndarray  # (G * G,) int64: first target on the ground in each cell (-1 = none)
+    robot_buckets: np.ndarray  # (B + 1,) int64: robot-hash bucket starts
+    robot_order: np.ndarray  # (N,) int64: robots sorted by bucket
+    messages: np.recarray  # (K,) MESSAGE
+    report_heads: np.ndarray  # (n_bearings * n_rings,) int64: first report in each polar cell
+    claimers: np.ndarray  # (N,) int64: robots that have published sector messages
+    events: np.recarray  # (E,) EVENT
+    trajectory: np.recarray  # (S, N) SAMPLE
+    ddsa: np.recarray  # (N,) DDSA_ROBOT, or (0,) when another algorithm runs
+    mmdf: np.recarray  # (N,) MMDF_ROBOT, or (0,)
+    seen: np.ndarray  # (cam_max,) int64 scratch: targets in view, nearest first
+    seen_d2: np.ndarray  # (cam_max,) float64 scratch: their squared distances
+    near: np.ndarray  # (N + MAX_TOUCHING,) int64 scratch: neighbour lists
+    shift: np.ndarray  # (N, 2) float64 scratch: contact corrections
+    locked: np.ndarray  # (N,) float64 scratch: bearings of locked sectors
+    best: np.ndarray  # (5,) float64 scratch: result of a nearest-target search
+
+
+def records(n: int, dtype: np.dtype, **fill: float | int) -> np.recarray:
+    """``n`` zeroed records of ``dtype`` with some fields set, as a recarray."""
+    out = np.zeros(n, dtype=dtype).view(np.recarray)
+    for name, value in fill.items():
+        out[name] = value
+    return out
+
+
+def target_grid_shape(arena_half: float, n_targets: int) -> tuple[float, int]:
+    """Cell side (m) and cells per side of the static target grid: about one target per cell, cells
+    no smaller than 0.25 m and at most 2048 per side."""
+    side = 2.0 * arena_half
+    cell = max(0.25, side / max(1.0, math.sqrt(max(n_targets, 1))), side / 2048.0)
+    return cell, int(math.ceil(side / cell)) + 1
+
+
+def report_index_shape(arena_half: float) -> tuple[int, float, int]:
+    """Polar index of reports about the nest: bearing buckets, ring width (m), rings."""
+    reach = arena_half * math.sqrt(2.0)
+    ring_width = max(0.25, reach / 512.0)
+    return 360, ring_width, int(math.ceil(reach / ring_width)) + 1
+
+
+def robot_hash_buckets(n_robots: int) -> int:
+    buckets = 16
+    while buckets < 2 * n_robots:
+        buckets *= 2
+    return buckets
+
+
+def allocate_targets(positions: np.ndarray, arena_half: float) -> tuple[np.recarray, np.ndarray]:
+    """Targets on the ground at ``positions`` (M, 2), none seen yet, linked into their grid cells."""
+    m = len(positions)
+    cell, n = target_grid_shape(arena_half, m)
+    targets = records(m, TARGET, holder=-1, grid_next=-1, grid_prev=-1, first_msg=-1, last_msg=-1,
+                      detected_step=-1, detected_by=-1, claimed_step=-1, claimed_by=-1, picked_step=-1,
+                      picked_by=-1, delivered_step=-1, delivered_by=-1)
+    heads = np.full(n * n, -1, dtype=np.int64)
+    if m:
+        targets.x = positions[:, 0]
+        targets.y = positions[:, 1]
+        ix = np.clip(((positions[:, 0] + arena_half) / cell).astype(np.int64), 0, n - 1)
+        iy = np.clip(((positions[:, 1] + arena_half) / cell).astype(np.int64), 0, n - 1)
+        cells = iy * n + ix
+        targets.grid_cell = cells
+        for t in range(m - 1, -1, -1):  # insert at the head: each cell lists its targets by id
+            first = heads[cells[t]]
+            targets.grid_next[t] = first
+            if first >= 0:
+                targets.grid_prev[first] = t
+            heads[cells[t]] = t
+    return targets, heads
+
+
+def allocate_robots(start_poses: np.ndarray, waypoints: list[np.ndarray], rng_state: np.ndarray) -> tuple[np.recarray, np.ndarray]:
+    """Robots at their start poses (N, 3), each with its waypoint stack; and the waypoints (W, 2)."""
+    n = len(start_poses)
+    robots = records(n, ROBOT, approach_target=-1, last_sector_msg=-1)
+    robots.touching = -1
+    ends = np.cumsum([len(w) for w in waypoints]).astype(np.int64) if n else np.zeros(0, np.int64)
+    if n:
+        robots.x, robots.y, robots.theta = start_poses.T
+        robots.est_x, robots.est_y, robots.est_theta = start_poses.T
+        robots.start_x = robots.park_x = robots.goal_x = start_poses[:, 0]
+        robots.start_y = robots.park_y = robots.goal_y = start_poses[:, 1]
+        robots.wp_end = ends
+        robots.wp_next = ends - [len(w) for w in waypoints]
+        robots.rng = rng_state
+    flat = np.concatenate([np.asarray(w, dtype=np.float64).reshape(-1, 2) for w in waypoints]) if n else np.zeros((0, 2))
+    return robots, flat.reshape(-1, 2)
+
+
+def empty_messages(capacity: int) -> np.recarray:
+    return records(capacity, MESSAGE, next_same_target=-1, prev_same_sender=-1, report_next=-1)
+
+
+def empty_events(capacity: int) -> np.recarray:
+    return records(capacity, EVENT)
+
+
+def grown(array: np.recarray, capacity: int) -> np.recarray:
+    """A copy of the message or event log ``array`` with room for ``capacity`` rows."""
+    out = empty_messages(capacity) if array.dtype == MESSAGE else empty_events(capacity)
+    out[: len(array)] = array
+    return out

@@ -1,0 +1,268 @@
+"""What a run records (SPEC section 5): tables, metrics, and the result folder on disk.
+
+A :class:`Result` holds pandas tables (robots numbered 1..N, targets 0..M-1, times in seconds):
+
+* ``targets``: one row per target: position, cluster, detection, first claim, pick-up and delivery
+  times and robots;
+* ``robots``: one row per robot: distance driven, contacts, obstacle events, pick-ups, deliveries,
+  time per activity, final role and mode;
+* ``trajectory``: true poses, mode, role and load of every robot, sampled at ``recording.rate``;
+* ``events``: every target state change (detected, claimed, unclaimed, picked_up, delivered,
+  marked_lost) with its time and robot;
+* ``messages``: the bus log (MMDF): time, topic, sender, target, position;
+
+plus ``metrics`` (a JSON-ready dict), the resolved ``scenario`` and the algorithm's ``plan``.
+
+``Result.save(folder)`` writes ``scenario.json``, ``metrics.json``, ``plan.json`` and a Parquet file
+per table; ``Result.load(folder)`` reads them back, with a clear error for a missing or damaged folder.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pandas as pd
+
+from .algorithms.registry import Plan, get_algorithm
+from .engine import codes
+from .errors import ConfigError, ResultError
+from .scenario import Scenario
+
+CHECKPOINTS_S = (900, 1800, 2700, 3600)  # the paper's 15, 30, 45 and 60 minutes
+TABLES = ("targets", "robots", "trajectory", "events", "messages")
+_FILES = ("scenario.json", "metrics.json", "plan.json", *(f"{t}.parquet" for t in TABLES))
+
+
+@dataclass
+class Result:
+    """The record of one run (see the module docstring)."""
+
+    scenario: Scenario
+    plan: Plan
+    metrics: dict[str, Any]
+    targets: pd.DataFrame
+    robots: pd.DataFrame
+    trajectory: pd.DataFrame
+    events: pd.DataFrame
+    messages: pd.DataFrame
+
+    # ------------------------------------------------------------------------------------ queries
+    @property
+    def delivery_times(self) -> np.ndarray:
+        """(M,) float64: delivery time of each target in seconds, NaN if never delivered."""
+        return self.targets["delivered_time"].to_numpy(dtype=np.float64, na_value=np.nan)
+
+    def delivered_by(self, seconds: float) -> int:
+        """Targets delivered at or before ``seconds``."""
+        times = self.delivery_times
+        return int(np.count_nonzero(times <= seconds + 1e-9))
+
+    def percent_collected(self, seconds: float) -> float:
+        """Percent of all targets delivered at or before ``seconds``."""
+        total = len(self.targets)
+        return 100.0 * self.delivered_by(seconds) / total if total else 0.0
+
+    def delivery_curve(self) -> tuple[np.ndarray, np.ndarray]:
+        """(times in s, delivered count) at each delivery, sorted: the curve of targets vs time."""
+        times = np.sort(self.delivery_times[np.isfinite(self.delivery_times)])
+        return times, np.arange(1, len(times) + 1)
+
+    def mode_names(self) -> tuple[str, ...]:
+        return tuple(get_algorithm(self.scenario.algorithm).load().MODE_NAMES)
+
+    # ------------------------------------------------------------------------------------ storage
+    def save(self, folder: str | Path) -> Path:
+        """Write the result folder (created if needed) and return its path."""
+        folder = Path(folder)
+        try:
+            folder.mkdir(parents=True, exist_ok=True)
+            self.scenario.save(folder / "scenario.json")
+            (folder / "metrics.json").write_text(json.dumps(self.metrics, indent=2) + "\n")
+            (folder / "plan.json").write_text(json.dumps(self.plan.to_dict()) + "\n")
+            for name in TABLES:
+                getattr(self, name).to_parquet(folder / f"{name}.parquet", index=False)
+        except OSError as exc:
+            raise ResultError(f"cannot write results to {folder}: {exc.strerror or exc}") from None
+        return folder
+
+    @classmethod
+    def load(cls, folder: str | Path) -> Result:
+        """Read a result folder written by :meth:`save`."""
+        folder = Path(folder)
+        if not folder.is_dir():
+            raise ResultError(f"{folder}: no such result folder")
+        missing = [name for name in _FILES if not (folder / name).is_file()]
+        if missing:
+            raise ResultError(f"{folder}: not a complete forage result (missing {', '.join(missing)})")
+        try:
+            scenario = Scenario.load(folder / "scenario.json")
+            metrics = json.loads((folder / "metrics.json").read_text())
+            plan = Plan.from_dict(json.loads((folder / "plan.json").read_text()))
+            tables = {name: pd.read_parquet(folder / f"{name}.parquet") for name in TABLES}
+        except (ConfigError, ValueError, KeyError, TypeError, OSError) as exc:
+            raise ResultError(f"{folder}: damaged result ({exc.__class__.__name__}: {exc})") from None
+        except Exception as exc:  # pyarrow raises its own families for corrupt files
+            raise ResultError(f"{folder}: damaged result ({exc.__class__.__name__}: {exc})") from None
+        result = cls(scenario, plan, metrics, **tables)
+        result.check()
+        return result
+
+    def check(self) -> None:
+        """Raise ResultError if the tables do not agree with each other and the scenario."""
+        problems = []
+        if len(self.robots) != self.scenario.robots.count:
+            problems.append(f"{len(self.robots)} robot rows for {self.scenario.robots.count} robots")
+        if len(self.targets) != self.scenario.targets.count:
+            problems.append(f"{len(self.targets)} target rows for {self.scenario.targets.count} targets")
+        for name, columns in _REQUIRED_COLUMNS.items():
+            absent = [c for c in columns if c not in getattr(self, name).columns]
+            if absent:
+                problems.append(f"{name} lacks {', '.join(absent)}")
+        if problems:
+            raise ResultError("damaged result: " + "; ".join(problems))
+
+
+_REQUIRED_COLUMNS = {
+    "targets": ("id", "x", "y", "delivered_time"),
+    "robots": ("id", "distance_m"),
+    "trajectory": ("time", "robot", "x", "y", "theta", "mode", "role", "carried"),
+    "events": ("time", "target", "event", "robot"),
+    "messages": ("time", "topic", "sender", "target", "x", "y"),
+}
+
+
+# --------------------------------------------------------------------------- from engine to tables
+def _times(steps: np.ndarray, dt: float) -> np.ndarray:
+    out = steps.astype(np.float64) * dt
+    out[steps < 0] = np.nan
+    return out
+
+
+def _robot_ids(robots: np.ndarray) -> pd.arrays.IntegerArray:
+    """0-based robot indices (-1 = none) as nullable 1-based ids."""
+    return pd.arrays.IntegerArray(np.where(robots >= 0, robots + 1, 0).astype(np.int64), robots < 0)
+
+
+def build_result(scenario: Scenario, plan: Plan, layout_groups: np.ndarray, outcome: Any) -> Result:
+    """Tables and metrics of a finished run from the engine's final World."""
+    dt = scenario.dt
+    w = outcome.world
+    tg, rb, c = w.targets, w.robots, w.counters[0]
+    module = get_algorithm(scenario.algorithm).load()
+    targets = pd.DataFrame({
+        "id": np.arange(len(tg)),
+        "x": tg.x,
+        "y": tg.y,
+        "cluster": layout_groups,
+        "detected_time": _times(tg.detected_step, dt),
+        "detected_by": _robot_ids(tg.detected_by),
+        "claimed_time": _times(tg.claimed_step, dt),
+        "claimed_by": _robot_ids(tg.claimed_by),
+        "claims": tg.n_claims,
+        "picked_up_time": _times(tg.picked_step, dt),
+        "picked_up_by": _robot_ids(tg.picked_by),
+        "delivered_time": _times(tg.delivered_step, dt),
+        "delivered_by": _robot_ids(tg.delivered_by),
+    })
+    activity = {f"{name}_s": rb.activity_steps[:, k] * dt for k, name in enumerate(codes.ACTIVITY_NAMES)}
+    robots = pd.DataFrame({
+        "id": np.arange(1, len(rb) + 1),
+        "start_x": rb.park_x,
+        "start_y": rb.park_y,
+        "distance_m": rb.distance,
+        "robot_contacts": rb.robot_contacts,
+        "wall_contacts": rb.wall_contacts,
+        "nest_area_contacts": rb.nest_contacts,
+        "obstacle_events": rb.obstacle_events,
+        "nest_area_obstacle_events": rb.nest_obstacle_events,
+        "pickups": rb.pickups,
+        "deliveries": rb.deliveries,
+        **activity,
+        "final_role": [codes.ROLE_NAMES[k] for k in rb.role],
+        "final_mode": [module.MODE_NAMES[k] for k in rb.mode],
+    })
+    n_samples = int(c.samples)
+    n = len(rb)
+    record_every = int(w.params[0].record_every)
+    sample_steps = np.arange(n_samples) * record_every
+    if n_samples:
+        sample_steps[-1] = outcome.steps  # the last sample is the final state
+    samples = w.trajectory[:n_samples]
+    trajectory = pd.DataFrame({
+        "time": np.repeat(sample_steps * dt, n).astype(np.float32),
+        "robot": np.tile(np.arange(1, n + 1, dtype=np.int32), n_samples),
+        "x": samples.x.ravel(),
+        "y": samples.y.ravel(),
+        "theta": samples.theta.ravel(),
+        "mode": samples.mode.ravel(),
+        "role": samples.role.ravel(),
+        "carried": samples.carried.ravel(),
+    })
+    ev = w.events[: int(c.events)]
+    events = pd.DataFrame({
+        "time": ev.step * dt,
+        "target": ev.target,
+        "event": pd.Categorical.from_codes(ev.kind.astype(np.int8), codes.EVENT_NAMES),
+        "robot": ev.robot + 1,
+    })
+    log = w.messages[: int(c.messages)]
+    log = log[log.topic != codes.MARK_LOST]
+    messages = pd.DataFrame({
+        "time": log.step * dt,
+        "topic": pd.Categorical.from_codes(log.topic.astype(np.int8), codes.TOPIC_NAMES),
+        "sender": log.sender + 1,
+        "target": log.target,
+        "x": log.x,
+        "y": log.y,
+    })
+    result = Result(scenario, plan, {}, targets, robots, trajectory, events, messages)
+    result.metrics = _metrics(result, outcome)
+    return result
+
+
+def _metrics(result: Result, outcome: Any) -> dict[str, Any]:
+    s = result.scenario
+    times = result.delivery_times
+    delivered = int(np.isfinite(times).sum())
+    rb = result.robots
+    c = outcome.world.counters[0]
+    pairs, pairs_nest, walls, walls_nest = (int(v) for v in c.contact_tally)
+    obstacle = int(rb["obstacle_events"].sum())
+    nest_obstacle = int(rb["nest_area_obstacle_events"].sum())
+    published = {codes.TOPIC_NAMES[k]: int(c.published[k]) for k in range(codes.N_TOPICS)}
+    activity = {name: float(rb[f"{name}_s"].sum()) for name in codes.ACTIVITY_NAMES}
+    return {
+        "algorithm": s.algorithm,
+        "distribution": s.targets.distribution,
+        "layout": s.targets.layout_file or s.targets.distribution,
+        "robots": s.robots.count,
+        "targets": s.targets.count,
+        "arena_size_m": s.arena.size,
+        "duration_s": s.duration,
+        "seed": s.seed,
+        "delivered": delivered,
+        "percent_collected": {str(t): result.percent_collected(t) for t in CHECKPOINTS_S if t <= s.duration + 1e-9},
+        "time_to_deliver_all_s": float(np.nanmax(times)) if delivered == len(times) and delivered else None,
+        "delivery_times_s": [None if math.isnan(t) else float(t) for t in times],
+        "contacts": {
+            "total": pairs + walls,
+            "robot_robot": pairs,
+            "robot_wall": walls,
+            "nest_area": pairs_nest + walls_nest,
+            "elsewhere": pairs + walls - pairs_nest - walls_nest,
+        },
+        "obstacle_events": {"total": obstacle, "nest_area": nest_obstacle, "elsewhere": obstacle - nest_obstacle},
+        "messages": published,
+        "messages_total": int(sum(published.values())),
+        "time_by_activity_s": activity,
+        "distance_m": float(rb["distance_m"].sum()),
+        "steps": outcome.steps,
+        "finished_early": outcome.finished_early,
+        "wall_time_s": outcome.wall_time,
+    }
+

@@ -1,0 +1,524 @@
+"""The scenario: the one source of configuration of a run.
+
+A :class:`Scenario` is a frozen, validated tree of parameter sections, one per concern (arena,
+targets, robots, controller, camera, sonar, avoidance, handling, comms, recording) plus one section
+per algorithm, named after it (``[ddsa]``, ``[mmdf]``). Every parameter has its default (the
+Swarmathon 2017 preliminary round of SPEC section 1), its unit and its allowed range in the field
+metadata; a bad value raises :class:`~forage.errors.ConfigError` naming the parameter and the range.
+
+Scenarios load from and save to TOML; the TOML tables are the sections, and dotted names
+(``robots.count``) address single parameters for overrides from the command line or a campaign grid.
+
+Units are SI (metres, seconds, radians) except where a name says otherwise (``*_deg``, ``rate`` in Hz).
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import tomllib
+from collections.abc import Mapping
+from dataclasses import dataclass, field, fields
+from pathlib import Path
+from typing import Any, ClassVar
+
+import tomli_w
+
+from .errors import ConfigError
+
+DISTRIBUTIONS = ("uniform", "clustered", "powerlaw", "file")
+
+
+def param(
+    default: Any,
+    unit: str = "",
+    doc: str = "",
+    *,
+    ge: float | None = None,
+    gt: float | None = None,
+    le: float | None = None,
+    lt: float | None = None,
+    choices: tuple[str, ...] | None = None,
+) -> Any:
+    """A scenario parameter: its default, unit, one-line description and allowed range."""
+    metadata = {"unit": unit, "doc": doc, "ge": ge, "gt": gt, "le": le, "lt": lt, "choices": choices}
+    return field(default=default, metadata=metadata)
+
+
+def _range_text(meta: Mapping[str, Any]) -> str:
+    parts = []
+    if meta["ge"] is not None:
+        parts.append(f">= {meta['ge']:g}")
+    if meta["gt"] is not None:
+        parts.append(f"> {meta['gt']:g}")
+    if meta["le"] is not None:
+        parts.append(f"<= {meta['le']:g}")
+    if meta["lt"] is not None:
+        parts.append(f"< {meta['lt']:g}")
+    return " and ".join(parts)
+
+
+def _check_value(name: str, value: Any, kind: type, meta: Mapping[str, Any]) -> Any:
+    """Type-check and range-check one parameter value; return it normalised (int -> float)."""
+    unit = f" {meta['unit']}" if meta["unit"] and meta["unit"] not in ("Hz",) else ""
+    if kind is float:
+        if isinstance(value, bool) or not isinstance(value, int | float):
+            raise ConfigError(f"{name} must be a number, got {value!r}")
+        value = float(value)
+        if not math.isfinite(value):
+            raise ConfigError(f"{name} must be finite, got {value!r}")
+    elif kind is int:
+        if isinstance(value, bool) or not isinstance(value, int):
+            if isinstance(value, float) and value.is_integer():
+                value = int(value)
+            else:
+                raise ConfigError(f"{name} must be an integer, got {value!r}")
+    elif kind is str:
+        if not isinstance(value, str):
+            raise ConfigError(f"{name} must be a string, got {value!r}")
+    elif kind is bool:
+        if not isinstance(value, bool):
+            raise ConfigError(f"{name} must be true or false, got {value!r}")
+    choices = meta["choices"]
+    if choices is not None and value not in choices:
+        raise ConfigError(f"{name} must be one of {', '.join(choices)}; got {value!r}")
+    if kind in (int, float):
+        ok = (
+            (meta["ge"] is None or value >= meta["ge"])
+            and (meta["gt"] is None or value > meta["gt"])
+            and (meta["le"] is None or value <= meta["le"])
+            and (meta["lt"] is None or value < meta["lt"])
+        )
+        if not ok:
+            raise ConfigError(f"{name} must be {_range_text(meta)}{unit}, got {value!r}")
+    return value
+
+
+_KINDS = {"float": float, "int": int, "str": str, "bool": bool}
+
+
+@dataclass(frozen=True)
+class Section:
+    """Base of every parameter section: strict, typed, range-checked, frozen."""
+
+    name: ClassVar[str] = ""
+
+    def __post_init__(self) -> None:
+        for f in fields(self):
+            kind = _KINDS[f.type] if isinstance(f.type, str) else f.type
+            value = _check_value(f"{self.name}.{f.name}", getattr(self, f.name), kind, f.metadata)
+            object.__setattr__(self, f.name, value)
+
+    @classmethod
+    def from_dict(cls, data: Mapping[str, Any]) -> Section:
+        if not isinstance(data, Mapping):
+            raise ConfigError(f"[{cls.name}] must be a table of parameters, got {data!r}")
+        known = {f.name for f in fields(cls)}
+        unknown = sorted(set(data) - known)
+        if unknown:
+            raise ConfigError(
+                f"unknown parameter {cls.name}.{unknown[0]} "
+                f"(known in [{cls.name}]: {', '.join(sorted(known))})"
+            )
+        return cls(**data)
+
+    def to_dict(self) -> dict[str, Any]:
+        return {f.name: getattr(self, f.name) for f in fields(self)}
+
+
+@dataclass(frozen=True)
+class ArenaParams(Section):
+    """The walled square arena, centred on the origin, and the home nest at its centre."""
+
+    name: ClassVar[str] = "arena"
+    size: float = param(15.0, "m", "side of the square arena (walls on all four sides)", gt=0)
+    nest_size: float = param(1.016, "m", "side of the square home nest centred at (0, 0)", gt=0)
+
+
+@dataclass(frozen=True)
+class TargetParams(Section):
+    """The resources and how they are laid out."""
+
+    name: ClassVar[str] = "targets"
+    count: int = param(256, "", "number of targets (ignored for a layout file: the file decides)", ge=0)
+    distribution: str = param("uniform", "", "layout generator", choices=DISTRIBUTIONS)
+    layout_file: str = param("", "", "CSV (columns x, y) or Gazebo .world file when distribution = file")
+    wall_margin: float = param(0.5, "m", "no generated target closer than this to a wall", ge=0)
+    nest_margin: float = param(0.5, "m", "no generated target closer than this to the nest edge", ge=0)
+    min_spacing: float = param(0.1, "m", "uniform layout: minimum distance between targets", ge=0)
+    clusters: int = param(4, "", "clustered layout: number of square clusters", ge=1)
+    cluster_pitch: float = param(0.1, "m", "grid pitch inside clusters (clustered, powerlaw)", gt=0)
+
+
+@dataclass(frozen=True)
+class RobotParams(Section):
+    """The rovers: rigid discs with unicycle kinematics (paper eq. 1)."""
+
+    name: ClassVar[str] = "robots"
+    count: int = param(3, "", "number of robots N", ge=1)
+    radius: float = param(0.17, "m", "collision disc radius", gt=0)
+    start_radius: float = param(1.308, "m", "distance of the first ring of start poses from (0, 0)", gt=0)
+    start_spacing: float = param(0.5, "m", "spacing of further start rings and of robots on them", gt=0)
+    speed: float = param(0.3, "m/s", "cruise speed (plausible 0.15-0.5)", gt=0)
+    turn_rate: float = param(1.0, "rad/s", "maximum |omega| (plausible 0.5-3)", gt=0)
+
+
+@dataclass(frozen=True)
+class ControllerParams(Section):
+    """The waypoint controller u = g(x_c, x_g) (paper eq. 2) and the rotation pivot controller."""
+
+    name: ClassVar[str] = "controller"
+    heading_tolerance: float = param(0.4, "rad", "turn in place while |heading error| exceeds this", gt=0, le=math.pi)
+    heading_gain: float = param(1.0, "1/s", "omega = gain * heading error while driving", gt=0)
+    goal_tolerance: float = param(0.15, "m", "a goal is reached within this distance", gt=0)
+    pivot_tolerance: float = param(0.05, "rad", "a pivot ends when facing the next waypoint within this", gt=0)
+
+
+@dataclass(frozen=True)
+class CameraParams(Section):
+    """The target camera: a forward trapezoid footprint on the ground, measured from the robot centre."""
+
+    name: ClassVar[str] = "camera"
+    near: float = param(0.25, "m", "distance ahead of the near edge", ge=0)
+    far: float = param(0.85, "m", "distance ahead of the far edge", gt=0)
+    near_half_width: float = param(0.20, "m", "half-width of the near edge", gt=0)
+    far_half_width: float = param(0.40, "m", "half-width of the far edge", gt=0)
+    max_targets: int = param(64, "", "most targets reported in one frame (nearest first)", ge=1, le=1024)
+
+
+@dataclass(frozen=True)
+class SonarParams(Section):
+    """The three-ray obstacle sonar and its Obstacle Detection rule."""
+
+    name: ClassVar[str] = "sonar"
+    side_angle_deg: float = param(25.0, "deg", "angle of the left and right rays from straight ahead", gt=0, lt=90)
+    range: float = param(3.0, "m", "maximum range of each ray", gt=0)
+    trigger_distance: float = param(0.6, "m", "an obstacle nearer than this (and than the goal) fires an event", gt=0)
+
+
+@dataclass(frozen=True)
+class AvoidanceParams(Section):
+    """Obstacle handling shared by every algorithm: goal stack, side step, resume the oldest goal."""
+
+    name: ClassVar[str] = "avoidance"
+    sidestep_distance: float = param(0.5, "m", "distance of the alternate location", gt=0)
+    sidestep_angle_deg: float = param(60.0, "deg", "bearing of the alternate location away from the obstacle", gt=0, le=135)
+    sidestep_timeout: float = param(5.0, "s", "a side step not reached by then is abandoned", gt=0)
+    give_up_after: int = param(10, "", "obstacle episodes after which a search goal is skipped (0 = never)", ge=0)
+
+
+@dataclass(frozen=True)
+class HandlingParams(Section):
+    """Picking targets up and dropping them off in the nest."""
+
+    name: ClassVar[str] = "handling"
+    capacity: int = param(1, "", "targets a robot can carry at once", ge=1, le=64)
+    gripper_offset: float = param(0.2, "m", "distance of the gripper point ahead of the centre", ge=0)
+    pickup_radius: float = param(0.25, "m", "a target within this of the gripper point can be picked up", gt=0)
+    pickup_duration: float = param(4.5, "s", "the robot stands still this long to pick up", ge=0)
+    dropoff_duration: float = param(4.0, "s", "the robot stands still this long to drop off", ge=0)
+    home_search_radius: float = param(1.0, "m", "random goals about the nest centre when home tags are not in view", gt=0)
+
+
+@dataclass(frozen=True)
+class CommsParams(Section):
+    """The message bus (the paper's ROS topics)."""
+
+    name: ClassVar[str] = "comms"
+    latency: float = param(0.0, "s", "delay before a message can arrive (at least one step)", ge=0)
+    loss: float = param(0.0, "", "probability that a message is lost for a given receiver", ge=0, lt=1)
+
+
+@dataclass(frozen=True)
+class RecordingParams(Section):
+    """What a run records beyond the per-target and per-robot tables."""
+
+    name: ClassVar[str] = "recording"
+    rate: float = param(2.0, "Hz", "trajectory samples per simulated second (0 = none)", ge=0)
+    nest_area_radius: float = param(2.0, "m", "contacts and obstacle events within this of (0, 0) count as nest area", gt=0)
+
+
+@dataclass(frozen=True)
+class DDSAParams(Section):
+    """DDSA (Fricke et al. 2016): SPEC section 4."""
+
+    name: ClassVar[str] = "ddsa"
+    gap: float = param(0.5, "m", "spiral gap g between interleaved rings", gt=0)
+
+
+@dataclass(frozen=True)
+class MMDFParams(Section):
+    """MMDF (the paper's algorithm): SPEC section 3."""
+
+    name: ClassVar[str] = "mmdf"
+    search_spacing: float = param(0.5, "m", "distance between consecutive parallel search passes", gt=0)
+    sector_angle_deg: float = param(30.0, "deg", "angle beta of a claimed sector", gt=0, lt=360)
+    search_timeout: float = param(60.0, "s", "randomized search for a missing target gives up after this", gt=0)
+    random_search_radius: float = param(1.0, "m", "random nearby goals lie within this of the expected location", gt=0)
+    claim_retry_interval: float = param(1.0, "s", "a waiting collector tries to claim again this often", gt=0)
+    wait_radius: float = param(1.5, "m", "a waiting collector keeps at least this far from (0, 0)", gt=0)
+
+
+SECTIONS: tuple[type[Section], ...] = (
+    ArenaParams,
+    TargetParams,
+    RobotParams,
+    ControllerParams,
+    CameraParams,
+    SonarParams,
+    AvoidanceParams,
+    HandlingParams,
+    CommsParams,
+    RecordingParams,
+    DDSAParams,
+    MMDFParams,
+)
+_SECTION_BY_NAME = {s.name: s for s in SECTIONS}
+_TOP_LEVEL = {
+    "algorithm": param("ddsa", "", "algorithm name (see `forage algorithms`)"),
+    "seed": param(0, "", "seed of the run: layout, start and every random draw", ge=0, lt=2**63),
+    "duration": param(3600.0, "s", "simulated time (the run also ends when every target is delivered)", gt=0),
+    "dt": param(0.1, "s", "time step of the control loop", gt=0),
+}
+
+
+@dataclass(frozen=True)
+class Scenario:
+    """Every parameter of a run, resolved and validated. Frozen: use :meth:`replace`.
+
+    Example:
+        >>> s = Scenario().replace({"robots.count": 6, "algorithm": "mmdf"})
+        >>> s.robots.count
+        6
+    """
+
+    algorithm: str = _TOP_LEVEL["algorithm"]
+    seed: int = _TOP_LEVEL["seed"]
+    duration: float = _TOP_LEVEL["duration"]
+    dt: float = _TOP_LEVEL["dt"]
+    arena: ArenaParams = field(default_factory=ArenaParams)
+    targets: TargetParams = field(default_factory=TargetParams)
+    robots: RobotParams = field(default_factory=RobotParams)
+    controller: ControllerParams = field(default_factory=ControllerParams)
+    camera: CameraParams = field(default_factory=CameraParams)
+    sonar: SonarParams = field(default_factory=SonarParams)
+    avoidance: AvoidanceParams = field(default_factory=AvoidanceParams)
+    handling: HandlingParams = field(default_factory=HandlingParams)
+    comms: CommsParams = field(default_factory=CommsParams)
+    recording: RecordingParams = field(default_factory=RecordingParams)
+    ddsa: DDSAParams = field(default_factory=DDSAParams)
+    mmdf: MMDFParams = field(default_factory=MMDFParams)
+
+    def __post_init__(self) -> None:
+        for key, meta_field in _TOP_LEVEL.items():
+            kind = type(meta_field.default)
+            value = _check_value(key, getattr(self, key), kind, meta_field.metadata)
+            object.__setattr__(self, key, value)
+        for section in SECTIONS:
+            if not isinstance(getattr(self, section.name), section):
+                raise ConfigError(f"[{section.name}] must be a {section.__name__}")
+        self._check_consistency()
+
+    # ----------------------------------------------------------------------------------------- checks
+    def _check_consistency(self) -> None:
+        from .algorithms.registry import algorithm_names
+
+        if self.algorithm not in algorithm_names():
+            raise ConfigError(
+                f"unknown algorithm {self.algorithm!r} (known: {', '.join(algorithm_names())})"
+            )
+        half = self.arena.size / 2
+        nest_half = self.arena.nest_size / 2
+        if nest_half + self.robots.radius >= half:
+            raise ConfigError(
+                f"arena.size must be > {2 * (nest_half + self.robots.radius):g} m "
+                f"(the nest plus a robot), got {self.arena.size:g}"
+            )
+        if self.targets.distribution != "file":
+            inner = nest_half + self.targets.nest_margin
+            outer = half - self.targets.wall_margin
+            if outer <= inner:
+                raise ConfigError(
+                    f"arena.size must be > {2 * inner + 2 * self.targets.wall_margin:g} m for the nest "
+                    f"({self.arena.nest_size:g} m) plus targets.nest_margin and targets.wall_margin, "
+                    f"got {self.arena.size:g}"
+                )
+        if self.targets.distribution == "file" and not self.targets.layout_file:
+            raise ConfigError("targets.layout_file must name a CSV or .world file when distribution = file")
+        if self.targets.distribution != "file" and self.targets.layout_file:
+            raise ConfigError("targets.layout_file is set but targets.distribution is not 'file'")
+        from .layouts import check_capacity
+
+        check_capacity(self)
+        if self.dt > self.duration:
+            raise ConfigError(f"dt must be <= duration ({self.duration:g} s), got {self.dt:g}")
+        # Contacts are resolved per step: a robot must not move more than a quarter of its radius in
+        # one step (so it cannot tunnel through another robot), nor turn more than 0.5 rad.
+        max_dt = min(0.25 * self.robots.radius / self.robots.speed, 0.5 / self.robots.turn_rate)
+        if self.dt > max_dt + 1e-12:
+            raise ConfigError(
+                f"dt must be <= {max_dt:.4g} s for robots.speed = {self.robots.speed:g} m/s and "
+                f"robots.turn_rate = {self.robots.turn_rate:g} rad/s (contact handling needs small "
+                f"steps), got {self.dt:g}"
+            )
+        if self.controller.goal_tolerance <= self.robots.speed * self.dt / 2:
+            raise ConfigError(
+                f"controller.goal_tolerance must be > {self.robots.speed * self.dt / 2:g} m "
+                f"(half a step at cruise speed), got {self.controller.goal_tolerance:g}"
+            )
+        cam = self.camera
+        if cam.far <= cam.near:
+            raise ConfigError(f"camera.far must be > camera.near ({cam.near:g} m), got {cam.far:g}")
+        if self.sonar.trigger_distance > self.sonar.range:
+            raise ConfigError(
+                f"sonar.trigger_distance must be <= sonar.range ({self.sonar.range:g} m), "
+                f"got {self.sonar.trigger_distance:g}"
+            )
+        if self.robots.start_spacing < 2 * self.robots.radius:
+            raise ConfigError(
+                f"robots.start_spacing must be >= {2 * self.robots.radius:g} m (two radii), "
+                f"got {self.robots.start_spacing:g}"
+            )
+
+    # --------------------------------------------------------------------------------- derived values
+    @property
+    def steps(self) -> int:
+        """Number of control steps of the full duration."""
+        return max(1, math.ceil(self.duration / self.dt - 1e-9))
+
+    def duration_steps(self, seconds: float) -> int:
+        """A duration in whole steps, rounded up (0 stays 0)."""
+        return max(0, math.ceil(seconds / self.dt - 1e-9))
+
+    @property
+    def algorithm_params(self) -> Section:
+        """The parameter section of the selected algorithm."""
+        return getattr(self, self.algorithm)
+
+    # ----------------------------------------------------------------------------------- conversions
+    def to_dict(self) -> dict[str, Any]:
+        """Nested plain dict (TOML/JSON-ready) of every parameter."""
+        out: dict[str, Any] = {key: getattr(self, key) for key in _TOP_LEVEL}
+        for section in SECTIONS:
+            out[section.name] = getattr(self, section.name).to_dict()
+        return out
+
+    @classmethod
+    def from_dict(cls, data: Mapping[str, Any], base_dir: Path | None = None) -> Scenario:
+        """Build from a nested dict; unknown keys are errors. Relative layout paths resolve against
+        ``base_dir`` (the folder of the file the dict came from)."""
+        if not isinstance(data, Mapping):
+            raise ConfigError("a scenario must be a table of parameters")
+        unknown = sorted(set(data) - set(_TOP_LEVEL) - set(_SECTION_BY_NAME))
+        if unknown:
+            raise ConfigError(
+                f"unknown parameter {unknown[0]!r} (known: "
+                f"{', '.join(sorted(set(_TOP_LEVEL) | set(_SECTION_BY_NAME)))})"
+            )
+        kwargs: dict[str, Any] = {k: data[k] for k in _TOP_LEVEL if k in data}
+        for name, section in _SECTION_BY_NAME.items():
+            if name in data:
+                values = dict(data[name]) if isinstance(data[name], Mapping) else data[name]
+                if name == "targets" and isinstance(values, dict) and values.get("layout_file"):
+                    values["layout_file"] = _resolve_path(values["layout_file"], base_dir)
+                kwargs[name] = section.from_dict(values)
+        return cls(**kwargs)
+
+    def replace(self, overrides: Mapping[str, Any]) -> Scenario:
+        """A copy with parameters replaced, addressed by dotted names (``"robots.count"``)."""
+        data = self.to_dict()
+        for key, value in overrides.items():
+            set_dotted(data, key, value)
+        return Scenario.from_dict(data)
+
+    def to_toml(self) -> str:
+        return tomli_w.dumps(self.to_dict())
+
+    def to_json(self) -> str:
+        return json.dumps(self.to_dict(), indent=2)
+
+    def save(self, path: str | Path) -> None:
+        """Write as TOML (``.toml``) or JSON (any other suffix)."""
+        path = Path(path)
+        path.write_text(self.to_toml() if path.suffix == ".toml" else self.to_json() + "\n")
+
+    @classmethod
+    def load(cls, path: str | Path) -> Scenario:
+        """Read a scenario from a TOML or JSON file; every error names the file."""
+        path = Path(path)
+        data = read_table(path)
+        try:
+            return cls.from_dict(data, base_dir=path.parent)
+        except ConfigError as exc:
+            raise ConfigError(f"{path}: {exc}") from None
+
+    def describe(self) -> str:
+        """One line per parameter: dotted name, value, unit and meaning."""
+        rows = []
+        for key, meta_field in _TOP_LEVEL.items():
+            rows.append((key, getattr(self, key), meta_field.metadata["unit"], meta_field.metadata["doc"]))
+        for section in SECTIONS:
+            sec = getattr(self, section.name)
+            for f in fields(sec):
+                rows.append((f"{section.name}.{f.name}", getattr(sec, f.name), f.metadata["unit"], f.metadata["doc"]))
+        width = max(len(r[0]) for r in rows)
+        return "\n".join(f"{k:<{width}}  {v!r:>10} {u:<6} {d}" for k, v, u, d in rows)
+
+
+# Short names for the most used parameters (keyword arguments of ``simulate`` and CLI flags).
+ALIASES = {
+    "robots": "robots.count",
+    "targets": "targets.count",
+    "arena_size": "arena.size",
+    "distribution": "targets.distribution",
+    "layout": "targets.layout_file",
+}
+
+
+def parameter_names() -> list[str]:
+    """Every dotted parameter name a scenario knows."""
+    names = list(_TOP_LEVEL)
+    for section in SECTIONS:
+        names.extend(f"{section.name}.{f.name}" for f in fields(section))
+    return names
+
+
+def set_dotted(data: dict[str, Any], key: str, value: Any) -> None:
+    """Set ``data[section][name] = value`` for ``key = "section.name"`` (or a top-level key)."""
+    if key in _TOP_LEVEL:
+        data[key] = value
+        return
+    section, _, name = key.partition(".")
+    if section not in _SECTION_BY_NAME or not name:
+        raise ConfigError(f"unknown parameter {key!r} (see `forage params` for the list)")
+    known = {f.name for f in fields(_SECTION_BY_NAME[section])}
+    if name not in known:
+        raise ConfigError(f"unknown parameter {key!r} (known in [{section}]: {', '.join(sorted(known))})")
+    data.setdefault(section, {})[name] = value
+
+
+def read_table(path: Path) -> dict[str, Any]:
+    """Parse a TOML or JSON file into a dict, with file-named errors."""
+    try:
+        text = path.read_text()
+    except FileNotFoundError:
+        raise ConfigError(f"{path}: no such file") from None
+    except (OSError, UnicodeDecodeError) as exc:
+        raise ConfigError(f"{path}: cannot read ({exc.__class__.__name__})") from None
+    try:
+        if path.suffix == ".json":
+            data = json.loads(text)
+        else:
+            data = tomllib.loads(text)
+    except (tomllib.TOMLDecodeError, json.JSONDecodeError) as exc:
+        raise ConfigError(f"{path}: malformed {'JSON' if path.suffix == '.json' else 'TOML'}: {exc}") from None
+    if not isinstance(data, dict):
+        raise ConfigError(f"{path}: must contain a table of parameters")
+    return data
+
+
+def _resolve_path(value: Any, base_dir: Path | None) -> Any:
+    if not isinstance(value, str) or base_dir is None:
+        return value
+    path = Path(value)
+    return str(path if path.is_absolute() else (base_dir / path).resolve())
