@@ -31,7 +31,7 @@ from ..engine.geometry import clamp, inside_square
 from ..engine.jit import jit
 from ..engine.recording import log_event
 from ..engine.rng import uniform
-from ..engine.sensors import SONAR_LEFT, SONAR_RIGHT
+from ..engine.sensors import SONAR_LEFT, SONAR_RIGHT, sees_home, sonar
 
 # Outcomes of one step of approaching a target.
 APPROACHING = 0
@@ -110,16 +110,19 @@ def pop_waypoint(rob):
 
 # ------------------------------------------------------------------------------- obstacle handling
 @jit
-def handle_obstacles(p, rob, sonar_mask, sonar_range):
-    """Obstacle handling for one step: True while the robot side-steps (the algorithm's own
+def handle_obstacles(p, robots, r, near, n_near):
+    """Obstacle handling for one step of robot ``r``: True while it side-steps (the algorithm's own
     navigation is then suspended), False when it may navigate.
 
-    An Obstacle Detection event needs a goal (a moving robot), a ray interrupted nearer than the
-    trigger distance, and that obstacle nearer than the goal. The first event of an episode is
+    An Obstacle Detection event needs a goal (a moving robot), a sonar ray interrupted nearer than
+    the trigger distance, and that obstacle nearer than the goal. The first event of an episode is
     counted (and, within ``nest_area_radius`` of the nest centre, counted as a nest-area event).
+    ``near``, ``n_near`` are the neighbour lists the sonar looks at.
     """
+    rob = robots[r]
     if rob.motion == STOP:
         return False
+    sonar_mask, sonar_range = sonar(p, robots, near, n_near, r)
     if sonar_mask != 0 and sonar_range < distance_to_goal(rob):
         if not rob.avoiding:
             rob.avoiding = True
@@ -236,19 +239,19 @@ def approach(p, c, rob, r, cargo, targets, target_grid, events, seen, n_seen, st
 
 
 @jit
-def can_drop_off(p, rob, home_seen):
-    """True if the robot carries something, sees home tags and its gripper is over the nest."""
-    if rob.n_carried == 0 or not home_seen:
+def can_drop_off(p, rob):
+    """True if the robot carries something, its gripper is over the nest and it sees home tags."""
+    if rob.n_carried == 0:
         return False
     gx, gy = gripper_position(p, rob)
-    return inside_square(gx, gy, p.nest_half)
+    return inside_square(gx, gy, p.nest_half) and sees_home(p, rob.x, rob.y, rob.theta)
 
 
 @jit
-def head_home(p, rob, home_seen):
+def head_home(p, rob):
     """One step of bringing cargo home: begin the drop-off when possible (True); at the nest centre
     without home tags in view, search randomly about it."""
-    if can_drop_off(p, rob, home_seen):
+    if can_drop_off(p, rob):
         rob.action = DROPPING
         rob.action_left = p.dropoff_steps
         stand_still(rob)

@@ -123,7 +123,7 @@ def _resume(p, rob, mem, waypoints, mode):
 
 @jit
 def decide(p, c, robots, r, cargo, waypoints, targets, target_grid, events, memory, step,
-           seen, n_seen, home_seen, sonar_mask, sonar_range, completed):
+           seen, n_seen, near, n_near, completed):
     """One DDSA decision of robot ``r`` at ``step`` (see the module docstring). ``memory`` holds
     DDSA's per-robot fields (``state.DDSA_ROBOT``)."""
     rob = robots[r]
@@ -157,7 +157,7 @@ def decide(p, c, robots, r, cargo, waypoints, targets, target_grid, events, memo
         if outcome == common.NOT_THERE:
             _resume(p, rob, mem, waypoints, mem.before_approach)
             mode = rob.mode
-    if common.handle_obstacles(p, rob, sonar_mask, sonar_range):
+    if common.handle_obstacles(p, robots, r, near, n_near):
         return
     done = common.goal_reached(p, rob)
     if mode == GO_TO_NEST or mode == GO_BACK:
@@ -168,7 +168,7 @@ def decide(p, c, robots, r, cargo, waypoints, targets, target_grid, events, memo
             common.pop_waypoint(rob)
             _resume(p, rob, mem, waypoints, SEARCH)
     elif mode == RETURN:
-        common.head_home(p, rob, home_seen)
+        common.head_home(p, rob)
     elif mode == FINISH:
         if done:
             rob.mode = STOPPED

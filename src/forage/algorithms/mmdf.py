@@ -166,22 +166,67 @@ def _is_locked(locked, n_locked, half, bearing):
 
 
 @jit
-def _bucket_locked(locked, n_locked, half, lo, hi):
-    """True if the whole bearing interval [lo, hi] lies in one locked sector. (A bucket straddling
-    two overlapping sectors is scanned anyway, target by target.)"""
-    mid = 0.5 * (lo + hi)
-    for k in range(n_locked):
-        if angle_between(lo, locked[k]) <= half and angle_between(hi, locked[k]) <= half:
-            if angle_between(mid, locked[k]) <= half:
-                return True
-    return False
+def _arcs(locked, n_locked, half, arcs):
+    """Split the circle of bearings by the locked sectors (centres ``locked[:n_locked]``, half-angle
+    ``half``). Writes the merged locked intervals to ``arcs[:n_merged]`` and the free ones to
+    ``arcs[split:split + n_free]`` (split = half the rows), each [lo, hi] within [-pi, pi] and
+    sorted; returns (n_merged, n_free)."""
+    n = 0
+    for k in range(n_locked):  # pieces that do not wrap around +-pi
+        lo = locked[k] - half
+        hi = locked[k] + half
+        if lo < -math.pi:
+            arcs[n, 0] = lo + 2.0 * math.pi
+            arcs[n, 1] = math.pi
+            n += 1
+            lo = -math.pi
+        if hi > math.pi:
+            arcs[n, 0] = -math.pi
+            arcs[n, 1] = hi - 2.0 * math.pi
+            n += 1
+            hi = math.pi
+        arcs[n, 0] = lo
+        arcs[n, 1] = hi
+        n += 1
+    for i in range(1, n):  # insertion sort by start
+        lo = arcs[i, 0]
+        hi = arcs[i, 1]
+        j = i
+        while j > 0 and arcs[j - 1, 0] > lo:
+            arcs[j, 0] = arcs[j - 1, 0]
+            arcs[j, 1] = arcs[j - 1, 1]
+            j -= 1
+        arcs[j, 0] = lo
+        arcs[j, 1] = hi
+    merged = 0
+    for i in range(n):
+        if merged > 0 and arcs[i, 0] <= arcs[merged - 1, 1]:
+            arcs[merged - 1, 1] = max(arcs[merged - 1, 1], arcs[i, 1])
+        else:
+            arcs[merged, 0] = arcs[i, 0]
+            arcs[merged, 1] = arcs[i, 1]
+            merged += 1
+    split = arcs.shape[0] // 2
+    free = 0
+    cursor = -math.pi
+    for i in range(merged):
+        if arcs[i, 0] > cursor:
+            arcs[split + free, 0] = cursor
+            arcs[split + free, 1] = arcs[i, 0]
+            free += 1
+        cursor = max(cursor, arcs[i, 1])
+    if cursor < math.pi:
+        arcs[split + free, 0] = cursor
+        arcs[split + free, 1] = math.pi
+        free += 1
+    return merged, free
 
 
 @jit
-def _scan_cell(p, messages, targets, report_heads, r, step, cell, px, py, locked, n_locked, best, only_exists):
+def _scan_cell(p, messages, targets, heads, r, step, cell, px, py, locked, n_locked, best, only_exists):
     """Examine the reports in one polar cell. ``best`` = [d2, target, x, y, exists] is updated with
     the nearest claimable target and whether any DETECTED target was met (claimable or not)."""
-    m = report_heads[cell]
+    m = heads[cell]
     while m != -1:
         if visible(p, messages, m, r, step):
             t = messages[m].target
@@ -201,62 +246,73 @@ def _scan_cell(p, messages, targets, report_heads, r, step, cell, px, py, locked
 
 
 @jit
-def nearest_claimable(p, c, messages, targets, robots, report_heads, claimers, locked, best, r, step, px, py):
+def _scan_arc(p, messages, targets, reports, r, step, ring, lo, hi, px, py, locked, n_locked, best, only_exists):
+    """Scan the cells of one ring whose bearings meet [lo, hi] (within [-pi, pi])."""
+    heads, rings = reports
+    first = rings[ring]
+    buckets = rings[ring + 1] - first
+    width = 2.0 * math.pi / buckets
+    b_lo = min(max(int((lo + math.pi) / width), 0), buckets - 1)
+    b_hi = min(max(int((hi + math.pi) / width), 0), buckets - 1)
+    for b in range(b_lo, b_hi + 1):
+        if heads[first + b] != -1:
+            _scan_cell(p, messages, targets, heads, r, step, first + b, px, py, locked, n_locked, best, only_exists)
+            if only_exists and best[4] > 0.0:
+                return
+
+
+@jit
+def nearest_claimable(p, c, messages, targets, robots, reports, claimers, locked, arcs, best, r, step, px, py):
     """The DETECTED target of robot ``r``'s table nearest to (px, py) outside every sector claimed
     by another robot. Fills ``best`` = [d2, target (-1 if none), x, y, exists], where exists tells
     whether any DETECTED target is left at all (claimable or in a locked sector).
 
-    Reports are indexed in polar cells about the nest. Bearing buckets are visited outward from the
-    robot's own bearing and, within a bucket, rings outward from its range; a bucket (or ring) whose
-    nearest possible point is farther than the best found so far ends the sweep in that direction,
-    and buckets wholly inside a locked sector are skipped, so the search stays local.
+    Reports are indexed in polar cells about the nest. Rings are visited outward and inward from
+    the robot's range until their radial gap exceeds the best distance found; in each ring only
+    the free arcs within the angle that distance allows (asin(d / rho) either side of the robot's
+    bearing) are scanned. Without a claimable target, the locked arcs are scanned for any target at
+    all, stopping at the first.
     """
     best[0] = math.inf
     best[1] = -1.0
     best[4] = 0.0
     n_locked = _locked_sectors(p, c, messages, robots, claimers, locked, r, step)
-    nb = p.n_bearings
-    width = 2.0 * math.pi / nb
+    n_merged, n_free = _arcs(locked, n_locked, p.sector_half, arcs)
+    split = arcs.shape[0] // 2
     rho = math.hypot(px, py)
-    b0 = min(max(int((math.atan2(py, px) + math.pi) / width), 0), nb - 1)
+    phi = math.atan2(py, px)
     ring0 = min(int(rho / p.ring_width), p.n_rings - 1)
-    for offset in range(nb // 2 + 1):
-        delta = max(0, offset - 1) * width  # least angle between the robot and this bucket
-        wedge_bound = rho
-        if delta < 0.5 * math.pi:
-            wedge_bound = rho * math.sin(delta)
-        if wedge_bound * wedge_bound > best[0]:
-            break
-        for side in range(2):
-            if side == 1 and (offset == 0 or 2 * offset == nb):
-                continue
-            b = (b0 + offset) % nb
-            if side == 1:
-                b = (b0 - offset) % nb
-            lo = -math.pi + b * width
-            if n_locked > 0 and _bucket_locked(locked, n_locked, p.sector_half, lo, lo + width):
-                continue
-            for direction in range(2):
-                ring = ring0 - direction
-                while 0 <= ring < p.n_rings:
-                    radial = max(0.0, ring * p.ring_width - rho)
-                    if direction == 1:
-                        radial = max(0.0, rho - (ring + 1) * p.ring_width)
-                    bound = max(radial, wedge_bound)
-                    if bound * bound > best[0]:
-                        break
-                    _scan_cell(p, messages, targets, report_heads, r, step, ring * nb + b, px, py,
-                               locked, n_locked, best, False)
-                    ring += 1 - 2 * direction
-    if best[1] < 0 and best[4] == 0.0 and n_locked > 0:  # anything left in the locked buckets?
-        for b in range(nb):
-            lo = -math.pi + b * width
-            if _bucket_locked(locked, n_locked, p.sector_half, lo, lo + width):
-                for ring in range(p.n_rings):
-                    _scan_cell(p, messages, targets, report_heads, r, step, ring * nb + b, px, py,
-                               locked, n_locked, best, True)
-                    if best[4] > 0.0:
-                        return
+    for direction in range(2):
+        ring = ring0 - direction
+        while 0 <= ring < p.n_rings:
+            if direction == 0:
+                gap = max(0.0, ring * p.ring_width - rho)
+            else:
+                gap = max(0.0, rho - (ring + 1) * p.ring_width)
+            if gap * gap > best[0]:
+                break
+            window = math.pi  # angle either side of phi within which a closer target may lie
+            if best[0] < rho * rho:
+                window = math.asin(math.sqrt(best[0]) / rho)
+            for k in range(n_free):
+                lo = arcs[split + k, 0]
+                hi = arcs[split + k, 1]
+                if window >= math.pi:
+                    _scan_arc(p, messages, targets, reports, r, step, ring, lo, hi, px, py, locked, n_locked, best, False)
+                    continue
+                for turn in range(-1, 2):
+                    a = max(lo, phi - window + 2.0 * math.pi * turn)
+                    b = min(hi, phi + window + 2.0 * math.pi * turn)
+                    if a <= b:
+                        _scan_arc(p, messages, targets, reports, r, step, ring, a, b, px, py, locked, n_locked, best, False)
+            ring += 1 - 2 * direction
+    if best[1] < 0 and best[4] == 0.0:
+        for ring in range(p.n_rings):
+            for k in range(n_merged):
+                _scan_arc(p, messages, targets, reports, r, step, ring, arcs[k, 0], arcs[k, 1], px, py,
+                          locked, n_locked, best, True)
+                if best[4] > 0.0:
+                    return
 
 
 # -------------------------------------------------------------------------------------- decisions
@@ -286,15 +342,15 @@ def _register_claimer(c, claimers, mem, r):
 
 
 @jit
-def _release(p, c, messages, targets, robots, report_heads, events, mem, r, step, lost):
+def _release(p, c, messages, targets, robots, reports, events, mem, r, step, lost):
     """Release robot ``r``'s claim (``unclaimed``), optionally noting the target lost in its table."""
     t = mem.claimed
     if t < 0:
         return
-    publish(p, c, messages, targets, robots, report_heads, UNCLAIMED, r, t, mem.claim_x, mem.claim_y, step)
+    publish(p, c, messages, targets, robots, reports, UNCLAIMED, r, t, mem.claim_x, mem.claim_y, step)
     log_event(c, events, step, t, EV_UNCLAIMED, r)
     if lost:
-        publish(p, c, messages, targets, robots, report_heads, MARK_LOST, r, t, mem.claim_x, mem.claim_y, step)
+        publish(p, c, messages, targets, robots, reports, MARK_LOST, r, t, mem.claim_x, mem.claim_y, step)
         log_event(c, events, step, t, EV_MARKED_LOST, r)
     mem.claimed = -1
 
@@ -314,15 +370,15 @@ def _go_wait(p, rob, mem, step):
 
 
 @jit
-def _claim_next(p, c, robots, r, targets, messages, report_heads, claimers, events, mem, locked, best, step):
+def _claim_next(p, c, robots, r, targets, messages, reports, claimers, events, mem, locked, arcs, best, step):
     """Needing a target: claim the nearest claimable one, else go home with cargo, wait, or park."""
     rob = robots[r]
-    nearest_claimable(p, c, messages, targets, robots, report_heads, claimers, locked, best, r, step, rob.est_x, rob.est_y)
+    nearest_claimable(p, c, messages, targets, robots, reports, claimers, locked, arcs, best, r, step, rob.est_x, rob.est_y)
     t = int(best[1])
     if t >= 0:
         x = best[2]
         y = best[3]
-        publish(p, c, messages, targets, robots, report_heads, CLAIMED, r, t, x, y, step)
+        publish(p, c, messages, targets, robots, reports, CLAIMED, r, t, x, y, step)
         log_event(c, events, step, t, EV_CLAIMED, r)
         tgt = targets[t]
         if tgt.claimed_step < 0:
@@ -393,8 +449,8 @@ def _alternative_in_view(p, messages, targets, mem, r, step, seen, n_seen):
 
 
 @jit
-def decide(p, c, robots, r, cargo, waypoints, targets, target_grid, messages, report_heads, claimers,
-           events, memory, locked, best, step, seen, n_seen, home_seen, sonar_mask, sonar_range, completed):
+def decide(p, c, robots, r, cargo, waypoints, targets, target_grid, messages, reports, claimers,
+           events, memory, locked, arcs, best, step, seen, n_seen, near, n_near, completed):
     """One MMDF decision of robot ``r`` at ``step`` (see the module docstring). ``memory`` holds
     MMDF's per-robot fields (``state.MMDF_ROBOT``)."""
     rob = robots[r]
@@ -408,7 +464,7 @@ def decide(p, c, robots, r, cargo, waypoints, targets, target_grid, messages, re
             common.set_goal(p, rob, 0.0, 0.0, DRIVE)
     elif completed == DROPPING:
         for k in range(rob.n_carried):
-            publish(p, c, messages, targets, robots, report_heads, DROPPED_OFF, r, cargo[r, k], 0.0, 0.0, step)
+            publish(p, c, messages, targets, robots, reports, DROPPED_OFF, r, cargo[r, k], 0.0, 0.0, step)
         common.deliver_cargo(c, rob, r, cargo, targets, events, step)
         rob.mode = NEED_TARGET
 
@@ -417,11 +473,11 @@ def decide(p, c, robots, r, cargo, waypoints, targets, target_grid, messages, re
         t = seen[k]
         if target_view(p, messages, targets, t, r, step)[0] == T_UNKNOWN:
             x, y = _believed_position(rob, targets[t])
-            publish(p, c, messages, targets, robots, report_heads, DETECTED, r, t, x, y, step)
+            publish(p, c, messages, targets, robots, reports, DETECTED, r, t, x, y, step)
 
     mode = rob.mode
     if mode == SEARCH:
-        if common.handle_obstacles(p, rob, sonar_mask, sonar_range):
+        if common.handle_obstacles(p, robots, r, near, n_near):
             return
         if not (common.goal_reached(p, rob) or common.gave_up_goal(p, rob)):
             return
@@ -434,14 +490,14 @@ def decide(p, c, robots, r, cargo, waypoints, targets, target_grid, messages, re
     # ---- collector
     travelling = mode == GO_TO_TARGET or mode == SEARCH_TARGET
     if travelling and not _claim_still_stands(p, c, messages, mem, r, step):
-        _release(p, c, messages, targets, robots, report_heads, events, mem, r, step, False)
+        _release(p, c, messages, targets, robots, reports, events, mem, r, step, False)
         mode = NEED_TARGET
         travelling = False
     if travelling and rob.n_carried < p.capacity:
         t = _alternative_in_view(p, messages, targets, mem, r, step, seen, n_seen)
         if t >= 0:
             if t != mem.claimed:
-                _release(p, c, messages, targets, robots, report_heads, events, mem, r, step, False)
+                _release(p, c, messages, targets, robots, reports, events, mem, r, step, False)
             x, y = _believed_position(rob, targets[t])
             common.begin_approach(p, rob, t, x, y)
             mode = APPROACH
@@ -452,17 +508,17 @@ def decide(p, c, robots, r, cargo, waypoints, targets, target_grid, messages, re
             rob.mode = APPROACH  # until the pick-up completes
             mem.claimed = t
             x, y = _believed_position(rob, targets[t])
-            publish(p, c, messages, targets, robots, report_heads, PICKED_UP, r, t, x, y, step)
+            publish(p, c, messages, targets, robots, reports, PICKED_UP, r, t, x, y, step)
             _register_claimer(c, claimers, mem, r)
             return
         if outcome == common.NOT_THERE:  # it was taken from under its nose
-            _release(p, c, messages, targets, robots, report_heads, events, mem, r, step, False)
+            _release(p, c, messages, targets, robots, reports, events, mem, r, step, False)
             mode = NEED_TARGET
     rob.mode = mode
     if mode == NEED_TARGET:
-        _claim_next(p, c, robots, r, targets, messages, report_heads, claimers, events, mem, locked, best, step)
+        _claim_next(p, c, robots, r, targets, messages, reports, claimers, events, mem, locked, arcs, best, step)
         mode = rob.mode
-    if common.handle_obstacles(p, rob, sonar_mask, sonar_range):
+    if common.handle_obstacles(p, robots, r, near, n_near):
         return
     done = common.goal_reached(p, rob)
     if mode == GO_TO_TARGET:
@@ -472,20 +528,20 @@ def decide(p, c, robots, r, cargo, waypoints, targets, target_grid, messages, re
             common.random_goal_near(p, rob, mem.claim_x, mem.claim_y, p.random_radius)
     elif mode == SEARCH_TARGET:
         if step >= mem.deadline:
-            _release(p, c, messages, targets, robots, report_heads, events, mem, r, step, True)
-            _claim_next(p, c, robots, r, targets, messages, report_heads, claimers, events, mem, locked, best, step)
+            _release(p, c, messages, targets, robots, reports, events, mem, r, step, True)
+            _claim_next(p, c, robots, r, targets, messages, reports, claimers, events, mem, locked, arcs, best, step)
         elif done:
             common.random_goal_near(p, rob, mem.claim_x, mem.claim_y, p.random_radius)
     elif mode == GO_TO_HOME:
-        common.head_home(p, rob, home_seen)
+        common.head_home(p, rob)
     elif mode == WAIT:
         if step >= mem.retry_at:
-            _claim_next(p, c, robots, r, targets, messages, report_heads, claimers, events, mem, locked, best, step)
+            _claim_next(p, c, robots, r, targets, messages, reports, claimers, events, mem, locked, arcs, best, step)
         elif done:
             common.stand_still(rob)
     elif mode == PARK or mode == IDLE:
         if _news_for_idle(p, c, messages, r, step):
-            _claim_next(p, c, robots, r, targets, messages, report_heads, claimers, events, mem, locked, best, step)
+            _claim_next(p, c, robots, r, targets, messages, reports, claimers, events, mem, locked, arcs, best, step)
         elif mode == PARK and done:
             rob.mode = IDLE
             common.stand_still(rob)

@@ -40,17 +40,18 @@ from .rng import hash_uniform
 
 
 @jit
-def report_cell(p, x, y):
-    """Polar cell (bearing bucket, range ring about the nest) of a position."""
-    b = int((math.atan2(y, x) + math.pi) / (2.0 * math.pi) * p.n_bearings)
-    b = min(max(b, 0), p.n_bearings - 1)
+def report_cell(p, report_rings, x, y):
+    """Polar cell (range ring about the nest, then bearing bucket in that ring) of a position."""
     ring = min(int(math.sqrt(x * x + y * y) / p.ring_width), p.n_rings - 1)
-    return ring * p.n_bearings + b
+    buckets = report_rings[ring + 1] - report_rings[ring]
+    b = int((math.atan2(y, x) + math.pi) / (2.0 * math.pi) * buckets)
+    return report_rings[ring] + min(max(b, 0), buckets - 1)
 
 
 @jit
-def publish(p, c, messages, targets, robots, report_heads, topic, sender, target, x, y, step):
-    """Append a message to the log and return its index. The caller guarantees free space."""
+def publish(p, c, messages, targets, robots, reports, topic, sender, target, x, y, step):
+    """Append a message to the log and return its index. ``reports`` is the polar index of detection
+    reports: (report_heads, report_rings). The caller guarantees free space."""
     m = c.messages
     c.messages = m + 1
     msg = messages[m]
@@ -71,9 +72,10 @@ def publish(p, c, messages, targets, robots, report_heads, topic, sender, target
         msg.prev_same_sender = robots[sender].last_sector_msg
         robots[sender].last_sector_msg = m
     if topic == DETECTED or topic == CLAIMED:
-        cell = report_cell(p, x, y)
-        msg.report_next = report_heads[cell]
-        report_heads[cell] = m
+        heads, rings = reports
+        cell = report_cell(p, rings, x, y)
+        msg.report_next = heads[cell]
+        heads[cell] = m
     if topic != MARK_LOST:
         c.published[topic] += 1
     return m

@@ -1,7 +1,8 @@
 """The compiled time loop and its Python driver.
 
-One step, for every robot in index order: tick its timed action; sense (camera, home tags, sonar, on
-the state at the start of the step); decide (its algorithm). Then, for all robots: command (the
+One step, for every robot in index order: tick its timed action; sense (the camera; the sonar and
+home tags when the decision needs them), on the state at the start of the step; decide (its
+algorithm). Then, for all robots: command (the
 controllers), integrate (paper eq. 1), resolve contacts, update pose estimates, count contacts,
 rebuild the robot hash. Trajectories are sampled at the start of a step. A message published at step
 s reaches others at step s + latency_steps or later, so decisions within a step do not depend on the
@@ -28,7 +29,7 @@ from .codes import EV_DETECTED, FINISHED, NEEDS_SPACE, RUNNING
 from .jit import jit
 from .physics import command, count_contacts, integrate, odometer, resolve_contacts, update_estimate
 from .recording import log_event, sample_trajectories
-from .sensors import build_robot_grid, camera, sees_home, sonar
+from .sensors import build_robot_grid, camera, find_neighbours
 from .state import World, grown
 
 DDSA = get_algorithm("ddsa").code
@@ -68,15 +69,13 @@ def _sense_and_decide(p, c, w, step):
                     w.targets[t].detected_step = step
                     w.targets[t].detected_by = r
                     log_event(c, w.events, step, t, EV_DETECTED, r)
-            home_seen = sees_home(p, rob.x, rob.y, rob.theta)
-            sonar_mask, sonar_range = sonar(p, robots, w.robot_buckets, w.robot_order, r, w.near)
             if p.algorithm == DDSA:
                 ddsa.decide(p, c, robots, r, w.cargo, w.waypoints, w.targets, w.target_grid, w.events, w.ddsa,
-                            step, w.seen, n_seen, home_seen, sonar_mask, sonar_range, completed)
+                            step, w.seen, n_seen, w.near, w.n_near, completed)
             else:
                 mmdf.decide(p, c, robots, r, w.cargo, w.waypoints, w.targets, w.target_grid, w.messages,
-                            w.report_heads, w.claimers, w.events, w.mmdf, w.locked, w.best, step, w.seen,
-                            n_seen, home_seen, sonar_mask, sonar_range, completed)
+                            (w.report_heads, w.report_rings), w.claimers, w.events, w.mmdf, w.locked, w.arcs,
+                            w.best, step, w.seen, n_seen, w.near, w.n_near, completed)
             rob.activity = _mode_activity(p, rob.mode)
         rob.activity_steps[rob.activity] += 1
 
@@ -100,12 +99,13 @@ def run_steps(w, first, last, message_room, event_room):
         for r in range(n):
             command(p, robots[r])
             integrate(p, robots[r])
-        resolve_contacts(p, robots, w.robot_buckets, w.robot_order, w.near, w.shift)
+        resolve_contacts(p, robots, w.near, w.n_near, w.shift)
         for r in range(n):
             update_estimate(robots[r])
             odometer(robots[r])
         build_robot_grid(p, robots, w.robot_buckets, w.robot_order)
-        count_contacts(p, robots, w.robot_buckets, w.robot_order, w.near, c.contact_tally)
+        find_neighbours(p, robots, w.robot_buckets, w.robot_order, w.near, w.n_near)
+        count_contacts(p, robots, w.near, w.n_near, c.contact_tally)
         if c.delivered == w.targets.shape[0] or _all_finished(p, robots):
             return step + 1, FINISHED
     return last, RUNNING
@@ -120,6 +120,7 @@ def prepare(w):
     else:
         mmdf.start(p, w.robots, w.waypoints)
     build_robot_grid(p, w.robots, w.robot_buckets, w.robot_order)
+    find_neighbours(p, w.robots, w.robot_buckets, w.robot_order, w.near, w.n_near)
 
 
 @jit

@@ -16,7 +16,6 @@ import math
 from .codes import DRIVE, PIVOT, STOP
 from .geometry import clamp, wrap_angle
 from .jit import jit
-from .sensors import neighbours
 from .state import MAX_TOUCHING
 
 _CONTACT_PASSES = 6
@@ -94,11 +93,11 @@ def _clamp_to_walls(p, rob):
 
 
 @jit
-def resolve_contacts(p, robots, buckets, order, near, shift):
+def resolve_contacts(p, robots, near, n_near, shift):
     """Remove every overlap created by this step's motion (see the module docstring).
 
-    ``near`` (N + 6,) int64 and ``shift`` (N, 2) float64 are scratch space. The robot hash must hold
-    the cells of the start of the step (robots moved less than a cell since).
+    ``near``, ``n_near``: the neighbour lists of the start of the step (robots moved less than the
+    list radius since); ``shift`` (N, 2) float64 is scratch space.
     """
     n = robots.shape[0]
     diameter = 2.0 * p.radius
@@ -109,9 +108,9 @@ def resolve_contacts(p, robots, buckets, order, near, shift):
         shift[:, :] = 0.0
         for r in range(n):
             a = robots[r]
-            count = neighbours(p, robots, buckets, order, r, near)
-            for k in range(count):
-                b = robots[near[k]]
+            for k in range(n_near[r]):
+                j = near[r, k]
+                b = robots[j]
                 dx = b.x - a.x
                 dy = b.y - a.y
                 d2 = dx * dx + dy * dy
@@ -124,7 +123,7 @@ def resolve_contacts(p, robots, buckets, order, near, shift):
                     ny = dy / dist
                 else:  # exactly coincident: separate along the index order, deterministically
                     nx = 1.0
-                    if r > near[k]:
+                    if r > j:
                         nx = -1.0
                     ny = 0.0
                 # How far each robot moved into the other this step.
@@ -142,7 +141,7 @@ def resolve_contacts(p, robots, buckets, order, near, shift):
             robots[r].x += shift[r, 0]
             robots[r].y += shift[r, 1]
             _clamp_to_walls(p, robots[r])
-    _restore_overlapping(p, robots, buckets, order, near)
+    _restore_overlapping(p, robots, near, n_near)
 
 
 @jit
@@ -156,7 +155,7 @@ def _restore(rob):
 
 
 @jit
-def _restore_overlapping(p, robots, buckets, order, near):
+def _restore_overlapping(p, robots, near, n_near):
     """Last resort: robots still overlapping return to their (overlap-free) start-of-step positions,
     repeatedly, until no overlap is left. Terminates: at worst every robot is restored."""
     n = robots.shape[0]
@@ -165,9 +164,8 @@ def _restore_overlapping(p, robots, buckets, order, near):
     while changed:
         changed = False
         for r in range(n):
-            count = neighbours(p, robots, buckets, order, r, near)
-            for k in range(count):
-                j = near[k]
+            for k in range(n_near[r]):
+                j = near[r, k]
                 if (robots[j].x - robots[r].x) ** 2 + (robots[j].y - robots[r].y) ** 2 < limit:
                     moved_r = _restore(robots[r])
                     moved_j = _restore(robots[j])
@@ -175,13 +173,13 @@ def _restore_overlapping(p, robots, buckets, order, near):
 
 
 @jit
-def count_contacts(p, robots, buckets, order, near, tally):
+def count_contacts(p, robots, near, n_near, tally):
     """Count the contacts that began this step and remember who touches whom for the next step.
 
     A robot-robot contact begins when two robots touch that did not touch at the end of the last
     step; a wall contact when a robot touches a wall it did not touch. Per robot, every contact it is
     part of counts; ``tally`` (4,) counts each once: [robot pairs, of which within nest_area_radius
-    (pair midpoint), walls, of which within nest_area_radius]. The robot hash must be current.
+    (pair midpoint), walls, of which within nest_area_radius]. The neighbour lists must be current.
     """
     n = robots.shape[0]
     touch2 = (2.0 * p.radius + _TOUCH_SLACK) ** 2
@@ -209,10 +207,9 @@ def count_contacts(p, robots, buckets, order, near, tally):
                     tally[3] += 1
             fresh_walls >>= 1
         rob.wall_touch = walls
-        count = neighbours(p, robots, buckets, order, r, near)
         slot = 0
-        for k in range(count):
-            j = near[k]
+        for k in range(n_near[r]):
+            j = near[r, k]
             dx = robots[j].x - rob.x
             dy = robots[j].y - rob.y
             if dx * dx + dy * dy > touch2:
@@ -233,9 +230,9 @@ def count_contacts(p, robots, buckets, order, near, tally):
                     if pair_in_nest:
                         tally[1] += 1
             if slot < MAX_TOUCHING:
-                near[count + slot] = j  # stash after the neighbour list
+                rob.touching_now[slot] = j
                 slot += 1
         for q in range(MAX_TOUCHING):
             rob.touching[q] = -1
             if q < slot:
-                rob.touching[q] = near[count + q]
+                rob.touching[q] = rob.touching_now[q]

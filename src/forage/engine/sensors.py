@@ -49,23 +49,28 @@ def build_robot_grid(p, robots, buckets, order):
 
 
 @jit
-def neighbours(p, robots, buckets, order, r, out):
-    """Robots (other than ``r``) in the 3 x 3 hash cells around robot ``r``'s cell, written to
-    ``out``; returns how many. Every robot within ``p.robot_cell`` of ``r`` is among them."""
-    count = 0
-    cx0 = robots[r].cell_x
-    cy0 = robots[r].cell_y
-    for dx in range(-1, 2):
-        for dy in range(-1, 2):
-            cx = cx0 + dx
-            cy = cy0 + dy
-            b = _bucket(p, cx, cy)
-            for k in range(buckets[b], buckets[b + 1]):
-                j = order[k]
-                if j != r and robots[j].cell_x == cx and robots[j].cell_y == cy:
-                    out[count] = j
-                    count += 1
-    return count
+def find_neighbours(p, robots, buckets, order, near, n_near):
+    """For every robot, the other robots within ``p.robot_cell`` of it (true positions, as hashed):
+    their ids in ``near[r, :n_near[r]]``. Everything that interacts within one step (sonar rays
+    that can fire, contacts) is among them. ``near`` is (N, K) with K large enough for the densest
+    packing of discs (see ``state.neighbour_capacity``)."""
+    cell2 = p.robot_cell * p.robot_cell
+    for r in range(robots.shape[0]):
+        rob = robots[r]
+        count = 0
+        for dx in range(-1, 2):
+            for dy in range(-1, 2):
+                cx = rob.cell_x + dx
+                cy = rob.cell_y + dy
+                b = _bucket(p, cx, cy)
+                for k in range(buckets[b], buckets[b + 1]):
+                    j = order[k]
+                    other = robots[j]
+                    if j != r and other.cell_x == cx and other.cell_y == cy:
+                        if (other.x - rob.x) ** 2 + (other.y - rob.y) ** 2 <= cell2:
+                            near[r, count] = j
+                            count += 1
+        n_near[r] = count
 
 
 # ------------------------------------------------------------------------------------------ camera
@@ -104,12 +109,10 @@ def camera(p, targets, target_grid, x, y, theta, seen, seen_d2):
         for ix in range(ix0, ix1 + 1):
             t = target_grid[iy * g + ix]
             while t != -1:
-                tx = targets[t].x
-                ty = targets[t].y
-                ahead, left = to_robot_frame(x, y, theta, tx, ty)
-                if in_trapezoid(ahead, left, p.cam_near, p.cam_far, p.cam_near_half, p.cam_far_half):
-                    d2 = (tx - x) ** 2 + (ty - y) ** 2
-                    n = _insert_nearest(seen, seen_d2, n, p.cam_max, t, d2)
+                dx = targets[t].x - x
+                dy = targets[t].y - y
+                if in_trapezoid(c * dx + s * dy, c * dy - s * dx, p.cam_near, p.cam_far, p.cam_near_half, p.cam_far_half):
+                    n = _insert_nearest(seen, seen_d2, n, p.cam_max, t, dx * dx + dy * dy)
                 t = targets[t].grid_next
     return n
 
@@ -151,14 +154,17 @@ def sees_home(p, x, y, theta):
 
 # ------------------------------------------------------------------------------------------- sonar
 @jit
-def sonar(p, robots, buckets, order, r, near):
+def sonar(p, robots, near, n_near, r):
     """The three sonar rays of robot ``r``: (bitmask of rays nearer than the trigger distance,
-    nearest range over the rays in m). Rays start at the robot centre and stop at walls and at other
-    robots' discs; ``near`` is scratch space for the neighbour list."""
+    nearest range over the rays in m). Rays start at the robot centre and stop at walls and at the
+    discs of the robot's neighbours (``near``, ``n_near``: see :func:`find_neighbours`)."""
     x = robots[r].x
     y = robots[r].y
     theta = robots[r].theta
-    count = neighbours(p, robots, buckets, order, r, near)
+    count = n_near[r]
+    wall_margin = p.arena_half - p.sonar_trigger
+    if count == 0 and abs(x) < wall_margin and abs(y) < wall_margin:
+        return 0, p.sonar_range  # nothing within the trigger distance: no ray can fire
     mask = 0
     nearest = p.sonar_range
     for k in range(3):
@@ -172,7 +178,7 @@ def sonar(p, robots, buckets, order, r, near):
         dy = math.sin(angle)
         d = min(p.sonar_range, ray_to_walls(x, y, dx, dy, p.arena_half))
         for i in range(count):
-            j = near[i]
+            j = near[r, i]
             hit = ray_hits_disc(x, y, dx, dy, robots[j].x, robots[j].y, p.radius)
             if 0.0 <= hit < d:
                 d = hit

@@ -50,7 +50,7 @@ def make_params(scenario: Scenario, n_targets: int, loss_key: np.uint64) -> np.r
     s = scenario
     half = s.arena.size / 2
     grid_size, grid_n = st.target_grid_shape(half, n_targets)
-    n_bearings, ring_width, n_rings = st.report_index_shape(half)
+    ring_width, rings = st.report_rings(half)
     return st.records(
         1, st.PARAMS,
         dt=s.dt,
@@ -95,9 +95,8 @@ def make_params(scenario: Scenario, n_targets: int, loss_key: np.uint64) -> np.r
         # robot) and sonar events (trigger distance plus the other robot's radius).
         robot_cell=max(2 * s.robots.radius + 2 * s.robots.speed * s.dt, s.sonar.trigger_distance + s.robots.radius),
         robot_mask=st.robot_hash_buckets(s.robots.count) - 1,
-        n_bearings=n_bearings,
         ring_width=ring_width,
-        n_rings=n_rings,
+        n_rings=len(rings) - 1,
         sector_half=math.radians(s.mmdf.sector_angle_deg) / 2,
         search_timeout_steps=s.duration_steps(s.mmdf.search_timeout),
         random_radius=s.mmdf.random_search_radius,
@@ -115,6 +114,7 @@ def initial_world(scenario: Scenario, positions: np.ndarray, plan: Plan, seeds: 
     p = params[0]
     robots, waypoints = st.allocate_robots(start_poses(scenario), plan.waypoints, seed_streams(robot_seeds, n))
     targets, target_grid = st.allocate_targets(positions, float(p.arena_half))
+    rings = st.report_rings(float(p.arena_half))[1]
     samples = 0 if p.record_every == 0 else int(p.n_steps) // int(p.record_every) + 2
     uses_bus = get_algorithm(scenario.algorithm).uses_bus
     cam_max = int(p.cam_max)
@@ -129,7 +129,8 @@ def initial_world(scenario: Scenario, positions: np.ndarray, plan: Plan, seeds: 
         robot_buckets=np.zeros(int(p.robot_mask) + 2, dtype=np.int64),
         robot_order=np.zeros(n, dtype=np.int64),
         messages=st.empty_messages(6 * m + 64 * n if uses_bus else 0),
-        report_heads=np.full(int(p.n_bearings) * int(p.n_rings), -1, dtype=np.int64),
+        report_heads=np.full(int(rings[-1]), -1, dtype=np.int64),
+        report_rings=rings,
         claimers=np.zeros(n, dtype=np.int64),
         events=st.empty_events(4 * m + 64),
         trajectory=np.zeros((samples, n), dtype=st.SAMPLE).view(np.recarray),
@@ -137,8 +138,10 @@ def initial_world(scenario: Scenario, positions: np.ndarray, plan: Plan, seeds: 
         mmdf=st.records(n if scenario.algorithm == "mmdf" else 0, st.MMDF_ROBOT, claimed=-1, claim_step=-1),
         seen=np.zeros(cam_max, dtype=np.int64),
         seen_d2=np.zeros(cam_max),
-        near=np.zeros(n + st.MAX_TOUCHING, dtype=np.int64),
+        near=np.zeros((n, min(n, st.neighbour_capacity(float(p.radius), float(p.robot_cell)))), dtype=np.int64),
+        n_near=np.zeros(n, dtype=np.int64),
         shift=np.zeros((n, 2)),
         locked=np.zeros(max(n, 1)),
+        arcs=np.zeros((4 * n + 4, 2)),
         best=np.zeros(5),
     )

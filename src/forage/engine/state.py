@@ -57,7 +57,7 @@ PARAMS = np.dtype([
     ("algorithm", i8),  # registry code
     ("grid_size", f8), ("grid_n", i8),  # target grid: cell side (m), cells per side
     ("robot_cell", f8), ("robot_mask", i8),  # robot hash: cell side (m), buckets - 1
-    ("n_bearings", i8), ("ring_width", f8), ("n_rings", i8),  # polar index of reports
+    ("ring_width", f8), ("n_rings", i8),  # polar index of reports (see report_rings)
     ("sector_half", f8),  # rad, MMDF: half the sector angle
     ("search_timeout_steps", i8), ("random_radius", f8), ("retry_steps", i8), ("wait_radius", f8),  # MMDF
 ], align=True)
@@ -81,6 +81,7 @@ ROBOT = np.dtype([
     ("n_carried", i8),  # targets in the cargo row
     ("approach_target", i8), ("approach_x", f8), ("approach_y", f8),  # target being approached
     ("touching", i8, (MAX_TOUCHING,)), ("wall_touch", i8),  # contacts at the end of the last step
+    ("touching_now", i8, (MAX_TOUCHING,)),  # scratch: contacts being counted
     ("last_sector_msg", i8),  # latest claimed/unclaimed/picked_up/dropped_off message sent
     ("rng", u8, (4,)),  # behaviour random stream (xoshiro256**)
     ("distance", f8),  # m driven
@@ -147,7 +148,8 @@ class World(NamedTuple):
     robot_buckets: np.ndarray  # (B + 1,) int64: robot-hash bucket starts
     robot_order: np.ndarray  # (N,) int64: robots sorted by bucket
     messages: np.recarray  # (K,) MESSAGE
-    report_heads: np.ndarray  # (n_bearings * n_rings,) int64: first report in each polar cell
+    report_heads: np.ndarray  # (cells,) int64: first report in each polar cell (-1 = none)
+    report_rings: np.ndarray  # (n_rings + 1,) int64: first cell of each ring
     claimers: np.ndarray  # (N,) int64: robots that have published sector messages
     events: np.recarray  # (E,) EVENT
     trajectory: np.recarray  # (S, N) SAMPLE
@@ -155,9 +157,11 @@ class World(NamedTuple):
     mmdf: np.recarray  # (N,) MMDF_ROBOT, or (0,)
     seen: np.ndarray  # (cam_max,) int64 scratch: targets in view, nearest first
     seen_d2: np.ndarray  # (cam_max,) float64 scratch: their squared distances
-    near: np.ndarray  # (N + MAX_TOUCHING,) int64 scratch: neighbour lists
+    near: np.ndarray  # (N, K) int64: each robot's neighbours (see sensors.find_neighbours)
+    n_near: np.ndarray  # (N,) int64: how many
     shift: np.ndarray  # (N, 2) float64 scratch: contact corrections
     locked: np.ndarray  # (N,) float64 scratch: bearings of locked sectors
+    arcs: np.ndarray  # (4 N + 4, 2) float64 scratch: locked and free bearing intervals
     best: np.ndarray  # (5,) float64 scratch: result of a nearest-target search
 
 
@@ -177,11 +181,22 @@ def target_grid_shape(arena_half: float, n_targets: int) -> tuple[float, int]:
     return cell, int(math.ceil(side / cell)) + 1
 
 
-def report_index_shape(arena_half: float) -> tuple[int, float, int]:
-    """Polar index of reports about the nest: bearing buckets, ring width (m), rings."""
+def report_rings(arena_half: float) -> tuple[float, np.ndarray]:
+    """Polar index of reports about the nest: ring width (m), and the first cell of each ring
+    ((n_rings + 1,) int64). Ring k (radii k w to (k + 1) w) is cut into bearing buckets about
+    0.5 m long at its middle radius, at least 8, so cells are roughly square everywhere."""
     reach = arena_half * math.sqrt(2.0)
     ring_width = max(0.25, reach / 512.0)
-    return 360, ring_width, int(math.ceil(reach / ring_width)) + 1
+    n_rings = int(math.ceil(reach / ring_width)) + 1
+    middle = (np.arange(n_rings) + 0.5) * ring_width
+    buckets = np.maximum(8, np.ceil(2 * np.pi * middle / max(0.5, 2 * ring_width))).astype(np.int64)
+    return ring_width, np.concatenate([[0], np.cumsum(buckets)]).astype(np.int64)
+
+
+def neighbour_capacity(radius: float, list_radius: float) -> int:
+    """Most discs of ``radius`` whose centres fit within ``list_radius`` of a disc's centre (a bound
+    from the densest packing, 0.9069 of the area of the circle reaching their far edges)."""
+    return int(math.ceil(0.9069 * ((list_radius + radius) / radius) ** 2)) + 1
 
 
 def robot_hash_buckets(n_robots: int) -> int:
