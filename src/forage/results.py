@@ -138,7 +138,8 @@ _REQUIRED_COLUMNS = {
 
 # --------------------------------------------------------------------------- from engine to tables
 def _times(steps: np.ndarray, dt: float) -> np.ndarray:
-    out = steps.astype(np.float64) * dt
+    """Steps as seconds (rounded to the microsecond, so 10034 steps of 0.1 s read 1003.4), NaN for -1."""
+    out = np.round(steps.astype(np.float64) * dt, 6)
     out[steps < 0] = np.nan
     return out
 
@@ -205,7 +206,7 @@ def build_result(scenario: Scenario, plan: Plan, layout_groups: np.ndarray, outc
     })
     ev = w.events[: int(c.events)]
     events = pd.DataFrame({
-        "time": ev.step * dt,
+        "time": _times(ev.step, dt),
         "target": ev.target,
         "event": pd.Categorical.from_codes(ev.kind.astype(np.int8), codes.EVENT_NAMES),
         "robot": ev.robot + 1,
@@ -213,7 +214,7 @@ def build_result(scenario: Scenario, plan: Plan, layout_groups: np.ndarray, outc
     log = w.messages[: int(c.messages)]
     log = log[log.topic != codes.MARK_LOST]
     messages = pd.DataFrame({
-        "time": log.step * dt,
+        "time": _times(log.step, dt),
         "topic": pd.Categorical.from_codes(log.topic.astype(np.int8), codes.TOPIC_NAMES),
         "sender": log.sender + 1,
         "target": log.target,

@@ -1,0 +1,77 @@
+"""Command-line options shared by the commands that build a scenario, and small output helpers."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+import tomllib
+from pathlib import Path
+from typing import Any
+
+from ..errors import ConfigError
+from ..scenario import ALIASES, Scenario, set_dotted
+
+# flag -> dotted parameter (the flags every scenario-building command accepts)
+SCENARIO_FLAGS = {
+    "algorithm": "algorithm",
+    "distribution": "targets.distribution",
+    "robots": "robots.count",
+    "targets": "targets.count",
+    "arena_size": "arena.size",
+    "duration": "duration",
+    "seed": "seed",
+}
+
+
+def add_scenario_options(parser: argparse.ArgumentParser, *, with_layout: bool = True) -> None:
+    group = parser.add_argument_group("scenario (defaults: the Swarmathon 2017 preliminary round)")
+    group.add_argument("--config", metavar="FILE.toml", help="scenario file (TOML or JSON); flags override it")
+    group.add_argument("--algorithm", metavar="NAME", help="ddsa or mmdf (default: ddsa)")
+    group.add_argument("--distribution", metavar="NAME", help="uniform, clustered or powerlaw (default: uniform)")
+    group.add_argument("--robots", type=int, metavar="N", help="number of robots (default: 3)")
+    group.add_argument("--targets", type=int, metavar="M", help="number of targets (default: 256)")
+    group.add_argument("--arena-size", type=float, metavar="L", help="arena side in metres (default: 15)")
+    group.add_argument("--duration", type=float, metavar="S", help="simulated seconds (default: 3600)")
+    group.add_argument("--seed", type=int, metavar="K", help="seed of the run (default: 0)")
+    if with_layout:
+        group.add_argument("--layout", metavar="FILE", help="targets from a CSV (x, y columns) or Gazebo .world file")
+    group.add_argument(
+        "--set", action="append", default=[], metavar="KEY=VALUE",
+        help="any parameter by dotted name, e.g. --set comms.loss=0.1 (see `forage params`)",
+    )
+
+
+def parse_value(text: str) -> Any:
+    """A --set value: a TOML value if it parses as one, else the bare string."""
+    try:
+        return tomllib.loads(f"v = {text}")["v"]
+    except tomllib.TOMLDecodeError:
+        return text
+
+
+def scenario_from_args(args: argparse.Namespace) -> Scenario:
+    """Defaults, then the --config file, then the flags, then --set, validated once."""
+    data = Scenario.load(Path(args.config)).to_dict() if args.config else Scenario().to_dict()
+    for flag, key in SCENARIO_FLAGS.items():
+        value = getattr(args, flag, None)
+        if value is not None:
+            set_dotted(data, key, value)
+    if getattr(args, "layout", None):
+        if args.targets is not None:
+            raise ConfigError("--targets cannot be combined with --layout (the layout file decides the count)")
+        if not Path(args.layout).is_file():
+            raise ConfigError(f"{args.layout}: no such layout file")
+        set_dotted(data, "targets.layout_file", str(Path(args.layout).resolve()))
+        set_dotted(data, "targets.distribution", "file")
+    for item in args.set:
+        key, sep, text = item.partition("=")
+        if not sep or not key.strip():
+            raise ConfigError(f"--set expects KEY=VALUE, got {item!r}")
+        set_dotted(data, ALIASES.get(key.strip(), key.strip()), parse_value(text.strip()))
+    return Scenario.from_dict(data)
+
+
+def print_json(data: Any) -> None:
+    json.dump(data, sys.stdout, indent=2, default=str)
+    sys.stdout.write("\n")
