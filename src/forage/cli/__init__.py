@@ -15,7 +15,7 @@ from typing import NoReturn
 
 from ..errors import ForageError
 
-COMMAND_MODULES = ("run",)
+COMMAND_MODULES = ("run", "campaign")
 
 
 class Parser(argparse.ArgumentParser):

@@ -1,0 +1,98 @@
+"""``forage campaign``: run a grid of scenarios x algorithms x seeds into a resumable store."""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+
+from ..campaign import CampaignSpec, run_campaign
+from ..campaign.executors import EXECUTORS, make_executor
+from ..campaign.runner import TABLE_FILES, CampaignResult
+from ..errors import ConfigError
+
+
+def register(commands: argparse._SubParsersAction) -> None:
+    campaign = commands.add_parser(
+        "campaign",
+        help="run a grid of scenarios x algorithms x seeds (resumable)",
+        description="Run every run of a campaign file that the output folder lacks, then write its "
+        "tables (runs, targets, summary with 95% confidence intervals). Run it again to resume. "
+        "The file format is in docs/campaigns.md.",
+    )
+    campaign.add_argument(
+        "--config",
+        required=True,
+        metavar="FILE.toml",
+        help="campaign file, or the name of a shipped campaign (e.g. sweep_robots)",
+    )
+    campaign.add_argument(
+        "--out", metavar="DIR", help="store and tables folder (default: out/NAME)"
+    )
+    campaign.add_argument(
+        "--workers", type=int, metavar="N", help="worker processes (default: every CPU)"
+    )
+    campaign.add_argument(
+        "--executor", choices=EXECUTORS, default="local", help="where runs execute (default: local)"
+    )
+    campaign.add_argument(
+        "--scheduler", metavar="ADDRESS", help="an existing Dask scheduler (with --executor dask)"
+    )
+    campaign.add_argument(
+        "--retry-failed", action="store_true", help="run again the runs stored as failed"
+    )
+    campaign.add_argument("--quiet", action="store_true", help="no progress bar and no notes")
+    campaign.set_defaults(handler=cmd_campaign)
+
+
+def cmd_campaign(args: argparse.Namespace) -> int:
+    if args.workers is not None and args.workers < 1:
+        raise ConfigError(f"--workers must be >= 1, got {args.workers}")
+    spec = CampaignSpec.load(args.config)
+    executor = make_executor(args.executor, args.workers, args.scheduler)
+    out = Path(args.out) if args.out else Path("out") / spec.name
+    result = run_campaign(
+        spec, out, executor=executor, progress=not args.quiet, retry_failed=args.retry_failed
+    )
+    if not args.quiet:
+        print_notes(result)
+    print(report(result))
+    return 0
+
+
+def print_notes(result: CampaignResult) -> None:
+    """What the user should know about the store, on stderr."""
+    tables = result.tables
+    if tables.failed:
+        errors = tables.runs.loc[tables.runs["status"] == "failed", "error"]
+        print(
+            f"note: {tables.failed} run(s) failed (status and error in runs.parquet); first: "
+            f"{errors.iloc[0]}",
+            file=sys.stderr,
+        )
+    if tables.other_stored:
+        print(
+            f"note: {result.folder} also holds {tables.other_stored} run(s) that are not part of "
+            "this campaign; they are left out of its tables",
+            file=sys.stderr,
+        )
+
+
+def report(result: CampaignResult) -> str:
+    """The campaign in a few lines: what ran, where the tables are, the final percent collected."""
+    tables = result.tables
+    lines = [
+        f"{result.spec.name}: {len(tables.runs)} runs ({tables.executed} run now, "
+        f"{tables.already_stored} already stored, {tables.failed} failed) in {result.folder}",
+        f"tables: {', '.join(TABLE_FILES)}",
+    ]
+    final = result.summary[result.summary["metric"] == "percent_collected_final"]
+    table = final[[*result.spec.grid_parameters, "algorithm", "runs", "failed"]].copy()
+    table["percent collected (mean +- 95% CI)"] = [
+        f"{mean:5.1f} +- {half_width:.1f}" if n else "-"
+        for mean, half_width, n in zip(
+            final["mean"], final["ci_half_width"], final["n"], strict=True
+        )
+    ]
+    lines.append(table.to_string(index=False))
+    return "\n".join(lines)
