@@ -8,8 +8,8 @@ north, east, south, west whose lengths, in units of the gap g, are for circuit j
     N_j = E_j = 2 i + (2 j - 1) N  S_j = W_j = 2 i + 2 j N       (j >= 1)
 
 so after circuit j it stands at (-(i + jN), -(i + jN)) g and the N robots' rings interleave g apart.
-Corners beyond the wall margin are clipped to it; the pattern ends with the first circuit whose ring
-reaches the margin. A robot that sees a target (while it has room) picks up the nearest in view,
+Corners beyond the wall margin are clipped to it; the pattern ends once the first ring to reach the
+margin is complete (its west side is the next circuit's north leg). A robot that sees a target (while it has room) picks up the nearest in view,
 returns it to the nest, drives back to the pick-up point and resumes the spiral. DDSA robots share
 nothing and publish no messages. With its pattern exhausted a robot goes home (its start position
 beside the nest) and stops.
@@ -65,13 +65,15 @@ _DIRECTIONS = {"N": (0.0, 1.0), "E": (1.0, 0.0), "S": (0.0, -1.0), "W": (-1.0, 0
 
 def spiral_waypoints(robot: int, n_robots: int, gap: float, limit: float) -> np.ndarray:
     """Corner waypoints (k, 2) of robot ``robot``'s spiral from the nest centre, clipped to
-    |x|, |y| <= ``limit``; circuits continue until one reaches the limit."""
+    |x|, |y| <= ``limit``. Circuit j sweeps the north, east and south sides of the ring of
+    half-width (i + jN) g and circuit j + 1's north leg its west side, so the pattern ends with the
+    north leg after the first circuit whose ring reaches the limit: every ring is then complete."""
     circuits = 1
     while (robot + (circuits - 1) * n_robots) * gap < limit:
         circuits += 1
     position = np.zeros(2)
     corners = []
-    for direction, length in spiral_legs(robot, n_robots, circuits):
+    for direction, length in spiral_legs(robot, n_robots, circuits + 1)[: 4 * circuits + 1]:
         position = position + gap * length * np.asarray(_DIRECTIONS[direction])
         corner = np.clip(position, -limit, limit)
         if not corners or not np.array_equal(corner, corners[-1]):

@@ -81,6 +81,29 @@ def _sense_and_decide(p, c, w, step):
 
 
 @jit
+def _move(p, c, w):
+    """Motion for all robots: controllers, kinematics, contacts, estimates, then the robot hash and
+    neighbour lists for the next step, and the contacts that began."""
+    robots = w.robots
+    for r in range(robots.shape[0]):
+        command(p, robots[r])
+        integrate(p, robots[r])
+    resolve_contacts(p, robots, w.near, w.n_near, w.shift)
+    for r in range(robots.shape[0]):
+        update_estimate(robots[r])
+        odometer(robots[r])
+    build_robot_grid(p, robots, w.robot_buckets, w.robot_order)
+    find_neighbours(p, robots, w.robot_buckets, w.robot_order, w.near, w.n_near)
+    count_contacts(p, robots, w.near, w.n_near, c.contact_tally)
+
+
+@jit
+def move(w):
+    """One step of motion alone (no sensing, no decisions): for tests and tools."""
+    _move(w.params[0], w.counters[0], w)
+
+
+@jit
 def run_steps(w, first, last, message_room, event_room):
     """Run steps ``first`` .. ``last - 1`` of the World ``w``; returns (next step, RUNNING |
     FINISHED | NEEDS_SPACE). Stops early when the message log has fewer than ``message_room`` free
@@ -88,7 +111,6 @@ def run_steps(w, first, last, message_room, event_room):
     p = w.params[0]
     c = w.counters[0]
     robots = w.robots
-    n = robots.shape[0]
     for step in range(first, last):
         if w.messages.shape[0] - c.messages < message_room or w.events.shape[0] - c.events < event_room:
             return step, NEEDS_SPACE
@@ -96,19 +118,19 @@ def run_steps(w, first, last, message_room, event_room):
             sample_trajectories(c, w.trajectory, robots)
         advance_window(p, c, w.messages, step)
         _sense_and_decide(p, c, w, step)
-        for r in range(n):
-            command(p, robots[r])
-            integrate(p, robots[r])
-        resolve_contacts(p, robots, w.near, w.n_near, w.shift)
-        for r in range(n):
-            update_estimate(robots[r])
-            odometer(robots[r])
-        build_robot_grid(p, robots, w.robot_buckets, w.robot_order)
-        find_neighbours(p, robots, w.robot_buckets, w.robot_order, w.near, w.n_near)
-        count_contacts(p, robots, w.near, w.n_near, c.contact_tally)
-        if c.delivered == w.targets.shape[0] or _all_finished(p, robots):
+        _move(p, c, w)
+        all_delivered = c.delivered == w.targets.shape[0] and w.targets.shape[0] > 0
+        if all_delivered or _all_finished(p, robots):
             return step + 1, FINISHED
     return last, RUNNING
+
+
+@jit
+def prepare_hash(w):
+    """Build the robot hash and neighbour lists from the robots' current positions."""
+    p = w.params[0]
+    build_robot_grid(p, w.robots, w.robot_buckets, w.robot_order)
+    find_neighbours(p, w.robots, w.robot_buckets, w.robot_order, w.near, w.n_near)
 
 
 @jit
@@ -119,8 +141,7 @@ def prepare(w):
         ddsa.start(p, w.robots, w.waypoints)
     else:
         mmdf.start(p, w.robots, w.waypoints)
-    build_robot_grid(p, w.robots, w.robot_buckets, w.robot_order)
-    find_neighbours(p, w.robots, w.robot_buckets, w.robot_order, w.near, w.n_near)
+    prepare_hash(w)
 
 
 @jit

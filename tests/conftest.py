@@ -1,0 +1,67 @@
+"""Shared fixtures: small scenarios, and a way to run the compiled loop step by step."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+import forage
+from forage.engine import loop
+from forage.engine.setup import initial_world
+from forage.simulation import layout_for, plan_for, resolve
+
+SHARED = Path(__file__).resolve().parents[2] / "shared"
+MAPS = SHARED / "data" / "swarmathon2017"
+
+
+def world_of(scenario: forage.Scenario, positions: np.ndarray | None = None):
+    """The engine's World at step 0 for ``scenario`` (targets at ``positions`` if given)."""
+    if positions is None:
+        positions = layout_for(scenario).positions
+    if scenario.targets.count != len(positions):
+        scenario = scenario.replace({"targets.count": len(positions)})
+    plan = plan_for(scenario)
+    world = initial_world(scenario, np.asarray(positions, dtype=np.float64).reshape(-1, 2), plan,
+                          np.random.SeedSequence(scenario.seed).spawn(2)[1])
+    return world
+
+
+def step_through(world, steps: int, check=None):
+    """Run the loop for ``steps`` steps one step at a time (through the real driver, which grows
+    the logs as needed), calling ``check(world, step)`` after each; returns the Outcome."""
+    world.params.n_steps = steps
+    uses_bus = len(world.messages) > 0
+    callback = None if check is None else (lambda done: check(world, done - 1))
+    return loop.run(world, uses_bus=uses_bus, progress=callback, chunk_steps=1)
+
+
+@pytest.fixture(scope="session")
+def paper_runs():
+    """One DDSA and one MMDF run of the paper scenario (seed 1)."""
+    return {alg: forage.simulate(resolve(algorithm=alg, seed=1)) for alg in ("ddsa", "mmdf")}
+
+
+def placed_world(poses, *, targets=None, **overrides):
+    """A World whose robots stand at ``poses`` ((N, 3): x, y, theta), ready for ``loop.move``:
+    the robot hash and neighbour lists are built, every robot is told to STOP."""
+    poses = np.asarray(poses, dtype=np.float64).reshape(-1, 3)
+    scenario = forage.Scenario().replace({"robots.count": len(poses), **overrides})
+    positions = np.zeros((0, 2)) if targets is None else np.asarray(targets, dtype=np.float64).reshape(-1, 2)
+    world = world_of(scenario, positions)
+    loop.prepare(world)
+    rob = world.robots
+    rob.x, rob.y, rob.theta = poses.T
+    rob.est_x, rob.est_y, rob.est_theta = poses.T
+    rob.start_x, rob.start_y = poses[:, 0], poses[:, 1]
+    rob.motion = 0
+    loop.prepare_hash(world)
+    return world
+
+
+def drive_to(world, r, x, y):
+    """Order robot ``r`` to drive (waypoint controller) to (x, y)."""
+    world.robots.goal_x[r] = x
+    world.robots.goal_y[r] = y
+    world.robots.motion[r] = 1

@@ -1,0 +1,105 @@
+"""The message bus (SPEC section 1): latency, loss, per-topic counts, and target tables as folds."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from conftest import world_of
+from scipy import stats
+
+from forage import Scenario
+from forage.engine import bus, codes
+
+
+def _bus_world(**overrides):
+    scenario = Scenario().replace({"algorithm": "mmdf", "robots.count": 4, "targets.count": 8, **overrides})
+    world = world_of(scenario)
+    return world, world.params[0], world.counters[0]
+
+
+def _publish(world, topic, sender, target, step, x=1.0, y=2.0):
+    p, c = world.params[0], world.counters[0]
+    return bus.publish(p, c, world.messages, world.targets, world.robots, (world.report_heads, world.report_rings),
+                       topic, sender, target, x, y, step)
+
+
+@pytest.mark.parametrize(("latency", "steps"), [(0.0, 1), (0.1, 1), (0.25, 3), (1.0, 10)])
+def test_messages_arrive_after_their_latency(latency, steps):
+    world, p, _ = _bus_world(**{"comms.latency": latency})
+    assert p.latency_steps == steps
+    m = _publish(world, codes.DETECTED, 0, 3, step=20)
+    assert bus.visible(p, world.messages, m, 0, 20)  # the sender knows at once
+    for r in (1, 2, 3):
+        assert not bus.visible(p, world.messages, m, r, 20 + steps - 1)
+        assert bus.visible(p, world.messages, m, r, 20 + steps)
+
+
+def test_messages_are_lost_at_their_rate_independently_of_evaluation_order():
+    world, p, _ = _bus_world(**{"comms.loss": 0.3, "robots.count": 3})
+    p = world.params[0]
+    pairs = [(m, r) for m in range(4000) for r in range(3)]
+    lost = np.array([bus.is_lost(p, m, r) for m, r in pairs])
+    rate = lost.mean()
+    interval = stats.binomtest(int(lost.sum()), len(lost), 0.3).proportion_ci(0.999)
+    assert interval.low <= 0.3 <= interval.high, rate
+    again = np.array([bus.is_lost(p, m, r) for m, r in reversed(pairs)])[::-1]
+    assert np.array_equal(lost, again)
+    # Receivers are independent: being lost for robot 0 says nothing about robot 1.
+    per_robot = lost.reshape(-1, 3)
+    both = (per_robot[:, 0] & per_robot[:, 1]).mean()
+    assert abs(both - 0.09) < 0.03
+
+
+def test_a_lost_message_never_arrives_and_no_loss_means_none_lost():
+    world, p, _ = _bus_world(**{"comms.loss": 0.5})
+    m = _publish(world, codes.DETECTED, 0, 1, step=0)
+    fates = [bus.visible(p, world.messages, m, r, 50) for r in (1, 2, 3)]
+    assert fates == [not bus.is_lost(p, m, r) for r in (1, 2, 3)]
+    world, p, _ = _bus_world()
+    assert not any(bus.is_lost(p, m, r) for m in range(500) for r in range(4))
+
+
+def test_messages_are_counted_per_topic_and_private_notes_are_not():
+    world, p, c = _bus_world()
+    for topic in (codes.DETECTED, codes.DETECTED, codes.CLAIMED, codes.PICKED_UP, codes.MARK_LOST):
+        _publish(world, topic, 1, 2, step=5)
+    assert list(c.published) == [2, 1, 0, 1, 0]
+    assert c.messages == 5
+
+
+def test_a_target_table_is_the_fold_of_what_reached_the_robot():
+    world, p, _ = _bus_world()
+    view = lambda t, r, step: bus.target_view(p, world.messages, world.targets, t, r, step)  # noqa: E731
+    assert view(5, 2, 100)[0] == codes.T_UNKNOWN
+    _publish(world, codes.DETECTED, 0, 5, step=10, x=3.0, y=-1.0)
+    assert view(5, 0, 10)[:3] == (codes.T_DETECTED, 3.0, -1.0)
+    assert view(5, 2, 10)[0] == codes.T_UNKNOWN  # not arrived yet
+    assert view(5, 2, 11)[:3] == (codes.T_DETECTED, 3.0, -1.0)
+    _publish(world, codes.DETECTED, 1, 5, step=12, x=3.5, y=-1.5)  # a second report: first one stands
+    assert view(5, 2, 20)[1:3] == (3.0, -1.0)
+    _publish(world, codes.CLAIMED, 2, 5, step=20, x=3.0, y=-1.0)
+    _publish(world, codes.CLAIMED, 1, 5, step=20, x=3.0, y=-1.0)  # same step, lower id: this one stands
+    assert view(5, 3, 21)[0] == codes.T_CLAIMED and view(5, 3, 21)[4] == 1
+    _publish(world, codes.UNCLAIMED, 2, 5, step=21)  # the loser withdraws: still claimed by 1
+    assert view(5, 3, 22)[0] == codes.T_CLAIMED and view(5, 3, 22)[4] == 1
+    _publish(world, codes.UNCLAIMED, 1, 5, step=23)
+    assert view(5, 3, 24)[0] == codes.T_DETECTED
+    _publish(world, codes.MARK_LOST, 3, 5, step=25)  # robot 3's private note
+    assert view(5, 3, 25)[0] == codes.T_LOST
+    assert view(5, 0, 30)[0] == codes.T_DETECTED
+    _publish(world, codes.PICKED_UP, 0, 5, step=30)
+    _publish(world, codes.DROPPED_OFF, 0, 5, step=40)
+    assert view(5, 3, 35)[0] == codes.T_CARRIED and view(5, 3, 41)[0] == codes.T_DELIVERED
+
+
+def test_sectors_lock_from_claim_until_drop_off_arrives():
+    world, p, _ = _bus_world(**{"comms.latency": 0.3})
+    sector = lambda j, r, step: bus.sector_view(p, world.messages, world.robots, j, r, step)  # noqa: E731
+    assert sector(1, 0, 100) == (False, 0.0)
+    _publish(world, codes.CLAIMED, 1, 4, step=10, x=0.0, y=2.0)
+    assert not sector(1, 0, 12)[0]
+    locked, bearing = sector(1, 0, 13)
+    assert locked and abs(bearing - np.pi / 2) < 1e-12
+    _publish(world, codes.PICKED_UP, 1, 4, step=30, x=0.0, y=2.0)
+    _publish(world, codes.DROPPED_OFF, 1, 4, step=60)
+    assert sector(1, 0, 62)[0] and not sector(1, 0, 63)[0]

@@ -1,0 +1,94 @@
+"""DDSA (SPEC section 4): the spiral recurrence, clipping, coverage, and behaviour."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from coverage_tools import grid_points, swept
+
+from forage import Scenario, simulate
+from forage.algorithms import ddsa
+from forage.layouts import Region
+
+
+@pytest.mark.parametrize("n_robots", [1, 2, 3, 6, 10])
+def test_leg_sequence_follows_the_recurrence(n_robots):
+    for i in range(1, n_robots + 1):
+        legs = ddsa.spiral_legs(i, n_robots, 6)
+        assert [d for d, _ in legs] == list("NESW") * 6
+        for j in range(6):
+            north, east, south, west = (length for _, length in legs[4 * j : 4 * j + 4])
+            assert north == east and south == west
+            if j == 0:
+                assert (north, south) == (i, 2 * i)
+            else:
+                assert north == 2 * i + (2 * j - 1) * n_robots
+                assert south == 2 * i + 2 * j * n_robots
+
+
+@pytest.mark.parametrize(("i", "n_robots"), [(1, 3), (2, 3), (3, 3), (4, 6)])
+def test_after_circuit_j_the_robot_is_at_minus_i_plus_jn(i, n_robots):
+    g = 0.5
+    corners = ddsa.spiral_waypoints(i, n_robots, g, limit=50.0)
+    for j in range(4):
+        assert np.allclose(corners[4 * j + 3], [-(i + j * n_robots) * g, -(i + j * n_robots) * g])
+
+
+def test_rings_interleave_g_apart_and_are_clipped_at_the_margin():
+    plan = ddsa.plan(Scenario())
+    limit = 7.5 - 0.5
+    half_widths = set()
+    for corners in plan.waypoints:
+        assert np.all(np.abs(corners) <= limit + 1e-12)
+        assert np.isclose(np.abs(corners).max(), limit)  # every robot's last circuit reaches the margin
+        assert np.isclose(corners[-1, 0], -limit) and np.isclose(corners[-1, 1], limit)  # closing north leg
+        half_widths |= {round(v, 9) for v in np.abs(corners).max(axis=1)}
+    assert sorted(half_widths) == [round(0.5 * k, 9) for k in range(1, 15)]
+
+
+@pytest.mark.parametrize("n_robots", [1, 3, 5])
+def test_the_swept_rings_cover_the_target_region(n_robots):
+    scenario = Scenario().replace({"robots.count": n_robots})
+    points = grid_points(Region.of(scenario), spacing=0.06)
+    seen = np.zeros(len(points), dtype=bool)
+    for corners in ddsa.plan(scenario).waypoints:
+        path = np.vstack([[0.0, 0.0], corners])  # every spiral starts at the nest centre
+        seen |= swept(points, path)
+    assert seen.all(), f"{(~seen).sum()} points never in view, e.g. {points[~seen][:3]}"
+
+
+def test_robots_drive_to_the_nest_centre_first_and_return_to_the_pick_up_point():
+    result = simulate(Scenario().replace({"seed": 3, "duration": 900}))
+    traj = result.trajectory
+    for robot in (1, 2, 3):
+        mine = traj[traj.robot == robot].sort_values("time")
+        early = mine[mine.time <= 15]
+        assert np.hypot(early.x, early.y).min() < 0.5  # went to the centre before spiralling
+    # After each delivery the robot drives back to where it picked the target up, unless it picks
+    # up another target it sees on the way (then that pick-up comes first).
+    events = result.events
+    back, interrupted = 0, 0
+    delivered = result.targets.dropna(subset=["delivered_time"])
+    for _, row in delivered[delivered.delivered_time < 800].iterrows():  # time left to go back
+        robot = int(row.delivered_by)
+        picked = events[(events.event == "picked_up") & (events.target == row.id)].iloc[0]
+        mine = traj[traj.robot == robot]
+        at_pickup = mine.iloc[(mine.time - picked.time).abs().argmin()]
+        following = events[(events.event == "picked_up") & (events.robot == robot) & (events.time > row.delivered_time)]
+        until = following.time.min() if len(following) else np.inf
+        later = mine[(mine.time > row.delivered_time) & (mine.time <= until)]
+        if len(later) and np.hypot(later.x - at_pickup.x, later.y - at_pickup.y).min() < 0.25:
+            back += 1
+        else:
+            interrupted += 1
+            assert np.isfinite(until), "went neither back nor for another target"
+    assert back >= 20 and back >= 4 * interrupted
+
+
+def test_ddsa_publishes_nothing_and_stops_when_its_pattern_is_exhausted():
+    scenario = Scenario().replace({"arena.size": 5.0, "targets.count": 0, "duration": 3600})
+    result = simulate(scenario)
+    assert result.metrics["messages_total"] == 0
+    assert set(result.robots.final_mode) == {"stopped"}
+    assert result.metrics["finished_early"]
+    assert result.metrics["steps"] < 36000

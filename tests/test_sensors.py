@@ -1,0 +1,108 @@
+"""Sensors (SPEC section 1): the camera footprint, home tags, and the sonar's Obstacle Detection rule."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+from conftest import placed_world
+
+from forage.algorithms import common
+from forage.engine import sensors
+
+
+def _in_footprint(pose, points):
+    """Independent reference: points (k, 2) inside the trapezoid of a robot at ``pose``."""
+    x, y, theta = pose
+    rel = points - (x, y)
+    ahead = rel[:, 0] * math.cos(theta) + rel[:, 1] * math.sin(theta)
+    left = -rel[:, 0] * math.sin(theta) + rel[:, 1] * math.cos(theta)
+    half = 0.2 + (ahead - 0.25) / 0.6 * 0.2
+    return (ahead >= 0.25) & (ahead <= 0.85) & (np.abs(left) <= half)
+
+
+@pytest.mark.parametrize("pose", [(0.0, 3.0, 0.0), (2.3, -4.1, 1.1), (-5.0, -5.0, -2.7), (6.2, 6.0, math.pi)])
+def test_camera_sees_exactly_its_footprint_nearest_first(pose):
+    xs = np.arange(-1.2, 1.2, 0.037)
+    grid = np.stack(np.meshgrid(xs, xs), -1).reshape(-1, 2) + pose[:2]
+    grid = grid[(np.abs(grid) < 7.4).all(axis=1)]
+    world = placed_world([pose], targets=grid, **{"camera.max_targets": 1024})
+    p = world.params[0]
+    n = sensors.camera(p, world.targets, world.target_grid, *pose, world.seen, world.seen_d2)
+    expected = set(np.flatnonzero(_in_footprint(pose, grid)))
+    assert len(expected) > 50
+    assert set(world.seen[:n]) == expected
+    d2 = world.seen_d2[:n]
+    assert np.all(np.diff(d2) >= 0)
+
+
+def test_camera_reports_at_most_max_targets_the_nearest():
+    pose = (0.0, 3.0, 0.0)
+    xs = np.arange(-1.0, 1.0, 0.05)
+    grid = np.stack(np.meshgrid(xs, xs), -1).reshape(-1, 2) + pose[:2]
+    world = placed_world([pose], targets=grid, **{"camera.max_targets": 10})
+    n = sensors.camera(world.params[0], world.targets, world.target_grid, *pose, world.seen, world.seen_d2)
+    inside = np.flatnonzero(_in_footprint(pose, grid))
+    nearest = inside[np.argsort(np.hypot(*(grid[inside] - pose[:2]).T), kind="stable")][:10]
+    assert n == 10 and set(world.seen[:n]) == set(nearest)
+
+
+@pytest.mark.parametrize(
+    ("pose", "seen"),
+    [
+        ((0.0, -1.2, math.pi / 2), True),  # the nest edge (y = -0.508) is 0.69 m ahead
+        ((0.0, -1.5, math.pi / 2), False),  # 0.99 m ahead: beyond the far edge
+        ((0.0, -1.2, -math.pi / 2), False),  # facing away
+        ((0.0, 0.0, 0.3), True),  # in the nest, the border is in view whichever way
+        ((1.0, 1.0, math.pi * 1.25), True),  # diagonal approach to the corner
+        ((3.0, 0.0, math.pi / 2), False),
+    ],
+)
+def test_home_tags_are_seen_when_the_nest_border_is_in_the_footprint(pose, seen):
+    world = placed_world([pose])
+    assert sensors.sees_home(world.params[0], *pose) is seen
+
+
+def test_sonar_rays_name_the_side_that_is_blocked():
+    def mask(obstacle_bearing, distance):
+        pose = (0.0, 3.0, 0.0)
+        other = (distance * math.cos(obstacle_bearing), 3.0 + distance * math.sin(obstacle_bearing), 0.0)
+        world = placed_world([pose, other])
+        return sensors.sonar(world.params[0], world.robots, world.near, world.n_near, 0)
+
+    assert mask(0.0, 0.7)[0] == sensors.SONAR_CENTRE  # disc edge 0.53 m ahead
+    assert mask(math.radians(25), 0.65)[0] & sensors.SONAR_LEFT
+    assert mask(math.radians(-25), 0.65)[0] & sensors.SONAR_RIGHT
+    assert mask(math.radians(70), 0.5)[0] == 0  # between the rays' reach: not seen
+    assert mask(0.0, 0.9)[0] == 0  # 0.73 m away: farther than the trigger distance
+    assert abs(mask(0.0, 0.7)[1] - (0.7 - 0.17)) < 1e-9
+
+
+def test_an_obstacle_fires_an_event_only_if_nearer_than_the_goal():
+    # A robot facing east, its centre 0.55 m from the east wall: a goal just short of the wall
+    # does not make it flee the wall; a goal beyond the obstacle does.
+    world = placed_world([(6.95, 0.0, 0.0)])
+    rob = world.robots
+    p = world.params[0]
+    for goal, fires in (((7.3, 0.0), False), ((7.3, 3.0), True)):
+        rob.goal_x[0], rob.goal_y[0], rob.motion[0], rob.avoiding[0] = *goal, 1, False
+        events_before = int(rob.obstacle_events[0])
+        assert common.handle_obstacles(p, rob, 0, world.near, world.n_near) is fires
+        assert rob.obstacle_events[0] - events_before == int(fires)
+    # The side step goes right of the obstacle, and the goal it interrupted is kept to resume.
+    assert (rob.resume_x[0], rob.resume_y[0]) == (7.3, 3.0) and rob.goal_y[0] < 0.0
+
+
+def test_a_robot_ahead_is_an_obstacle_unless_the_goal_is_nearer():
+    world = placed_world([(0.0, 3.0, 0.0), (0.7, 3.0, 0.0)])
+    rob = world.robots
+    p = world.params[0]
+    for goal_x, fires in ((0.4, False), (2.0, True)):
+        rob.goal_x[0], rob.goal_y[0], rob.motion[0], rob.avoiding[0] = goal_x, 3.0, 1, False
+        assert common.handle_obstacles(p, rob, 0, world.near, world.n_near) is fires
+
+
+def test_a_standing_robot_has_no_obstacle_events():
+    world = placed_world([(6.83, 0.0, 0.0)])
+    assert common.handle_obstacles(world.params[0], world.robots, 0, world.near, world.n_near) is False
