@@ -144,7 +144,7 @@ class DaskExecutor:
                 n_workers=self.workers or available_cpus(),
                 threads_per_worker=1,
                 processes=True,
-                dashboard_address=None,
+                dashboard_address=":0",  # any free port (the HTTP server starts regardless)
                 silence_logs=logging.ERROR,
             )
             self.client = self.distributed.Client(self.cluster)

@@ -1,0 +1,134 @@
+"""Campaigns give the same tables whatever executes them, and survive being killed."""
+
+from __future__ import annotations
+
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pandas as pd
+import pytest
+
+from forage.campaign import NONDETERMINISTIC_COLUMNS, CampaignSpec, DaskExecutor, run_campaign
+
+SWEEP = """
+[campaign]
+name = "determinism"
+replicates = 2
+seed = 11
+[base]
+duration = 240.0
+targets.count = 40
+recording.rate = 0.0
+[grid]
+robots.count = [2, 4]
+targets.distribution = ["uniform", "clustered"]
+"""
+
+
+def deterministic(frame: pd.DataFrame) -> pd.DataFrame:
+    return frame.drop(columns=[c for c in NONDETERMINISTIC_COLUMNS if c in frame.columns])
+
+
+def assert_same_tables(result, reference) -> None:
+    pd.testing.assert_frame_equal(deterministic(result.runs), deterministic(reference.runs))
+    pd.testing.assert_frame_equal(result.targets, reference.targets)
+    pd.testing.assert_frame_equal(result.summary, reference.summary)
+
+
+@pytest.fixture(scope="module")
+def sweep() -> CampaignSpec:
+    return CampaignSpec.from_dict(__import__("tomllib").loads(SWEEP))
+
+
+@pytest.fixture(scope="module")
+def in_process(sweep, tmp_path_factory):
+    return run_campaign(sweep, tmp_path_factory.mktemp("in_process"), workers=1, progress=False)
+
+
+def test_local_processes_match_in_process(sweep, in_process, tmp_path):
+    assert (in_process.runs["status"] == "ok").all() and len(in_process.runs) == 16
+    two = run_campaign(sweep, tmp_path, workers=2, progress=False)
+    assert two.tables.executed == 16
+    assert_same_tables(two, in_process)
+
+
+def test_dask_cluster_matches_in_process(sweep, in_process, tmp_path):
+    pytest.importorskip("distributed")
+    with DaskExecutor(workers=2) as executor:
+        assert len(executor.client.scheduler_info()["workers"]) == 2
+        result = run_campaign(sweep, tmp_path, executor=executor, progress=False)
+    assert result.tables.executed == 16
+    assert_same_tables(result, in_process)
+
+
+# ------------------------------------------------------------------------------- kill and resume
+RESUMABLE = """
+[campaign]
+name = "resumable"
+replicates = 12
+seed = 3
+[base]
+recording.rate = 0.0
+[grid]
+targets.distribution = ["uniform", "clustered"]
+"""  # 48 paper-scenario runs (3 robots, 256 targets, one hour): a few seconds on two workers
+
+
+@pytest.fixture(scope="module")
+def resumable(tmp_path_factory):
+    folder = tmp_path_factory.mktemp("resumable")
+    (folder / "campaign.toml").write_text(RESUMABLE)
+    clean = run_campaign(folder / "campaign.toml", folder / "clean", workers=2, progress=False)
+    return folder / "campaign.toml", clean
+
+
+@pytest.mark.parametrize("stop", [signal.SIGKILL, signal.SIGINT])
+def test_killed_campaign_resumes_to_the_same_tables(resumable, tmp_path, stop):
+    config, clean = resumable
+    store = tmp_path / "store"
+    command = [
+        sys.executable,
+        "-m",
+        "forage",
+        "campaign",
+        "--config",
+        str(config),
+        "--out",
+        str(store),
+        "--workers",
+        "2",
+        "--quiet",
+    ]
+    process = subprocess.Popen(command, start_new_session=True, stderr=subprocess.PIPE, text=True)
+    try:
+        deadline = time.monotonic() + 60
+        while len(list((store / "runs").glob("*.parquet"))) < 6:
+            assert process.poll() is None, process.stderr.read()
+            assert time.monotonic() < deadline, "the campaign stored nothing in a minute"
+            time.sleep(0.005)
+        if stop == signal.SIGKILL:
+            os.killpg(process.pid, signal.SIGKILL)  # the campaign and its workers, all at once
+        else:
+            os.kill(process.pid, signal.SIGINT)  # as Ctrl-C would: the campaign shuts its pool down
+        status = process.wait(timeout=60)
+    finally:
+        if process.poll() is None:
+            os.killpg(process.pid, signal.SIGKILL)
+    stored = len(list((store / "runs").glob("*.parquet")))
+    assert 6 <= stored < len(clean.runs), "the campaign was not stopped part-way"
+    if stop == signal.SIGINT:
+        assert status == 130 and "error: interrupted" in process.stderr.read()
+    assert not (store / "runs.parquet").exists()
+    resumed = run_campaign(config, store, workers=2, progress=False)
+    assert resumed.tables.already_stored == stored
+    assert resumed.tables.executed == len(clean.runs) - stored
+    assert resumed.runs["run_id"].is_unique and len(resumed.runs) == len(clean.runs)
+    assert_same_tables(resumed, clean)
+    assert sorted(p.name for p in (store / "runs").iterdir()) == sorted(
+        f"{run_id}.parquet" for run_id in clean.runs["run_id"]
+    )
+    assert Path(store / "runs.parquet").exists()
