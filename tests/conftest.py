@@ -32,9 +32,8 @@ def step_through(world, steps: int, check=None):
     """Run the loop for ``steps`` steps one step at a time (through the real driver, which grows
     the logs as needed), calling ``check(world, step)`` after each; returns the Outcome."""
     world.params.n_steps = steps
-    uses_bus = len(world.messages) > 0
     callback = None if check is None else (lambda done: check(world, done - 1))
-    return loop.run(world, uses_bus=uses_bus, progress=callback, chunk_steps=1)
+    return loop.run(world, uses_bus=len(world.messages) > 0, progress=callback, chunk_steps=1)
 
 
 @pytest.fixture(scope="session")

@@ -205,6 +205,7 @@ class AvoidanceParams(Section):
     sidestep_angle_deg: float = param(60.0, "deg", "bearing of the alternate location away from the obstacle", gt=0, le=135)
     sidestep_timeout: float = param(5.0, "s", "a side step not reached by then is abandoned", gt=0)
     give_up_after: int = param(10, "", "obstacle episodes after which a search goal is skipped (0 = never)", ge=0)
+    stall_timeout: float = param(2.0, "s", "driving but held in place by contacts this long counts as an obstacle (0 = never)", ge=0)
 
 
 @dataclass(frozen=True)

@@ -31,7 +31,7 @@ from ..engine.geometry import clamp, inside_square
 from ..engine.jit import jit
 from ..engine.recording import log_event
 from ..engine.rng import uniform
-from ..engine.sensors import SONAR_LEFT, SONAR_RIGHT, sees_home, sonar
+from ..engine.sensors import SONAR_CENTRE, SONAR_LEFT, SONAR_RIGHT, sees_home, sonar
 
 # Outcomes of one step of approaching a target.
 APPROACHING = 0
@@ -115,14 +115,20 @@ def handle_obstacles(p, robots, r, near, n_near):
     navigation is then suspended), False when it may navigate.
 
     An Obstacle Detection event needs a goal (a moving robot), a sonar ray interrupted nearer than
-    the trigger distance, and that obstacle nearer than the goal. The first event of an episode is
-    counted (and, within ``nest_area_radius`` of the nest centre, counted as a nest-area event).
+    the trigger distance, and that obstacle nearer than the goal. A robot held in place by contacts
+    for ``stall_timeout`` while driving (which no sonar ray may show: robots jammed side by side)
+    gets the same event, as if blocked straight ahead. The first event of an episode is counted
+    (and, within ``nest_area_radius`` of the nest centre, counted as a nest-area event).
     ``near``, ``n_near`` are the neighbour lists the sonar looks at.
     """
     rob = robots[r]
     if rob.motion == STOP:
         return False
     sonar_mask, sonar_range = sonar(p, robots, near, n_near, r)
+    if p.stall_steps > 0 and rob.stalled >= p.stall_steps:
+        sonar_mask |= SONAR_CENTRE
+        sonar_range = 0.0
+        rob.stalled = 0
     if sonar_mask != 0 and sonar_range < distance_to_goal(rob):
         if not rob.avoiding:
             rob.avoiding = True

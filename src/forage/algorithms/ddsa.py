@@ -1,7 +1,8 @@
 """DDSA, the Distributed Deterministic Spiral Search Algorithm (Fricke et al., IROS 2016), as SPEC
 section 4 describes it (after the BCLab-UNM reference code).
 
-Robot i of N (i = 1..N) drives to the nest centre, then follows a clockwise square spiral of moves
+Robot i of N (i = 1..N) drives to the nest centre (entering the nest is enough: only one robot fits at
+its centre), then follows a clockwise square spiral of moves
 north, east, south, west whose lengths, in units of the gap g, are for circuit j = 0, 1, 2, ...
 
     N_j = E_j = i                 S_j = W_j = 2 i               (j = 0)
@@ -29,6 +30,7 @@ from ..engine.codes import (
     PIVOT,
     ROLE_FORAGER,
 )
+from ..engine.geometry import inside_square
 from ..engine.jit import jit
 from ..scenario import Scenario
 from . import common
@@ -162,7 +164,10 @@ def decide(p, c, robots, r, cargo, waypoints, targets, target_grid, events, memo
     if common.handle_obstacles(p, robots, r, near, n_near):
         return
     done = common.goal_reached(p, rob)
-    if mode == GO_TO_NEST or mode == GO_BACK:
+    if mode == GO_TO_NEST:  # the spiral starts from the nest: being in it is enough
+        if done or common.gave_up_goal(p, rob) or inside_square(rob.est_x, rob.est_y, p.nest_half):
+            _resume(p, rob, mem, waypoints, SEARCH)
+    elif mode == GO_BACK:
         if done or common.gave_up_goal(p, rob):
             _resume(p, rob, mem, waypoints, SEARCH)
     elif mode == SEARCH:

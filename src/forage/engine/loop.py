@@ -91,7 +91,7 @@ def _move(p, c, w):
     resolve_contacts(p, robots, w.near, w.n_near, w.shift)
     for r in range(robots.shape[0]):
         update_estimate(robots[r])
-        odometer(robots[r])
+        odometer(p, robots[r])
     build_robot_grid(p, robots, w.robot_buckets, w.robot_order)
     find_neighbours(p, robots, w.robot_buckets, w.robot_order, w.near, w.n_near)
     count_contacts(p, robots, w.near, w.n_near, c.contact_tally)

@@ -80,9 +80,15 @@ def update_estimate(rob):
 
 
 @jit
-def odometer(rob):
-    """Add the distance actually driven this step (after contacts) to the robot's total."""
-    rob.distance += math.hypot(rob.x - rob.start_x, rob.y - rob.start_y)
+def odometer(p, rob):
+    """Add the distance actually driven this step (after contacts) to the robot's total, and count
+    the steps it was commanded to drive but held in place (less than a quarter of its command)."""
+    moved = math.hypot(rob.x - rob.start_x, rob.y - rob.start_y)
+    rob.distance += moved
+    if rob.v > 0.0 and moved < 0.25 * rob.v * p.dt:
+        rob.stalled += 1
+    else:
+        rob.stalled = 0
 
 
 # ---------------------------------------------------------------------------------------- contacts

@@ -77,6 +77,7 @@ def make_params(scenario: Scenario, n_targets: int, loss_key: np.uint64) -> np.r
         sidestep_angle=math.radians(s.avoidance.sidestep_angle_deg),
         sidestep_steps=max(1, s.duration_steps(s.avoidance.sidestep_timeout)),
         give_up_after=s.avoidance.give_up_after,
+        stall_steps=s.duration_steps(s.avoidance.stall_timeout),
         capacity=s.handling.capacity,
         gripper_offset=s.handling.gripper_offset,
         pickup_radius=s.handling.pickup_radius,

@@ -44,7 +44,7 @@ PARAMS = np.dtype([
     ("sonar_side", f8),  # rad, side-ray angle
     ("sonar_range", f8), ("sonar_trigger", f8),  # m
     ("sidestep_distance", f8), ("sidestep_angle", f8),  # m, rad
-    ("sidestep_steps", i8), ("give_up_after", i8),
+    ("sidestep_steps", i8), ("give_up_after", i8), ("stall_steps", i8),
     ("capacity", i8),
     ("gripper_offset", f8), ("pickup_radius", f8),  # m
     ("pickup_steps", i8), ("dropoff_steps", i8),
@@ -77,6 +77,7 @@ ROBOT = np.dtype([
     ("resume_x", f8), ("resume_y", f8), ("resume_motion", i1),  # oldest goal of the obstacle stack
     ("sidestep_left", i8),  # steps before the side step is abandoned
     ("goal_episodes", i8),  # obstacle episodes since the goal was set
+    ("stalled", i8),  # consecutive steps commanded to drive but held in place by contacts
     ("action", i1), ("action_left", i8),  # NO_ACTION / PICKING / DROPPING, steps left
     ("n_carried", i8),  # targets in the cargo row
     ("approach_target", i8), ("approach_x", f8), ("approach_y", f8),  # target being approached
