@@ -104,6 +104,8 @@ class Result:
             metrics = json.loads((folder / "metrics.json").read_text())
             plan = Plan.from_dict(json.loads((folder / "plan.json").read_text()))
             tables = {name: pd.read_parquet(folder / f"{name}.parquet") for name in TABLES}
+            for table, column, names in _CATEGORIES:  # Parquet drops the categories of empty columns
+                tables[table][column] = pd.Categorical(tables[table][column], categories=names)
         except (ConfigError, ValueError, KeyError, TypeError, OSError) as exc:
             raise ResultError(f"{folder}: damaged result ({exc.__class__.__name__}: {exc})") from None
         except Exception as exc:  # pyarrow raises its own families for corrupt files
@@ -127,6 +129,10 @@ class Result:
             raise ResultError("damaged result: " + "; ".join(problems))
 
 
+_CATEGORIES = (
+    ("events", "event", codes.EVENT_NAMES),
+    ("messages", "topic", codes.TOPIC_NAMES[: codes.N_TOPICS]),
+)
 _REQUIRED_COLUMNS = {
     "targets": ("id", "x", "y", "delivered_time"),
     "robots": ("id", "distance_m"),
@@ -215,7 +221,7 @@ def build_result(scenario: Scenario, plan: Plan, layout_groups: np.ndarray, outc
     log = log[log.topic != codes.MARK_LOST]
     messages = pd.DataFrame({
         "time": _times(log.step, dt),
-        "topic": pd.Categorical.from_codes(log.topic.astype(np.int8), codes.TOPIC_NAMES),
+        "topic": pd.Categorical.from_codes(log.topic.astype(np.int8), codes.TOPIC_NAMES[: codes.N_TOPICS]),
         "sender": log.sender + 1,
         "target": log.target,
         "x": log.x,

@@ -1,0 +1,117 @@
+"""The command line: --help everywhere, run and plan outputs, and every error path."""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+
+import pytest
+from conftest import MAPS
+
+from forage import Result
+from forage.cli import build_parser, main
+
+FORAGE = [sys.executable, "-m", "forage"]
+
+
+def _commands():
+    parser = build_parser()
+    sub = next(a for a in parser._actions if a.__class__.__name__ == "_SubParsersAction")
+    return sorted(sub.choices)
+
+
+def test_every_command_has_help():
+    commands = _commands()
+    assert {"run", "plan", "params", "algorithms"} <= set(commands)
+    for command in [None, *commands]:
+        args = ["--help"] if command is None else [command, "--help"]
+        done = subprocess.run(FORAGE + args, capture_output=True, text=True)
+        assert done.returncode == 0 and "usage:" in done.stdout, command
+
+
+def test_run_json_has_the_documented_keys(capsys):
+    assert main(["run", "--duration", "900", "--json", "--seed", "2"]) == 0
+    data = json.loads(capsys.readouterr().out)
+    for key in ("algorithm", "distribution", "robots", "targets", "arena_size_m", "duration_s", "seed",
+                "delivered", "percent_collected", "delivery_times_s", "contacts", "messages", "steps", "wall_time_s"):
+        assert key in data
+    assert list(data["percent_collected"]) == ["900"]
+    assert len(data["delivery_times_s"]) == data["targets"] == 256
+    assert sum(t is not None for t in data["delivery_times_s"]) == data["delivered"]
+    assert data["steps"] == 9000 and data["seed"] == 2
+
+
+def test_run_summary_and_result_folder(tmp_path, capsys):
+    out = tmp_path / "res"
+    assert main(["run", "--algorithm", "mmdf", "--duration", "300", "--robots", "4", "--out", str(out)]) == 0
+    text = capsys.readouterr().out
+    assert "MMDF" in text and "delivered" in text and str(out) in text
+    result = Result.load(out)
+    assert result.scenario.robots.count == 4 and result.scenario.algorithm == "mmdf"
+    for name in ("targets", "robots", "trajectory"):
+        assert (out / f"{name}.parquet").is_file()
+    assert json.loads((out / "metrics.json").read_text())["robots"] == 4
+
+
+def test_config_file_then_flags_then_set(tmp_path, capsys):
+    config = tmp_path / "s.toml"
+    config.write_text('algorithm = "mmdf"\nduration = 120.0\n[robots]\ncount = 5\n')
+    assert main(["run", "--config", str(config), "--robots", "2", "--set", "comms.loss=0.5", "--json"]) == 0
+    data = json.loads(capsys.readouterr().out)
+    assert (data["algorithm"], data["robots"], data["duration_s"]) == ("mmdf", 2, 120.0)
+
+
+def test_run_with_a_world_layout(capsys):
+    world = MAPS / "round1_random.world"
+    assert main(["run", "--layout", str(world), "--duration", "60", "--json"]) == 0
+    assert json.loads(capsys.readouterr().out)["targets"] == 128
+
+
+def test_plan_json_format(capsys):
+    assert main(["plan", "--algorithm", "ddsa", "--robots", "3", "--json"]) == 0
+    data = json.loads(capsys.readouterr().out)
+    assert [r["id"] for r in data["robots"]] == [1, 2, 3]
+    assert data["robots"][0]["waypoints"][0] == [0.0, 0.5]
+    assert main(["plan", "--algorithm", "mmdf", "--robots", "2", "--arena-size", "10", "--json"]) == 0
+    data = json.loads(capsys.readouterr().out)
+    assert data["robots"][1]["region"]["outer_half_width"] == 5.0
+
+
+@pytest.mark.parametrize(
+    ("args", "message"),
+    [
+        (["run", "--robots", "x"], "invalid int value"),
+        (["run", "--robots", "0"], "robots.count must be >= 1"),
+        (["run", "--duration", "-1"], "duration must be > 0"),
+        (["run", "--algorithm", "cpfa"], "unknown algorithm 'cpfa'"),
+        (["run", "--distribution", "spiral"], "targets.distribution must be one of"),
+        (["run", "--config", "/no/such.toml"], "no such file"),
+        (["run", "--layout", "/no/such.csv"], "no such layout file"),
+        (["run", "--set", "robots.colour=red"], "unknown parameter 'robots.colour'"),
+        (["run", "--set", "robots.count"], "--set expects KEY=VALUE"),
+        (["run", "--layout", str(MAPS / "round3_4clusters.world")], "outside the arena"),
+        (["run", "--layout", str(MAPS / "round1_random.world"), "--targets", "5"], "cannot be combined"),
+        (["run", "--bogus"], "unrecognized arguments"),
+        (["plan", "--algorithm", "ddsa"], "required"),
+        (["plan", "--algorithm", "nope", "--robots", "2"], "unknown algorithm"),
+        (["run", "--out", "/proc/forage-cannot-write", "--duration", "10"], "cannot write results"),
+        ([], "required"),
+    ],
+)
+def test_user_mistakes_are_one_error_line_and_exit_2(args, message):
+    done = subprocess.run(FORAGE + args, capture_output=True, text=True)
+    lines = done.stderr.strip().splitlines()
+    assert done.returncode == 2, done.stderr
+    assert len(lines) == 1 and lines[0].startswith("error:") and message in lines[0], done.stderr
+    assert "Traceback" not in done.stderr
+
+
+def test_malformed_files_are_errors(tmp_path):
+    bad = tmp_path / "bad.toml"
+    bad.write_text("robots = [\n")
+    layout = tmp_path / "bad.csv"
+    layout.write_text("x,y\n1,oops\n")
+    for args, message in ((["--config", str(bad)], "malformed TOML"), (["--layout", str(layout)], "line 2")):
+        done = subprocess.run(FORAGE + ["run", *args], capture_output=True, text=True)
+        assert done.returncode == 2 and done.stderr.startswith("error:") and message in done.stderr
