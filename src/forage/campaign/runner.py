@@ -120,8 +120,9 @@ def run_scenarios(
             if run.run_id not in stored or (retry_failed and opened.status(run.run_id) == "failed")
         ]
         if todo:
-            with executor, progress_bar(len(todo), "run", description, quiet=not progress) as bar:
-                for record in executor.map_unordered(execute_run, todo):
+            bar = progress_bar(len(todo), "run", description, quiet=not progress)
+            with executor as active, bar:
+                for record in active.map_unordered(execute_run, todo):
                     opened.write(record)
                     bar.update(1)
         records = [opened.read(run.run_id) for run in planned]
