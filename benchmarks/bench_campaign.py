@@ -25,9 +25,11 @@ from forage.campaign import CampaignSpec, DaskExecutor, Executor, make_executor,
 
 def paper_campaign(runs: int) -> CampaignSpec:
     """``runs`` paper-scenario runs: ``runs / 2`` paired replicates of DDSA and MMDF."""
-    return CampaignSpec.from_dict({
-        "campaign": {"name": "bench", "replicates": max(1, runs // 2), "seed": 1},
-    })
+    return CampaignSpec.from_dict(
+        {
+            "campaign": {"name": "bench", "replicates": max(1, runs // 2), "seed": 1},
+        }
+    )
 
 
 def median_seconds(spec: CampaignSpec, executor: Callable[[], Executor], repeats: int) -> float:
@@ -52,28 +54,32 @@ def main() -> None:
     forage.simulate(forage.Scenario().replace({"duration": 60.0}))  # load the compiled code
 
     start = time.perf_counter()
-    running = DaskExecutor(workers=2).__enter__()
-    cluster_start = time.perf_counter() - start
-    try:
+    with DaskExecutor(workers=2) as running:
+        cluster_start = time.perf_counter() - start
         running.client.run(forage.simulate, forage.Scenario().replace({"duration": 60.0}))
-        configurations: list[tuple[str, Callable[[], Executor]]] = [
-            ("local, 1 worker (in-process)", lambda: make_executor("local", 1)),
-            ("local, 2 worker processes", lambda: make_executor("local", 2)),
-            ("dask, new cluster of 2 workers", lambda: make_executor("dask", 2)),
-            ("dask, running cluster of 2", lambda: _Borrowed(running)),
-        ]
-        medians = {name: median_seconds(spec, factory, args.repeats) for name, factory in configurations}
-    finally:
-        running.__exit__(None, None, None)
+        configurations: dict[str, Callable[[], Executor]] = {
+            "local, 1 worker (in-process)": lambda: make_executor("local", 1),
+            "local, 2 worker processes": lambda: make_executor("local", 2),
+            "dask, new cluster of 2 workers": lambda: make_executor("dask", 2),
+            "dask, running cluster of 2": lambda: _Borrowed(running),
+        }
+        medians = {
+            name: median_seconds(spec, new, args.repeats) for name, new in configurations.items()
+        }
 
-    base = medians[configurations[0][0]]
-    local_two = medians[configurations[1][0]]
-    print(f"campaign of {n_runs} paper-scenario runs, median of {args.repeats}; "
-          f"a Dask cluster of 2 workers starts in {cluster_start:.2f} s")
-    print(f"{'configuration':<32} {'wall s':>8} {'runs/s':>8} {'vs 1 worker':>12} {'vs local 2':>11}")
+    one, two = medians["local, 1 worker (in-process)"], medians["local, 2 worker processes"]
+    print(
+        f"campaign of {n_runs} paper-scenario runs, median of {args.repeats}; "
+        f"a Dask cluster of 2 workers starts in {cluster_start:.2f} s"
+    )
+    print(
+        f"{'configuration':<32} {'wall s':>8} {'runs/s':>8} {'vs 1 worker':>12} {'vs local 2':>11}"
+    )
     for name, seconds in medians.items():
-        print(f"{name:<32} {seconds:8.2f} {n_runs / seconds:8.1f} {base / seconds:11.2f}x "
-              f"{seconds / local_two:10.2f}x")
+        print(
+            f"{name:<32} {seconds:8.2f} {n_runs / seconds:8.1f} {one / seconds:11.2f}x "
+            f"{seconds / two:10.2f}x"
+        )
 
 
 class _Borrowed:
