@@ -94,22 +94,25 @@ def partition_sides(arena_size: float, n_robots: int) -> np.ndarray:
 
 
 def pass_half_widths(outer: float, inner: float, spacing: float, band_outer: float, band_inner: float) -> np.ndarray:
-    """Half-widths (descending) of the square passes covering the ring between half-widths ``inner``
-    and ``outer``, restricted to the band [band_inner, band_outer] where targets may lie.
+    """Half-widths (descending) of the square passes that search the ring between half-widths
+    ``inner`` and ``outer``, where targets may lie only between ``band_inner`` and ``band_outer``.
 
-    The first pass is half a spacing inside the outer edge, the last half a spacing outside the inner
-    edge, passes equally spaced and never more than ``spacing`` apart; a ring no wider than a spacing
-    gets one pass along its middle. Empty if the ring misses the band.
+    The first pass is half a spacing inside the outer edge (but never beyond ``band_outer``: paths
+    keep the wall margin), the last half a spacing outside the inner edge (or outside
+    ``band_inner``, the edge of the nest's empty zone), passes equally spaced and at most a spacing
+    apart. A ring whose target band is narrower than that gets one pass along the middle of its
+    band; a ring with no target band (wholly in a margin) gets none.
     """
-    top = min(outer, band_outer + spacing / 2)
-    bottom = max(inner, band_inner - spacing / 2)
-    if top <= bottom:
+    low = max(inner, band_inner)
+    high = min(outer, band_outer)
+    if high <= low:
         return np.zeros(0)
-    width = top - bottom
-    if width <= spacing:
-        return np.array([(top + bottom) / 2])
-    count = math.ceil((width - spacing) / spacing - 1e-9) + 1
-    return np.linspace(top - spacing / 2, bottom + spacing / 2, count)
+    top = min(outer - spacing / 2, band_outer)
+    bottom = max(inner, band_inner) + spacing / 2
+    if top < bottom:
+        return np.array([(low + high) / 2])
+    count = math.ceil((top - bottom) / spacing - 1e-9) + 1
+    return np.linspace(top, bottom, count) if count > 1 else np.array([top])
 
 
 def spiral_through(half_widths: np.ndarray) -> np.ndarray:
@@ -132,7 +135,8 @@ def plan(scenario: Scenario) -> Plan:
     n = scenario.robots.count
     sides = partition_sides(scenario.arena.size, n)
     band_outer = scenario.arena.size / 2 - scenario.targets.wall_margin
-    band_inner = scenario.arena.nest_size / 2 + scenario.targets.nest_margin
+    # Targets keep nest_margin from the nest square: nearest (in square half-width) at its corners.
+    band_inner = scenario.arena.nest_size / 2 + scenario.targets.nest_margin / math.sqrt(2)
     waypoints, regions = [], []
     for k in range(1, n + 1):
         outer, inner = sides[k] / 2, sides[k - 1] / 2
