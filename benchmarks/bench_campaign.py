@@ -61,7 +61,7 @@ def main() -> None:
             "local, 1 worker (in-process)": lambda: make_executor("local", 1),
             "local, 2 worker processes": lambda: make_executor("local", 2),
             "dask, new cluster of 2 workers": lambda: make_executor("dask", 2),
-            "dask, running cluster of 2": lambda: _Borrowed(running),
+            "dask, running cluster of 2": lambda: running,
         }
         medians = {
             name: median_seconds(spec, new, args.repeats) for name, new in configurations.items()
@@ -80,19 +80,6 @@ def main() -> None:
             f"{name:<32} {seconds:8.2f} {n_runs / seconds:8.1f} {one / seconds:11.2f}x "
             f"{seconds / two:10.2f}x"
         )
-
-
-class _Borrowed:
-    """An executor already entered, lent to one campaign without being closed after it."""
-
-    def __init__(self, executor: DaskExecutor) -> None:
-        self.executor = executor
-
-    def __enter__(self) -> DaskExecutor:
-        return self.executor
-
-    def __exit__(self, *exc_info: object) -> None:
-        return None
 
 
 if __name__ == "__main__":

@@ -7,12 +7,14 @@ import signal
 import subprocess
 import sys
 import time
+import tomllib
 from pathlib import Path
 
 import pandas as pd
 import pytest
 
 from forage.campaign import NONDETERMINISTIC_COLUMNS, CampaignSpec, DaskExecutor, run_campaign
+from forage.cli import main
 
 SWEEP = """
 [campaign]
@@ -41,7 +43,7 @@ def assert_same_tables(result, reference) -> None:
 
 @pytest.fixture(scope="module")
 def sweep() -> CampaignSpec:
-    return CampaignSpec.from_dict(__import__("tomllib").loads(SWEEP))
+    return CampaignSpec.from_dict(tomllib.loads(SWEEP))
 
 
 @pytest.fixture(scope="module")
@@ -58,11 +60,30 @@ def test_local_processes_match_in_process(sweep, in_process, tmp_path):
 
 def test_dask_cluster_matches_in_process(sweep, in_process, tmp_path):
     pytest.importorskip("distributed")
+    (tmp_path / "sweep.toml").write_text(SWEEP)
     with DaskExecutor(workers=2) as executor:
         assert len(executor.client.scheduler_info()["workers"]) == 2
-        result = run_campaign(sweep, tmp_path, executor=executor, progress=False)
+        result = run_campaign(sweep, tmp_path / "own", executor=executor, progress=False)
+        # The same cluster, reached from the command line as an existing one.
+        address = executor.cluster.scheduler_address
+        argv = [
+            "campaign",
+            "--config",
+            str(tmp_path / "sweep.toml"),
+            "--out",
+            str(tmp_path / "cli"),
+            "--executor",
+            "dask",
+            "--scheduler",
+            address,
+            "--quiet",
+        ]
+        assert main(argv) == 0
     assert result.tables.executed == 16
     assert_same_tables(result, in_process)
+    from_cli = run_campaign(sweep, tmp_path / "cli", workers=1, progress=False)
+    assert from_cli.tables.already_stored == 16
+    assert_same_tables(from_cli, in_process)
 
 
 # ------------------------------------------------------------------------------- kill and resume

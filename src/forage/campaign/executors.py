@@ -111,6 +111,8 @@ class DaskExecutor:
     """Runs items on a Dask cluster: an existing one at ``scheduler``, or else a local cluster of
     ``workers`` single-threaded worker processes started for the campaign and closed after it.
 
+    Entering it again while it is open reuses its connection, so one cluster can serve several
+    campaigns: ``with DaskExecutor(workers=4) as dask: run_campaign(a, ..., executor=dask); ...``.
     The workers must be able to import forage (on a remote cluster: install it there too).
     """
 
@@ -128,14 +130,19 @@ class DaskExecutor:
         self.workers = workers
         self.cluster: Any = None
         self.client: Any = None
+        self.depth = 0  # how many times it is entered
 
     def __enter__(self) -> DaskExecutor:
         """Connect to the scheduler (time-out: Dask's ``distributed.comm.timeouts.connect``), or
-        start the local cluster."""
+        start the local cluster; nothing more if it is open already."""
+        self.depth += 1
+        if self.depth > 1:
+            return self
         if self.scheduler is not None:
             try:
                 self.client = self.distributed.Client(self.scheduler)
             except (OSError, TimeoutError, ValueError) as exc:
+                self.depth = 0
                 raise ConfigError(
                     f"cannot connect to the Dask scheduler at {self.scheduler}: {exc}"
                 ) from None
@@ -151,9 +158,12 @@ class DaskExecutor:
         return self
 
     def __exit__(self, *exc_info: object) -> None:
-        self.client.close()
-        if self.cluster is not None:
-            self.cluster.close()
+        self.depth -= 1
+        if self.depth == 0:
+            self.client.close()
+            if self.cluster is not None:
+                self.cluster.close()
+                self.cluster = None
 
     def map_unordered(
         self, function: Callable[[Any], Output], items: Sequence[Any]
