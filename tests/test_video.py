@@ -1,0 +1,123 @@
+"""Video export (``forage animate``): files that decode, with the promised frames and size."""
+
+from __future__ import annotations
+
+import imageio.v3 as iio
+import numpy as np
+import pytest
+
+import forage
+from forage.cli import main
+from forage.errors import ConfigError
+from forage.video import FrameRenderer, animate, video_settings
+from forage.viewer import style
+
+
+@pytest.fixture(scope="session")
+def run(tmp_path_factory):
+    """A short MMDF run on a small arena (searching, then collecting with claimed sectors)."""
+    result = forage.simulate(algorithm="mmdf", seed=4, duration=150, arena_size=6, targets=25)
+    return result, result.save(tmp_path_factory.mktemp("video-run"))
+
+
+def decoded_frames(path) -> np.ndarray:
+    return np.stack(list(iio.imiter(path)))
+
+
+def test_mp4_has_the_expected_frames_and_size(run, tmp_path):
+    result, _ = run
+    path = animate(
+        result, tmp_path / "run.mp4", fps=10, speed=20, start=10, end=50, width=320, quiet=True
+    )
+    frames = decoded_frames(path)
+    assert frames.shape == (21, 180, 320, 3)  # floor((50 - 10) s * 10 / 20) + 1 frames
+    assert frames.std() > 5  # not blank
+
+
+def test_gif_has_the_expected_frames_and_size(run, tmp_path):
+    _, folder = run
+    out = tmp_path / "run.gif"
+    assert (
+        main(
+            [
+                "animate",
+                str(folder),
+                "--out",
+                str(out),
+                "--fps",
+                "4",
+                "--speed",
+                "25",
+                "--end",
+                "100",
+                "--width",
+                "352",
+                "--quiet",
+            ]
+        )
+        == 0
+    )
+    frames = iio.imread(out, index=None)
+    assert frames.shape[:3] == (17, 198, 352)  # floor(100 * 4 / 25) + 1 frames of 352 x 198
+
+
+def test_frames_show_the_robots_where_they_are(run):
+    result, _ = run
+    renderer = FrameRenderer(result, width=640, speed=30)
+    time = 80.0
+    frame = renderer.render(time)[:, :, :3].astype(int)
+    x, y, _ = renderer.trajectory.poses_at(time)
+    height = frame.shape[0]
+    for robot in range(result.scenario.robots.count):
+        px, py = renderer.ax.transData.transform((x[robot], y[robot]))
+        column, row = round(px), round(height - py)
+        window = frame[row - 3 : row + 4, column - 3 : column + 4]
+        colour = np.array([int(style.ROBOT_COLOURS[robot][i : i + 2], 16) for i in (1, 3, 5)])
+        assert np.count_nonzero(np.abs(window - colour).sum(axis=-1) < 40) >= 5, robot
+
+
+def test_frame_times_cover_start_to_end():
+    settings = video_settings(3600.0, "a.mp4", fps=30, speed=30)
+    assert settings.frame_count == 3601
+    assert settings.frame_time(0) == 0 and settings.frame_time(3600) == pytest.approx(3600)
+    assert (settings.width, settings.height) == (1280, 720)
+    assert video_settings(100.0, "b.gif").fps == 10
+
+
+@pytest.mark.parametrize(
+    "arguments",
+    [
+        {"fps": 0},
+        {"fps": 500},
+        {"speed": -1},
+        {"start": 200},
+        {"start": 50, "end": 40},
+        {"width": 10},
+    ],
+)
+def test_bad_numbers_are_config_errors(arguments):
+    with pytest.raises(ConfigError):
+        video_settings(150.0, "a.mp4", **arguments)
+
+
+@pytest.mark.parametrize(
+    "extra",
+    [
+        ["--out", "{tmp}/video.avi"],
+        ["--out", "{tmp}/v.mp4", "--fps", "-3"],
+        ["--out", "{tmp}/v.mp4", "--start", "1e6"],
+        ["--out", "{tmp}/v.mp4", "--speed", "0"],
+    ],
+)
+def test_animate_command_reports_bad_input_in_one_line(run, tmp_path, capsys, extra):
+    _, folder = run
+    arguments = [a.format(tmp=tmp_path) for a in extra]
+    assert main(["animate", str(folder), *arguments, "--quiet"]) == 2
+    error = capsys.readouterr().err
+    assert error.startswith("error:") and error.count("\n") == 1
+    assert not list(tmp_path.iterdir())
+
+
+def test_animate_command_reports_a_missing_result(tmp_path, capsys):
+    assert main(["animate", str(tmp_path / "nothing"), "--out", str(tmp_path / "v.mp4")]) == 2
+    assert capsys.readouterr().err.startswith("error:")
