@@ -7,8 +7,11 @@ import sys
 from tqdm import tqdm
 
 
-def progress_bar(total: float, unit: str, description: str, quiet: bool = False) -> tqdm:
-    """A tqdm bar counting ``total`` ``unit``; silent when ``quiet`` or stderr is not a terminal."""
+def progress_bar(
+    total: float, unit: str, description: str, quiet: bool = False, unit_scale: bool = True
+) -> tqdm:
+    """A tqdm bar counting ``total`` ``unit``; silent when ``quiet`` or stderr is not a terminal.
+    ``unit_scale`` abbreviates counts (3.6k); without it they show as whole numbers (12/40)."""
     return tqdm(
         total=total,
         unit=unit,
@@ -16,6 +19,6 @@ def progress_bar(total: float, unit: str, description: str, quiet: bool = False)
         disable=quiet or not sys.stderr.isatty(),
         file=sys.stderr,
         dynamic_ncols=True,
-        unit_scale=True,
+        unit_scale=unit_scale,
         leave=False,
     )
