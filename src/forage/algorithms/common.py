@@ -5,9 +5,9 @@ home, and the randomized search about a location.
 Functions take the robot's record ``rob`` (a row of ``robots``, read and written in place) and the
 arrays they touch. Obstacle handling: on an Obstacle Detection event the robot pushes its current
 goal onto a stack and drives to an alternate location to the side away from the obstacle; while
-events keep coming it keeps side-stepping (pushing each side step); when they stop and the side step
-is reached (or abandoned after ``sidestep_timeout``), its goal becomes the *oldest* entry of the stack
-and it resumes. Only the oldest entry is ever resumed, so the stack is stored as that entry
+events keep coming it keeps side-stepping (pushing each side step); when the side step is reached
+(or the episode is ``sidestep_timeout`` old), its goal becomes the *oldest* entry of the stack and it
+resumes. Only the oldest entry is ever resumed, so the stack is stored as that entry
 (``resume_x``, ``resume_y``, ``resume_motion``): the behaviour of the stack, without its dead entries.
 """
 
@@ -117,9 +117,12 @@ def handle_obstacles(p, robots, r, near, n_near):
     An Obstacle Detection event needs a goal (a moving robot), a sonar ray interrupted nearer than
     the trigger distance, and that obstacle nearer than the goal. A robot held in place by contacts
     for ``stall_timeout`` while driving (which no sonar ray may show: robots jammed side by side)
-    gets the same event, as if blocked straight ahead. The first event of an episode is counted
-    (and, within ``nest_area_radius`` of the nest centre, counted as a nest-area event).
-    ``near``, ``n_near`` are the neighbour lists the sonar looks at.
+    gets the same event, as if blocked straight ahead. Each event sets a new side step from where
+    the robot is, except while it is still turning in place toward its side step (re-planning then,
+    each time its turning sonar sweeps past an obstacle, would leave it spinning in a crowd). An
+    episode ends when a side step is reached or ``sidestep_timeout`` after it began. Its first
+    event is counted (and, within ``nest_area_radius`` of the nest centre, counted as a nest-area
+    event). ``near``, ``n_near`` are the neighbour lists the sonar looks at.
     """
     rob = robots[r]
     if rob.motion == STOP:
@@ -129,12 +132,14 @@ def handle_obstacles(p, robots, r, near, n_near):
         sonar_mask |= SONAR_CENTRE
         sonar_range = 0.0
         rob.stalled = 0
-    if sonar_mask != 0 and sonar_range < distance_to_goal(rob):
+    turning_to_sidestep = rob.avoiding and rob.v == 0.0
+    if sonar_mask != 0 and sonar_range < distance_to_goal(rob) and not turning_to_sidestep:
         if not rob.avoiding:
             rob.avoiding = True
             rob.resume_x = rob.goal_x
             rob.resume_y = rob.goal_y
             rob.resume_motion = rob.motion
+            rob.sidestep_left = p.sidestep_steps
             rob.goal_episodes += 1
             rob.obstacle_events += 1
             if math.hypot(rob.x, rob.y) <= p.nest_area_radius:
@@ -148,8 +153,6 @@ def handle_obstacles(p, robots, r, near, n_near):
         rob.goal_x = clamp(rob.est_x + p.sidestep_distance * math.cos(heading), -limit, limit)
         rob.goal_y = clamp(rob.est_y + p.sidestep_distance * math.sin(heading), -limit, limit)
         rob.motion = DRIVE
-        rob.sidestep_left = p.sidestep_steps
-        return True
     if rob.avoiding:
         rob.sidestep_left -= 1
         if goal_reached(p, rob) or rob.sidestep_left <= 0:

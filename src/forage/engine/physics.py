@@ -99,6 +99,27 @@ def _clamp_to_walls(p, rob):
 
 
 @jit
+def _share(a, b, nx, ny):
+    """The part of an overlap between robots ``a`` and ``b`` (unit normal (nx, ny) from a to b) that
+    robot ``a`` undoes: in proportion to how far each moved into the other this step; if neither
+    moved into the other (sliding past, an overlap can appear while moving away along the final
+    normal), in proportion to how far each moved at all. A robot that stood still undoes nothing."""
+    dax = a.x - a.start_x
+    day = a.y - a.start_y
+    dbx = b.x - b.start_x
+    dby = b.y - b.start_y
+    approach_a = max(0.0, dax * nx + day * ny)
+    approach_b = max(0.0, -dbx * nx - dby * ny)
+    if approach_a + approach_b > 0.0:
+        return approach_a / (approach_a + approach_b)
+    moved_a = math.hypot(dax, day)
+    moved_b = math.hypot(dbx, dby)
+    if moved_a + moved_b > 0.0:
+        return moved_a / (moved_a + moved_b)
+    return 0.5
+
+
+@jit
 def resolve_contacts(p, robots, near, n_near, shift):
     """Remove every overlap created by this step's motion (see the module docstring).
 
@@ -132,12 +153,7 @@ def resolve_contacts(p, robots, near, n_near, shift):
                     if r > j:
                         nx = -1.0
                     ny = 0.0
-                # How far each robot moved into the other this step.
-                approach_a = max(0.0, (a.x - a.start_x) * nx + (a.y - a.start_y) * ny)
-                approach_b = max(0.0, -(b.x - b.start_x) * nx - (b.y - b.start_y) * ny)
-                share = 0.5
-                if approach_a + approach_b > 0.0:
-                    share = approach_a / (approach_a + approach_b)
+                share = _share(a, b, nx, ny)
                 depth = diameter - dist
                 shift[r, 0] -= nx * depth * share
                 shift[r, 1] -= ny * depth * share
