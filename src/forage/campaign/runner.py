@@ -7,9 +7,10 @@
 from __future__ import annotations
 
 import json
-from collections.abc import Iterable, Sequence
+from collections.abc import Callable, Iterable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
+from typing import BinaryIO
 
 import pandas as pd
 
@@ -23,6 +24,7 @@ from .store import RunRecord, RunStore, atomic_write
 from .tables import RUN_COLUMNS, metrics_row, runs_frame, summarize
 
 TABLE_FILES = ("runs.parquet", "targets.parquet", "summary.parquet", "summary.csv")
+OUTPUT_FILES = ("campaign.json", *TABLE_FILES)  # written by run_campaign when every run is stored
 
 
 def execute_run(run: RunSpec) -> RunRecord:
@@ -79,7 +81,7 @@ def _label_columns(runs: Sequence[RunSpec]) -> list[str]:
 
 def run_scenarios(
     runs: Iterable[RunSpec | Scenario],
-    store: str | Path,
+    store: str | Path | RunStore,
     *,
     executor: str | Executor = "local",
     workers: int | None = None,
@@ -93,7 +95,7 @@ def run_scenarios(
     Args:
         runs: the runs, as :class:`RunSpec` (scenario and labels) or bare scenarios (no labels).
             Every run must have a different scenario.
-        store: the store folder (created if needed; see :mod:`forage.campaign.store`).
+        store: the store or its folder (created if needed; see :mod:`forage.campaign.store`).
         executor: ``"local"``, ``"dask"`` or an :class:`~forage.campaign.executors.Executor`.
         workers: worker processes (default: every CPU; local 1 = in this process).
         scheduler: address of an existing Dask scheduler (``executor="dask"`` only).
@@ -112,7 +114,9 @@ def run_scenarios(
     label_columns = _label_columns(planned)
     if isinstance(executor, str):
         executor = make_executor(executor, workers, scheduler)
-    with RunStore(store).open() as opened:
+    elif workers is not None or scheduler is not None:
+        raise ConfigError("workers and scheduler are set by the executor object passed in")
+    with (store if isinstance(store, RunStore) else RunStore(store)).open() as opened:
         stored = opened.stored_ids()
         todo = [
             run
@@ -217,22 +221,33 @@ def run_campaign(
     if not isinstance(spec, CampaignSpec):
         spec = CampaignSpec.load(spec)
     folder = Path(out_dir)
-    if folder.exists() and not folder.is_dir():
-        raise ConfigError(f"{folder}: exists and is not a folder")
     runs = spec.runs()
-    for name in TABLE_FILES:  # tables of an earlier campaign in this folder are out of date
-        (folder / name).unlink(missing_ok=True)
-    tables = run_scenarios(
-        runs,
-        folder,
-        executor=executor,
-        workers=workers,
-        scheduler=scheduler,
-        progress=progress,
-        retry_failed=retry_failed,
-        description=spec.name,
-    )
-    summary = summarize(tables.runs, by=["point", *spec.grid_parameters, "algorithm"])
+    with RunStore(folder).open() as store:
+        for name in OUTPUT_FILES:  # those of an earlier campaign in this folder are out of date
+            (folder / name).unlink(missing_ok=True)
+        tables = run_scenarios(
+            runs,
+            store,
+            executor=executor,
+            workers=workers,
+            scheduler=scheduler,
+            progress=progress,
+            retry_failed=retry_failed,
+            description=spec.name,
+        )
+        summary = summarize(tables.runs, by=["point", *spec.grid_parameters, "algorithm"])
+        write_tables(folder, spec, runs, tables, summary)
+    return CampaignResult(spec, folder, tables, summary)
+
+
+def write_tables(
+    folder: Path,
+    spec: CampaignSpec,
+    runs: Sequence[RunSpec],
+    tables: RunTables,
+    summary: pd.DataFrame,
+) -> None:
+    """Write the :data:`OUTPUT_FILES` of a campaign into ``folder``, each atomically."""
     description = {
         "name": spec.name,
         "seed": spec.seed,
@@ -243,11 +258,12 @@ def run_campaign(
         "base": spec.base.to_dict(),
         "run_ids": [run.run_id for run in runs],
     }
-    atomic_write(
-        folder / "campaign.json", lambda s: s.write(json.dumps(description, indent=2).encode())
-    )
-    atomic_write(folder / "runs.parquet", lambda s: tables.runs.to_parquet(s, index=False))
-    atomic_write(folder / "targets.parquet", lambda s: tables.targets.to_parquet(s, index=False))
-    atomic_write(folder / "summary.parquet", lambda s: summary.to_parquet(s, index=False))
-    atomic_write(folder / "summary.csv", lambda s: s.write(summary.to_csv(index=False).encode()))
-    return CampaignResult(spec, folder, tables, summary)
+    writers: dict[str, Callable[[BinaryIO], object]] = {
+        "campaign.json": lambda s: s.write(json.dumps(description, indent=2).encode()),
+        "runs.parquet": lambda s: tables.runs.to_parquet(s, index=False),
+        "targets.parquet": lambda s: tables.targets.to_parquet(s, index=False),
+        "summary.parquet": lambda s: summary.to_parquet(s, index=False),
+        "summary.csv": lambda s: s.write(summary.to_csv(index=False).encode()),
+    }
+    for name, write in writers.items():
+        atomic_write(folder / name, write)

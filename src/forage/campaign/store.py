@@ -60,7 +60,7 @@ class RunRecord:
     targets: pd.DataFrame = field(default_factory=pd.DataFrame)
 
 
-def atomic_write(path: Path, write: Callable[[BinaryIO], None]) -> None:
+def atomic_write(path: Path, write: Callable[[BinaryIO], object]) -> None:
     """Write ``path`` through a synced temporary file in its folder and ``os.replace``: the file is
     either wholly written or left as it was. Raises ResultError if the folder cannot be written."""
     try:
@@ -90,11 +90,18 @@ class RunStore:
     def __init__(self, folder: str | Path) -> None:
         self.folder = Path(folder)
         self.runs_folder = self.folder / "runs"
+        self.is_open = False
 
     @contextmanager
     def open(self) -> Iterator[RunStore]:
         """Create the folder if needed, take its lock and clear temporary files left by a killed
-        campaign. Raises ConfigError if the folder cannot be used or another campaign holds it."""
+        campaign; nothing more if this store is open already. Raises ConfigError if the folder
+        cannot be used or another campaign holds it."""
+        if self.is_open:
+            yield self
+            return
+        if self.folder.exists() and not self.folder.is_dir():
+            raise ConfigError(f"{self.folder}: exists and is not a folder")
         try:
             self.runs_folder.mkdir(parents=True, exist_ok=True)
             lock = (self.folder / ".lock").open("a+")
@@ -107,9 +114,14 @@ class RunStore:
                 fcntl.flock(lock, fcntl.LOCK_EX | fcntl.LOCK_NB)
             except BlockingIOError:
                 raise ConfigError(f"{self.folder} is in use by another campaign") from None
-            for leftover in self.runs_folder.glob(f".*{TEMP_SUFFIX}"):
-                leftover.unlink(missing_ok=True)
-            yield self
+            for folder in (self.folder, self.runs_folder):
+                for leftover in folder.glob(f".*{TEMP_SUFFIX}"):
+                    leftover.unlink(missing_ok=True)
+            self.is_open = True
+            try:
+                yield self
+            finally:
+                self.is_open = False
 
     def stored_ids(self) -> set[str]:
         """Ids of every run in the store."""
