@@ -124,8 +124,10 @@ def run_scenarios(
             if run.run_id not in stored or (retry_failed and opened.status(run.run_id) == "failed")
         ]
         if todo:
-            bar = progress_bar(len(todo), "run", description, quiet=not progress, unit_scale=False)
-            with executor as active, bar:
+            with (
+                executor as active,
+                progress_bar(len(todo), "run", description, not progress, unit_scale=False) as bar,
+            ):
                 for record in active.map_unordered(execute_run, todo):
                     opened.write(record)
                     bar.update(1)

@@ -13,6 +13,7 @@ import itertools
 import json
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
+from functools import cached_property
 from importlib import resources
 from pathlib import Path
 from typing import Any
@@ -97,7 +98,7 @@ class RunSpec:
     scenario: Scenario
     labels: Mapping[str, Any] = field(default_factory=dict)
 
-    @property
+    @cached_property
     def run_id(self) -> str:
         return run_id(self.scenario)
 
@@ -116,7 +117,6 @@ class CampaignSpec:
         seed: the campaign seed every run's seed derives from.
         paired: every algorithm of a grid point and replicate shares one seed (hence one layout).
         base_dir: the folder relative layout paths of the grid resolve against.
-        source: the campaign file's tables (a plain dict), as written into the store.
     """
 
     name: str
@@ -127,7 +127,6 @@ class CampaignSpec:
     seed: int
     paired: bool
     base_dir: Path = field(default_factory=Path.cwd, compare=False)
-    source: Mapping[str, Any] = field(default_factory=dict, compare=False)
 
     @classmethod
     def load(cls, path: str | Path) -> CampaignSpec:
@@ -173,7 +172,6 @@ class CampaignSpec:
             seed=settings["seed"],
             paired=settings["paired"],
             base_dir=base_dir,
-            source=dict(data),
         )
         spec.runs()  # every grid point must make a valid scenario, and every run must be distinct
         return spec
