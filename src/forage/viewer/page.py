@@ -92,11 +92,11 @@ def replay_payload(result: Result) -> dict[str, Any]:
         "carried": np.ascontiguousarray(np.minimum(trajectory.carried, 255).T).astype(np.uint8),
         "targetX": quantize_positions(result.targets["x"].to_numpy(np.float64), scale),
         "targetY": quantize_positions(result.targets["y"].to_numpy(np.float64), scale),
-        "eventTime": targets.times.astype(np.float32),
+        "eventTime": targets.times,  # float64: exactly the times the tables hold
         "eventTarget": targets.targets.astype(np.int32),
         "eventState": targets.states,
         "eventRobot": targets.robots.astype(np.int32),
-        "sectorTime": sector_times.astype(np.float32),
+        "sectorTime": sector_times,
         "sectorBearing": sector_bearings.astype(np.float32),
         "sectorOffsets": sector_offsets.astype(np.int32),
         **_plan_arrays(result, scale),

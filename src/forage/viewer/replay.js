@@ -21,7 +21,9 @@
   };
   const TRAIL_BUCKETS = 6;  // a trail fades in this many steps of opacity
   const MAX_INCREMENTAL_TARGETS = 4000;  // more changes than this redraw the whole target layer
-  const ARRAY_TYPES = { int16: Int16Array, uint8: Uint8Array, int32: Int32Array, float32: Float32Array };
+  const ARRAY_TYPES = {
+    int16: Int16Array, uint8: Uint8Array, int32: Int32Array, float32: Float32Array, float64: Float64Array,
+  };
   const LAYERS = [
     ["targets", "targets", true],
     ["robots", "robots", true],
