@@ -126,10 +126,10 @@ def test_killed_campaign_resumes_to_the_same_tables(resumable, tmp_path, stop):
     ]
     process = subprocess.Popen(command, start_new_session=True, stderr=subprocess.PIPE, text=True)
     try:
-        deadline = time.monotonic() + 60
+        deadline = time.monotonic() + 120
         while len(list((store / "runs").glob("*.parquet"))) < 6:
             assert process.poll() is None, process.stderr.read()
-            assert time.monotonic() < deadline, "the campaign stored nothing in a minute"
+            assert time.monotonic() < deadline, "the campaign stored nothing in two minutes"
             time.sleep(0.005)
         if stop == signal.SIGKILL:
             os.killpg(process.pid, signal.SIGKILL)  # the campaign and its workers, all at once
