@@ -100,9 +100,13 @@ class ProcessExecutor:
             min(self.workers, len(items)), mp_context=self.context, initializer=_ignore_interrupts
         )
         try:
-            futures = [pool.submit(function, item) for item in items]
-            for future in concurrent.futures.as_completed(futures):
-                yield future.result()
+            pending = {pool.submit(function, item) for item in items}
+            while pending:  # hold no finished future: their results are dropped once yielded
+                done, pending = concurrent.futures.wait(
+                    pending, return_when=concurrent.futures.FIRST_COMPLETED
+                )
+                for future in done:
+                    yield future.result()
         finally:
             pool.shutdown(wait=True, cancel_futures=True)
 
