@@ -84,6 +84,12 @@ def atomic_write(path: Path, write: Callable[[BinaryIO], object]) -> None:
         raise
 
 
+def _read_parquet(path: Path) -> pa.Table:
+    """One small Parquet file, read in this thread (a few times faster than ``pq.read_table``)."""
+    with pq.ParquetFile(path) as parquet:
+        return parquet.read(use_threads=False)
+
+
 class RunStore:
     """A store folder (see the module docstring). Open it with :meth:`open` to write."""
 
@@ -159,7 +165,7 @@ class RunStore:
 
     def read(self, run_id: str) -> RunRecord:
         """The stored record of a run. Raises ResultError if its file is damaged."""
-        table = self._load(run_id, pq.read_table)
+        table = self._load(run_id, _read_parquet)
         header = self._header(table.schema.metadata, run_id)
         return RunRecord(
             run_id=run_id,
