@@ -8,19 +8,31 @@ the table quotes the median wall time of the whole ``run_campaign`` call (start-
 simulation, storing every run, building the tables). "dask, running cluster" reuses one cluster
 started beforehand, so its figure leaves the cluster's start-up out; "dask, new cluster" starts one
 per campaign, as ``forage campaign --executor dask`` does.
+
+The first lines give the machine's ceiling: ``simulate`` alone over the same runs, in one process
+and in two processes side by side (both warmed up, started together), with no campaign around it.
 """
 
 from __future__ import annotations
 
 import argparse
+import multiprocessing
 import statistics
 import tempfile
 import time
 from collections.abc import Callable
 from pathlib import Path
+from typing import Any
 
 import forage
-from forage.campaign import CampaignSpec, DaskExecutor, Executor, make_executor, run_campaign
+from forage.campaign import (
+    CampaignSpec,
+    DaskExecutor,
+    Executor,
+    RunSpec,
+    make_executor,
+    run_campaign,
+)
 
 
 def paper_campaign(runs: int) -> CampaignSpec:
@@ -30,6 +42,33 @@ def paper_campaign(runs: int) -> CampaignSpec:
             "campaign": {"name": "bench", "replicates": max(1, runs // 2), "seed": 1},
         }
     )
+
+
+def _simulate_share(runs: list[RunSpec], start: Any, elapsed: Any) -> None:
+    """In a worker process: warm up, wait for the others, simulate ``runs``, report the time."""
+    for algorithm in ("ddsa", "mmdf"):
+        forage.simulate(forage.Scenario().replace({"duration": 60.0, "algorithm": algorithm}))
+    start.wait()
+    begin = time.perf_counter()
+    for run in runs:
+        forage.simulate(run.scenario)
+    elapsed.put(time.perf_counter() - begin)
+
+
+def bare_seconds(runs: list[RunSpec], processes: int) -> float:
+    """Wall time (s) of ``simulate`` alone over ``runs``, shared by ``processes`` processes."""
+    context = multiprocessing.get_context("spawn")
+    start, elapsed = context.Barrier(processes), context.Queue()
+    workers = [
+        context.Process(target=_simulate_share, args=(runs[k::processes], start, elapsed))
+        for k in range(processes)
+    ]
+    for worker in workers:
+        worker.start()
+    seconds = max(elapsed.get() for _ in workers)
+    for worker in workers:
+        worker.join()
+    return seconds
 
 
 def median_seconds(spec: CampaignSpec, executor: Callable[[], Executor], repeats: int) -> float:
@@ -44,32 +83,42 @@ def median_seconds(spec: CampaignSpec, executor: Callable[[], Executor], repeats
     return statistics.median(times)
 
 
+def _warm_up() -> None:
+    for algorithm in ("ddsa", "mmdf"):
+        forage.simulate(forage.Scenario().replace({"duration": 60.0, "algorithm": algorithm}))
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--runs", type=int, default=60, help="runs per campaign (default: 60)")
     parser.add_argument("--repeats", type=int, default=3, help="campaigns per configuration")
     args = parser.parse_args()
     spec = paper_campaign(args.runs)
-    n_runs = len(spec.runs())
-    forage.simulate(forage.Scenario().replace({"duration": 60.0}))  # load the compiled code
+    runs = spec.runs()
+    _warm_up()  # load the compiled code in this process
 
+    medians = {
+        f"simulate alone, {n} process{'es' if n > 1 else ''}": statistics.median(
+            bare_seconds(runs, n) for _ in range(args.repeats)
+        )
+        for n in (1, 2)
+    }
     start = time.perf_counter()
     with DaskExecutor(workers=2) as running:
         cluster_start = time.perf_counter() - start
-        running.client.run(forage.simulate, forage.Scenario().replace({"duration": 60.0}))
+        running.client.run(_warm_up)
         configurations: dict[str, Callable[[], Executor]] = {
             "local, 1 worker (in-process)": lambda: make_executor("local", 1),
             "local, 2 worker processes": lambda: make_executor("local", 2),
             "dask, new cluster of 2 workers": lambda: make_executor("dask", 2),
             "dask, running cluster of 2": lambda: running,
         }
-        medians = {
-            name: median_seconds(spec, new, args.repeats) for name, new in configurations.items()
-        }
+        for name, new in configurations.items():
+            medians[name] = median_seconds(spec, new, args.repeats)
 
     one, two = medians["local, 1 worker (in-process)"], medians["local, 2 worker processes"]
     print(
-        f"campaign of {n_runs} paper-scenario runs, median of {args.repeats}; "
+        f"{len(runs)} paper-scenario runs, median of {args.repeats}; "
         f"a Dask cluster of 2 workers starts in {cluster_start:.2f} s"
     )
     print(
@@ -77,7 +126,7 @@ def main() -> None:
     )
     for name, seconds in medians.items():
         print(
-            f"{name:<32} {seconds:8.2f} {n_runs / seconds:8.1f} {one / seconds:11.2f}x "
+            f"{name:<32} {seconds:8.2f} {len(runs) / seconds:8.1f} {one / seconds:11.2f}x "
             f"{seconds / two:10.2f}x"
         )
 

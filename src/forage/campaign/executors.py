@@ -72,8 +72,9 @@ def _ignore_interrupts() -> None:
 class ProcessExecutor:
     """Runs items in ``workers`` local processes (started fresh, never forked from a busy parent).
 
-    Workers come from a fork server that has imported forage once, so each starts in a fraction of
-    the time of a cold interpreter; where there is no fork server, they are spawned.
+    Workers come from a fork server that has imported forage and loaded its compiled engine once
+    (:mod:`forage.campaign.forkserver`), so each is ready for its first run as soon as it starts;
+    where there is no fork server, they are spawned.
     """
 
     def __init__(self, workers: int) -> None:
@@ -83,7 +84,7 @@ class ProcessExecutor:
         )
         self.context = multiprocessing.get_context(method)
         if method == "forkserver":
-            self.context.set_forkserver_preload(["forage.campaign.runner"])
+            self.context.set_forkserver_preload(["forage.campaign.forkserver"])
 
     def __enter__(self) -> ProcessExecutor:
         return self

@@ -1,0 +1,21 @@
+"""Imported by the fork server that starts local worker processes (see ``ProcessExecutor``).
+
+Importing this module loads the compiled engine of every registered algorithm (from the disk
+cache, or compiling it once), by simulating one tiny run of each. Every worker forked from the
+server then starts with that code in memory, ready for its first run, instead of loading it
+(about half a second) itself.
+"""
+
+from __future__ import annotations
+
+import contextlib
+
+from ..algorithms.registry import algorithm_names
+from ..scenario import Scenario
+from ..simulation import simulate
+from . import runner  # noqa: F401  (the workers' entry point, imported once here)
+
+# A failure here would stop the server; left to the runs, it is reported as each run's error.
+with contextlib.suppress(Exception):
+    for _algorithm in algorithm_names():
+        simulate(Scenario().replace({"algorithm": _algorithm, "duration": 1.0, "targets.count": 4}))
