@@ -171,8 +171,8 @@ def _busy(**overrides):
 def test_message_loss_makes_robots_report_targets_others_already_reported():
     clean = simulate(_busy()).metrics["messages"]["detected"]
     lossy = simulate(_busy(**{"comms.loss": 0.5})).metrics["messages"]["detected"]
-    assert clean == 160  # every target reported exactly once
-    assert lossy > clean  # a robot that missed a report re-reports what it sees
+    assert 160 <= clean <= 165  # every target reported once (bar two robots seeing one at once)
+    assert lossy > clean + 20  # a robot that missed a report re-reports what it sees
 
 
 def test_latency_makes_conflicting_claims_and_withdrawals():

@@ -15,8 +15,9 @@ drop-off actions, the randomized searches and the waiting made explicit):
 * needing a target, claim the closest DETECTED target of its own table lying outside every sector
   claimed by another robot (angle ``sector_angle_deg``, apex at the nest, bisected by the bearing of
   the claimed target) and broadcast ``claimed``; if every DETECTED target is in a locked sector, wait
-  outside the nest and try again every ``claim_retry_interval``; with none left, park and idle (an
-  idle collector wakes up when new targets are reported);
+  outside the nest (at the inner edge of its own region, at least ``wait_radius`` out) and try again
+  every ``claim_retry_interval``; with none left, park and idle (an idle collector wakes up when new
+  targets are reported);
 * on the way, any UNKNOWN or DETECTED target in view is picked up instead (``unclaimed`` for the old
   claim; the sector moves with ``picked_up``); at the expected location with nothing in view, search
   randomly about it, and after ``search_timeout`` release the claim and mark the target lost;
@@ -148,16 +149,34 @@ def plan(scenario: Scenario) -> Plan:
 
 # ------------------------------------------------------------------------ the nearest-target search
 @jit
-def _locked_sectors(p, c, messages, robots, claimers, locked, r, step):
-    """Bearings of the sectors robot ``r`` knows to be claimed by others; returns how many."""
+def _locked_sectors(p, c, messages, robots, claimers, sectors, locked, r, step):
+    """Bearings of the sectors robot ``r`` knows to be claimed by others, in ``locked``; returns how
+    many. Without message loss every robot sees another's sector alike (only latency matters), so
+    the list is built once per step in ``sectors`` (owner, bearing) and shared."""
     n = 0
-    for k in range(c.claimers):
-        j = claimers[k]
-        if j != r:
-            is_locked, bearing = sector_view(p, messages, robots, j, r, step)
+    if p.loss > 0.0:
+        for k in range(c.claimers):
+            j = claimers[k]
+            if j != r:
+                is_locked, bearing = sector_view(p, messages, robots, j, r, step)
+                if is_locked:
+                    locked[n] = bearing
+                    n += 1
+        return n
+    if c.sectors_step != step:
+        c.n_sectors = 0
+        for k in range(c.claimers):
+            j = claimers[k]
+            is_locked, bearing = sector_view(p, messages, robots, j, -1, step)  # as any other robot
             if is_locked:
-                locked[n] = bearing
-                n += 1
+                sectors[c.n_sectors, 0] = j
+                sectors[c.n_sectors, 1] = bearing
+                c.n_sectors += 1
+        c.sectors_step = step
+    for k in range(c.n_sectors):
+        if sectors[k, 0] != r:
+            locked[n] = sectors[k, 1]
+            n += 1
     return n
 
 
@@ -229,11 +248,25 @@ def _arcs(locked, n_locked, half, arcs):
 @jit
 def _scan_cell(p, messages, targets, heads, r, step, cell, px, py, locked, n_locked, best, only_exists):
     """Examine the reports in one polar cell. ``best`` = [d2, target, x, y, exists] is updated with
-    the nearest claimable target and whether any DETECTED target was met (claimable or not)."""
+    the nearest claimable target and whether any DETECTED target was met (claimable or not).
+
+    Without message loss, a report whose target was picked up more than a latency ago can never be
+    DETECTED in any table again (the pick-up has reached everyone): it is unlinked from the cell on
+    the way, so stale reports cost one visit."""
+    previous = -1
     m = heads[cell]
     while m != -1:
+        following = messages[m].report_next
+        t = messages[m].target
+        if p.loss == 0.0 and targets[t].picked_step >= 0 and step >= targets[t].picked_step + p.latency_steps:
+            if previous == -1:
+                heads[cell] = following
+            else:
+                messages[previous].report_next = following
+            m = following
+            continue
+        previous = m
         if visible(p, messages, m, r, step):
-            t = messages[m].target
             view, bx, by, report, _ = target_view(p, messages, targets, t, r, step)
             if view == T_DETECTED and report == m:
                 best[4] = 1.0
@@ -246,7 +279,7 @@ def _scan_cell(p, messages, targets, heads, r, step, cell, px, py, locked, n_loc
                         best[1] = t
                         best[2] = bx
                         best[3] = by
-        m = messages[m].report_next
+        m = following
 
 
 @jit
@@ -266,27 +299,63 @@ def _scan_arc(p, messages, targets, reports, r, step, ring, lo, hi, px, py, lock
 
 
 @jit
-def nearest_claimable(p, c, messages, targets, robots, reports, claimers, locked, arcs, best, r, step, px, py):
+def _ring_window(rho, d2, r_lo, r_hi):
+    """Largest angle from the robot's bearing (about the nest) at which a point of the ring between
+    radii ``r_lo`` and ``r_hi`` can be nearer than sqrt(``d2``) to the robot at range ``rho``: by
+    the law of cosines, d^2 = rho^2 + R^2 - 2 rho R cos(delta). pi if any angle will do, -1 if none."""
+    if d2 == math.inf or rho < 1e-9:
+        return math.pi
+    least = math.inf  # least of (rho^2 + R^2 - d2) / (2 rho R) over R in [r_lo, r_hi]
+    for radius in (r_lo, r_hi):
+        if radius > 0.0:
+            least = min(least, (rho * rho + radius * radius - d2) / (2.0 * rho * radius))
+    critical2 = rho * rho - d2  # where the ratio has its minimum, sqrt(1 - d2 / rho^2)
+    if critical2 > 0.0:
+        critical = math.sqrt(critical2)
+        if r_lo < critical < r_hi:
+            least = min(least, critical / rho)
+    if least <= -1.0:
+        return math.pi
+    if least >= 1.0:
+        return -1.0
+    return math.acos(least)
+
+
+@jit
+def _first_arc_ending_after(arcs, split, n_free, angle):
+    """Index of the first free arc (sorted, disjoint) whose end is at or after ``angle``."""
+    lo = 0
+    hi = n_free
+    while lo < hi:
+        mid = (lo + hi) // 2
+        if arcs[split + mid, 1] < angle:
+            lo = mid + 1
+        else:
+            hi = mid
+    return lo
+
+
+@jit
+def nearest_claimable(p, c, messages, targets, robots, reports, claimers, sectors, locked, arcs, best, r, step, px, py):
     """The DETECTED target of robot ``r``'s table nearest to (px, py) outside every sector claimed
     by another robot. Fills ``best`` = [d2, target (-1 if none), x, y, exists], where exists tells
     whether any DETECTED target is left at all (claimable or in a locked sector).
 
     Reports are indexed in polar cells about the nest. Rings are visited outward and inward from
     the robot's range until their radial gap exceeds the best distance found; in each ring only
-    the free arcs within the angle that distance allows (asin(d / rho) either side of the robot's
-    bearing) are scanned. Without a claimable target, the locked arcs are scanned for any target at
-    all, stopping at the first.
+    the free arcs within the angle that distance allows (:func:`_ring_window`) are scanned. Without
+    a claimable target, the locked arcs are scanned for any target at all, stopping at the first.
     """
     best[0] = math.inf
     best[1] = -1.0
     best[4] = 0.0
-    n_locked = _locked_sectors(p, c, messages, robots, claimers, locked, r, step)
+    n_locked = _locked_sectors(p, c, messages, robots, claimers, sectors, locked, r, step)
     n_merged, n_free = _arcs(locked, n_locked, p.sector_half, arcs)
     split = arcs.shape[0] // 2
     rho = math.hypot(px, py)
     phi = math.atan2(py, px)
     ring0 = min(int(rho / p.ring_width), p.n_rings - 1)
-    for direction in range(2):
+    for direction in range(2 if n_free > 0 else 0):  # nothing to search if every bearing is locked
         ring = ring0 - direction
         while 0 <= ring < p.n_rings:
             if direction == 0:
@@ -295,20 +364,25 @@ def nearest_claimable(p, c, messages, targets, robots, reports, claimers, locked
                 gap = max(0.0, rho - (ring + 1) * p.ring_width)
             if gap * gap > best[0]:
                 break
-            window = math.pi  # angle either side of phi within which a closer target may lie
-            if best[0] < rho * rho:
-                window = math.asin(math.sqrt(best[0]) / rho)
-            for k in range(n_free):
-                lo = arcs[split + k, 0]
-                hi = arcs[split + k, 1]
-                if window >= math.pi:
-                    _scan_arc(p, messages, targets, reports, r, step, ring, lo, hi, px, py, locked, n_locked, best, False)
-                    continue
-                for turn in range(-1, 2):
-                    a = max(lo, phi - window + 2.0 * math.pi * turn)
-                    b = min(hi, phi + window + 2.0 * math.pi * turn)
-                    if a <= b:
-                        _scan_arc(p, messages, targets, reports, r, step, ring, a, b, px, py, locked, n_locked, best, False)
+            window = _ring_window(rho, best[0], ring * p.ring_width, (ring + 1) * p.ring_width)
+            if window < 0.0:
+                ring += 1 - 2 * direction
+                continue
+            if window >= math.pi:
+                for k in range(n_free):
+                    _scan_arc(p, messages, targets, reports, r, step, ring, arcs[split + k, 0], arcs[split + k, 1],
+                              px, py, locked, n_locked, best, False)
+            else:
+                for turn in range(-1, 2):  # the window, unwrapped into [-pi, pi]
+                    a = max(-math.pi, phi - window + 2.0 * math.pi * turn)
+                    b = min(math.pi, phi + window + 2.0 * math.pi * turn)
+                    if a > b:
+                        continue
+                    k = _first_arc_ending_after(arcs, split, n_free, a)
+                    while k < n_free and arcs[split + k, 0] <= b:
+                        _scan_arc(p, messages, targets, reports, r, step, ring, max(a, arcs[split + k, 0]),
+                                  min(b, arcs[split + k, 1]), px, py, locked, n_locked, best, False)
+                        k += 1
             ring += 1 - 2 * direction
     if best[1] < 0 and best[4] == 0.0:
         for ring in range(p.n_rings):
@@ -361,49 +435,131 @@ def _release(p, c, messages, targets, robots, reports, events, mem, r, step, los
 
 @jit
 def _go_wait(p, rob, mem, step):
-    """Wait for a sector to free up, outside the nest: at least ``wait_radius`` from its centre."""
+    """Wait for a sector to free up, out of the way: a collector nearer the nest than the inner edge
+    of its own region (at least ``wait_radius``) withdraws there along its bearing; regions have
+    equal areas, so waiting robots spread over the arena instead of ringing the nest."""
     rob.mode = WAIT
     mem.retry_at = step + p.retry_steps
     rho = math.hypot(rob.est_x, rob.est_y)
-    if rho >= p.wait_radius:
+    if rho >= mem.wait_distance:
         common.stand_still(rob)
-    elif rho > 1e-9:
-        common.set_goal(p, rob, rob.est_x * p.wait_radius / rho, rob.est_y * p.wait_radius / rho, DRIVE)
-    else:
-        common.set_goal(p, rob, p.wait_radius * math.cos(rob.est_theta), p.wait_radius * math.sin(rob.est_theta), DRIVE)
+        return
+    bearing = rob.est_theta
+    if rho > 1e-9:
+        bearing = math.atan2(rob.est_y, rob.est_x)
+    common.set_goal(p, rob, mem.wait_distance * math.cos(bearing), mem.wait_distance * math.sin(bearing), DRIVE)
 
 
 @jit
-def _claim_next(p, c, robots, r, targets, messages, reports, claimers, events, mem, locked, arcs, best, step):
+def _claim(p, c, robots, r, targets, messages, reports, claimers, events, mem, t, x, y, step):
+    """Claim target ``t``, believed at (x, y): broadcast it and head there."""
+    rob = robots[r]
+    publish(p, c, messages, targets, robots, reports, CLAIMED, r, t, x, y, step)
+    log_event(c, events, step, t, EV_CLAIMED, r)
+    tgt = targets[t]
+    if tgt.claimed_step < 0:
+        tgt.claimed_step = step
+        tgt.claimed_by = r
+    tgt.n_claims += 1
+    _register_claimer(c, claimers, mem, r)
+    mem.claimed = t
+    mem.claim_step = step
+    mem.claim_x = x
+    mem.claim_y = y
+    rob.mode = GO_TO_TARGET
+    common.set_goal(p, rob, x, y, DRIVE)
+
+
+@jit
+def _claim_next(p, c, robots, r, targets, messages, reports, claimers, events, mem, sectors, locked, arcs, best, step):
     """Needing a target: claim the nearest claimable one, else go home with cargo, wait, or park."""
     rob = robots[r]
-    nearest_claimable(p, c, messages, targets, robots, reports, claimers, locked, arcs, best, r, step, rob.est_x, rob.est_y)
+    nearest_claimable(p, c, messages, targets, robots, reports, claimers, sectors, locked, arcs, best, r, step, rob.est_x, rob.est_y)
     t = int(best[1])
     if t >= 0:
-        x = best[2]
-        y = best[3]
-        publish(p, c, messages, targets, robots, reports, CLAIMED, r, t, x, y, step)
-        log_event(c, events, step, t, EV_CLAIMED, r)
-        tgt = targets[t]
-        if tgt.claimed_step < 0:
-            tgt.claimed_step = step
-            tgt.claimed_by = r
-        tgt.n_claims += 1
-        _register_claimer(c, claimers, mem, r)
-        mem.claimed = t
-        mem.claim_step = step
-        mem.claim_x = x
-        mem.claim_y = y
-        rob.mode = GO_TO_TARGET
-        common.set_goal(p, rob, x, y, DRIVE)
+        _claim(p, c, robots, r, targets, messages, reports, claimers, events, mem, t, best[2], best[3], step)
     elif rob.n_carried > 0:
         rob.mode = GO_TO_HOME
         common.set_goal(p, rob, 0.0, 0.0, DRIVE)
     elif best[4] > 0.0:
+        mem.failed_at = step
         _go_wait(p, rob, mem, step)
     else:
         rob.mode = PARK
         common.go_park(p, rob)
+
+
+@jit
+def _first_published_after(c, messages, step):
+    """Index of the first message published after ``step`` (the log is in publication order)."""
+    lo = 0
+    hi = c.messages
+    while lo < hi:
+        mid = (lo + hi) // 2
+        if messages[mid].step <= step:
+            lo = mid + 1
+        else:
+            hi = mid
+    return lo
+
+
+@jit
+def _unlocks(p, messages, m, r, step):
+    """True if sector message ``m`` may free bearings for robot ``r``: its sender's previous sector
+    message that reached r held a lock (a release frees it, a new claim or pick-up moves it)."""
+    k = messages[m].prev_same_sender
+    while k != -1:
+        if visible(p, messages, k, r, step):
+            return messages[k].topic == CLAIMED or messages[k].topic == PICKED_UP
+        k = messages[k].prev_same_sender
+    return False
+
+
+@jit
+def _retry_claim(p, c, robots, r, targets, messages, reports, claimers, events, mem, sectors, locked, arcs, best, step):
+    """A waiting collector's next attempt. Its last attempt found nothing claimable, and its table
+    changes only with what it sees and what reaches it, so it looks at the messages it got since
+    (others' published after failed_at - latency, its own reports after failed_at): a sector message
+    (a claim, a release, a pick-up, a drop-off) may have freed any target, so it searches again in
+    full; new reports alone can only have made those targets claimable, so it considers just them.
+    Same outcome as a full search every time, at a fraction of the cost when hundreds wait."""
+    first = _first_published_after(c, messages, mem.failed_at - p.latency_steps)
+    fresh = False
+    for m in range(first, c.messages):
+        msg = messages[m]
+        if not visible(p, messages, m, r, step) or (msg.sender == r and msg.step <= mem.failed_at):
+            continue
+        if msg.topic == DETECTED:
+            fresh = True
+        elif msg.topic != MARK_LOST and msg.sender != r and _unlocks(p, messages, m, r, step):
+            _claim_next(p, c, robots, r, targets, messages, reports, claimers, events, mem, sectors, locked, arcs, best, step)
+            return
+    if fresh:  # the nearest claimable among the new reports
+        rob = robots[r]
+        n_locked = -1  # computed once a new report passes the table check
+        best[0] = math.inf
+        best[1] = -1.0
+        for m in range(first, c.messages):
+            msg = messages[m]
+            if msg.topic != DETECTED or not visible(p, messages, m, r, step):
+                continue
+            view, bx, by, report, _ = target_view(p, messages, targets, msg.target, r, step)
+            if view != T_DETECTED or report != m:
+                continue
+            if n_locked < 0:
+                n_locked = _locked_sectors(p, c, messages, robots, claimers, sectors, locked, r, step)
+            if not _is_locked(locked, n_locked, p.sector_half, math.atan2(by, bx)):
+                d2 = (bx - rob.est_x) ** 2 + (by - rob.est_y) ** 2
+                if d2 < best[0] or (d2 == best[0] and msg.target < best[1]):
+                    best[0] = d2
+                    best[1] = msg.target
+                    best[2] = bx
+                    best[3] = by
+        if best[1] >= 0:
+            _claim(p, c, robots, r, targets, messages, reports, claimers, events, mem, int(best[1]), best[2], best[3], step)
+            return
+    mem.failed_at = step
+    mem.retry_at = step + p.retry_steps
 
 
 @jit
@@ -454,7 +610,7 @@ def _alternative_in_view(p, messages, targets, mem, r, step, seen, n_seen):
 
 @jit
 def decide(p, c, robots, r, cargo, waypoints, targets, target_grid, messages, reports, claimers,
-           events, memory, locked, arcs, best, step, seen, n_seen, near, n_near, completed):
+           events, memory, sectors, locked, arcs, best, step, seen, n_seen, near, n_near, completed):
     """One MMDF decision of robot ``r`` at ``step`` (see the module docstring). ``memory`` holds
     MMDF's per-robot fields (``state.MMDF_ROBOT``)."""
     rob = robots[r]
@@ -520,7 +676,7 @@ def decide(p, c, robots, r, cargo, waypoints, targets, target_grid, messages, re
             mode = NEED_TARGET
     rob.mode = mode
     if mode == NEED_TARGET:
-        _claim_next(p, c, robots, r, targets, messages, reports, claimers, events, mem, locked, arcs, best, step)
+        _claim_next(p, c, robots, r, targets, messages, reports, claimers, events, mem, sectors, locked, arcs, best, step)
         mode = rob.mode
     if common.handle_obstacles(p, robots, r, near, n_near):
         return
@@ -533,19 +689,19 @@ def decide(p, c, robots, r, cargo, waypoints, targets, target_grid, messages, re
     elif mode == SEARCH_TARGET:
         if step >= mem.deadline:
             _release(p, c, messages, targets, robots, reports, events, mem, r, step, True)
-            _claim_next(p, c, robots, r, targets, messages, reports, claimers, events, mem, locked, arcs, best, step)
+            _claim_next(p, c, robots, r, targets, messages, reports, claimers, events, mem, sectors, locked, arcs, best, step)
         elif done:
             common.random_goal_near(p, rob, mem.claim_x, mem.claim_y, p.random_radius)
     elif mode == GO_TO_HOME:
         common.head_home(p, rob)
     elif mode == WAIT:
         if step >= mem.retry_at:
-            _claim_next(p, c, robots, r, targets, messages, reports, claimers, events, mem, locked, arcs, best, step)
+            _retry_claim(p, c, robots, r, targets, messages, reports, claimers, events, mem, sectors, locked, arcs, best, step)
         elif done:
             common.stand_still(rob)
     elif mode == PARK or mode == IDLE:
         if _news_for_idle(p, c, messages, r, step):
-            _claim_next(p, c, robots, r, targets, messages, reports, claimers, events, mem, locked, arcs, best, step)
+            _claim_next(p, c, robots, r, targets, messages, reports, claimers, events, mem, sectors, locked, arcs, best, step)
         elif mode == PARK and done:
             rob.mode = IDLE
             common.stand_still(rob)

@@ -74,8 +74,8 @@ def _sense_and_decide(p, c, w, step):
                             step, w.seen, n_seen, w.near, w.n_near, completed)
             else:
                 mmdf.decide(p, c, robots, r, w.cargo, w.waypoints, w.targets, w.target_grid, w.messages,
-                            (w.report_heads, w.report_rings), w.claimers, w.events, w.mmdf, w.locked, w.arcs,
-                            w.best, step, w.seen, n_seen, w.near, w.n_near, completed)
+                            (w.report_heads, w.report_rings), w.claimers, w.events, w.mmdf, w.sectors, w.locked,
+                            w.arcs, w.best, step, w.seen, n_seen, w.near, w.n_near, completed)
             rob.activity = _mode_activity(p, rob.mode)
         rob.activity_steps[rob.activity] += 1
 

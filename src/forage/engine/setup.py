@@ -106,6 +106,16 @@ def make_params(scenario: Scenario, n_targets: int, loss_key: np.uint64) -> np.r
     )
 
 
+def _mmdf_memory(scenario: Scenario, plan: Plan) -> np.recarray:
+    """MMDF's per-robot memory; a waiting collector withdraws to the inner edge of its region."""
+    if scenario.algorithm != "mmdf":
+        return st.records(0, st.MMDF_ROBOT)
+    memory = st.records(scenario.robots.count, st.MMDF_ROBOT, claimed=-1, claim_step=-1)
+    inner = np.array([region[1] for region in plan.regions or []], dtype=np.float64)
+    memory.wait_distance = np.maximum(inner, scenario.mmdf.wait_radius)
+    return memory
+
+
 def initial_world(scenario: Scenario, positions: np.ndarray, plan: Plan, seeds: np.random.SeedSequence) -> st.World:
     """Every array of a run of ``scenario`` with targets at ``positions`` (M, 2) following ``plan``,
     at step 0; random streams come from ``seeds`` (the run's SeedSequence child for the engine)."""
@@ -121,7 +131,7 @@ def initial_world(scenario: Scenario, positions: np.ndarray, plan: Plan, seeds: 
     cam_max = int(p.cam_max)
     return st.World(
         params=params,
-        counters=st.records(1, st.COUNTERS),
+        counters=st.records(1, st.COUNTERS, sectors_step=-1),
         robots=robots,
         cargo=np.full((n, scenario.handling.capacity), -1, dtype=np.int64),
         waypoints=waypoints,
@@ -136,13 +146,14 @@ def initial_world(scenario: Scenario, positions: np.ndarray, plan: Plan, seeds: 
         events=st.empty_events(4 * m + 64),
         trajectory=np.zeros((samples, n), dtype=st.SAMPLE).view(np.recarray),
         ddsa=st.records(n if scenario.algorithm == "ddsa" else 0, st.DDSA_ROBOT),
-        mmdf=st.records(n if scenario.algorithm == "mmdf" else 0, st.MMDF_ROBOT, claimed=-1, claim_step=-1),
+        mmdf=_mmdf_memory(scenario, plan),
         seen=np.zeros(cam_max, dtype=np.int64),
         seen_d2=np.zeros(cam_max),
         near=np.zeros((n, min(n, st.neighbour_capacity(float(p.radius), float(p.robot_cell)))), dtype=np.int64),
         n_near=np.zeros(n, dtype=np.int64),
         shift=np.zeros((n, 2)),
         locked=np.zeros(max(n, 1)),
+        sectors=np.zeros((max(n, 1), 2)),
         arcs=np.zeros((4 * n + 4, 2)),
         best=np.zeros(5),
     )

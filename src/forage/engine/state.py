@@ -120,6 +120,7 @@ COUNTERS = np.dtype([
     ("messages", i8), ("events", i8), ("samples", i8), ("delivered", i8),
     ("window_lo", i8), ("window_hi", i8),  # messages others receive for the first time this step
     ("claimers", i8),  # rows used in the claimers array
+    ("sectors_step", i8), ("n_sectors", i8),  # the step and size of the shared sector list
     ("published", i8, (codes.N_TOPICS,)),
     ("contact_tally", i8, (4,)),  # robot pairs, of which in the nest area; walls, of which in the nest area
 ], align=True)
@@ -132,6 +133,8 @@ MMDF_ROBOT = np.dtype([
     ("claim_x", f8), ("claim_y", f8),  # where the robot believes the target is
     ("deadline", i8),  # end of the randomized search for it
     ("retry_at", i8),  # next claim attempt while waiting
+    ("failed_at", i8),  # step of the last claim attempt that found nothing claimable
+    ("wait_distance", f8),  # m from the nest centre: the inner edge of its region (>= wait_radius)
     ("is_claimer", b1),  # has published sector messages (listed in ``claimers``)
 ], align=True)
 
@@ -162,6 +165,8 @@ class World(NamedTuple):
     n_near: np.ndarray  # (N,) int64: how many
     shift: np.ndarray  # (N, 2) float64 scratch: contact corrections
     locked: np.ndarray  # (N,) float64 scratch: bearings of locked sectors
+    sectors: np.ndarray  # (N, 2) float64: locked sectors (owner, bearing) as every robot sees them
+                         # when no message is lost (computed once per step)
     arcs: np.ndarray  # (4 N + 4, 2) float64 scratch: locked and free bearing intervals
     best: np.ndarray  # (5,) float64 scratch: result of a nearest-target search
 
