@@ -8,28 +8,22 @@ the table quotes the median wall time of the whole ``run_campaign`` call (start-
 simulation, storing every run, building the tables). "dask, running cluster" reuses one cluster
 started beforehand, so its figure leaves the cluster's start-up out; "dask, new cluster" starts one
 per campaign, as ``forage campaign --executor dask`` does.
-
-The first lines give the machine's ceiling: ``simulate`` alone over the same runs, in one process
-and in two processes side by side (both warmed up, started together), with no campaign around it.
 """
 
 from __future__ import annotations
 
 import argparse
-import multiprocessing
 import statistics
 import tempfile
 import time
 from collections.abc import Callable
 from pathlib import Path
-from typing import Any
 
 import forage
 from forage.campaign import (
     CampaignSpec,
     DaskExecutor,
     Executor,
-    RunSpec,
     make_executor,
     run_campaign,
 )
@@ -42,33 +36,6 @@ def paper_campaign(runs: int) -> CampaignSpec:
             "campaign": {"name": "bench", "replicates": max(1, runs // 2), "seed": 1},
         }
     )
-
-
-def _simulate_share(runs: list[RunSpec], start: Any, elapsed: Any) -> None:
-    """In a worker process: warm up, wait for the others, simulate ``runs``, report the time."""
-    for algorithm in ("ddsa", "mmdf"):
-        forage.simulate(forage.Scenario().replace({"duration": 60.0, "algorithm": algorithm}))
-    start.wait()
-    begin = time.perf_counter()
-    for run in runs:
-        forage.simulate(run.scenario)
-    elapsed.put(time.perf_counter() - begin)
-
-
-def bare_seconds(runs: list[RunSpec], processes: int) -> float:
-    """Wall time (s) of ``simulate`` alone over ``runs``, shared by ``processes`` processes."""
-    context = multiprocessing.get_context("spawn")
-    start, elapsed = context.Barrier(processes), context.Queue()
-    workers = [
-        context.Process(target=_simulate_share, args=(runs[k::processes], start, elapsed))
-        for k in range(processes)
-    ]
-    for worker in workers:
-        worker.start()
-    seconds = max(elapsed.get() for _ in workers)
-    for worker in workers:
-        worker.join()
-    return seconds
 
 
 def median_seconds(spec: CampaignSpec, executor: Callable[[], Executor], repeats: int) -> float:
@@ -84,6 +51,7 @@ def median_seconds(spec: CampaignSpec, executor: Callable[[], Executor], repeats
 
 
 def _warm_up() -> None:
+    """Load the compiled engine of both algorithms in this process."""
     for algorithm in ("ddsa", "mmdf"):
         forage.simulate(forage.Scenario().replace({"duration": 60.0, "algorithm": algorithm}))
 
@@ -95,14 +63,8 @@ def main() -> None:
     args = parser.parse_args()
     spec = paper_campaign(args.runs)
     runs = spec.runs()
-    _warm_up()  # load the compiled code in this process
+    _warm_up()
 
-    medians = {
-        f"simulate alone, {n} process{'es' if n > 1 else ''}": statistics.median(
-            bare_seconds(runs, n) for _ in range(args.repeats)
-        )
-        for n in (1, 2)
-    }
     start = time.perf_counter()
     with DaskExecutor(workers=2) as running:
         cluster_start = time.perf_counter() - start
@@ -113,8 +75,9 @@ def main() -> None:
             "dask, new cluster of 2 workers": lambda: make_executor("dask", 2),
             "dask, running cluster of 2": lambda: running,
         }
-        for name, new in configurations.items():
-            medians[name] = median_seconds(spec, new, args.repeats)
+        medians = {
+            name: median_seconds(spec, new, args.repeats) for name, new in configurations.items()
+        }
 
     one, two = medians["local, 1 worker (in-process)"], medians["local, 2 worker processes"]
     print(
