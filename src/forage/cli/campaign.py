@@ -89,7 +89,7 @@ def report(result: CampaignResult) -> str:
     final = result.summary[result.summary["metric"] == "percent_collected_final"]
     table = final[[*result.spec.grid_parameters, "algorithm", "runs", "failed"]].copy()
     table["percent collected (mean +- 95% CI)"] = [
-        f"{mean:5.1f} +- {half_width:.1f}" if n else "-"
+        f"{mean:5.1f} +- {half_width:.1f}" if n > 1 else (f"{mean:5.1f}" if n else "-")
         for mean, half_width, n in zip(
             final["mean"], final["ci_half_width"], final["n"], strict=True
         )
