@@ -268,3 +268,75 @@ def save_run_figures(
         ax.figure.savefig(folder / name, dpi=dpi)
         written.append(folder / name)
     return written
+
+
+# --------------------------------------------------------------------------- the paper's figures
+ALGORITHM_COLOURS = {"mmdf": "#1f6fb4", "ddsa": "#d1495b"}
+
+
+def plot_collection_times(curves: dict, distribution: str, ax: Axes | None = None) -> Axes:
+    """The paper's Figures 7 (clustered) and 8 (uniform): the mean time at which the k-th target was
+    delivered against k, both algorithms, with 95% confidence bands.
+
+    Args:
+        curves: (distribution, algorithm) -> DataFrame with columns k, mean_s, half_width_s and
+            runs_reaching (see ``forage.paper.collection_times``).
+        distribution: "uniform" or "clustered".
+        ax: where to draw (default: a new 6.4 x 4.5 inch figure).
+    """
+    ax = _new_axes((6.4, 4.5)) if ax is None else ax
+    most = 0
+    for algorithm in ("mmdf", "ddsa"):
+        curve = curves[(distribution, algorithm)]
+        if curve.empty:
+            continue
+        runs = int(curve["runs_reaching"].max())
+        most = max(most, int(curve["k"].max()))
+        full = curve[curve["runs_reaching"] == runs]  # k reached by every run: a like-for-like mean
+        # Beyond, the mean is over the runs that got that far (the faster ones): drawn dotted, and
+        # only while at least a fifth of the runs remain.
+        partial = curve[(curve["runs_reaching"] < runs) & (curve["runs_reaching"] >= max(2, runs / 5))]
+        colour = ALGORITHM_COLOURS[algorithm]
+        minutes = full["mean_s"] / 60
+        band = full["half_width_s"].fillna(0) / 60
+        ax.plot(full["k"], minutes, color=colour, linewidth=1.6, label=f"{algorithm.upper()} (mean of {runs} runs)")
+        ax.fill_between(full["k"], minutes - band, minutes + band, color=colour, alpha=0.25, linewidth=0,
+                        label=f"{algorithm.upper()} 95% confidence band")
+        if not partial.empty:
+            ax.plot(partial["k"], partial["mean_s"] / 60, color=colour, linewidth=1.0, linestyle=":",
+                    label=f"{algorithm.upper()}, k not reached by every run")
+    ax.set_xlim(0, max(most, 1))
+    ax.set_ylim(0, 60)
+    ax.set_xlabel("number of targets collected, k")
+    ax.set_ylabel("time to collect k targets (min)")
+    ax.grid(color="#e5e5e5", linewidth=0.6)
+    ax.legend(loc="upper left", fontsize=8, frameon=False)
+    label = "Figure 7: clustered" if distribution == "clustered" else "Figure 8: uniform"
+    ax.set_title(f"{label} distribution: time to complete collections vs number of targets", fontsize=10)
+    return ax
+
+
+def paper_figures(folder: str | Path, base: Scenario, curves: dict, seed: int, dpi: int = 150) -> list[Path]:
+    """Write the paper's Figures 5-8 into ``folder``: 5 and 6 are MMDF's and DDSA's trajectories over
+    the first 400 s on one shared (uniform) layout, re-run with ``seed``; 7 and 8 the collection
+    times of ``curves``. Returns the paths."""
+    from .simulation import simulate
+
+    folder = Path(folder)
+    written = []
+    for number, algorithm in ((5, "mmdf"), (6, "ddsa")):
+        run = simulate(base.replace({"algorithm": algorithm, "seed": seed, "targets.distribution": "uniform",
+                                     "duration": PAPER_TRAJECTORY_WINDOW_S}))
+        ax = plot_trajectories(run, until=PAPER_TRAJECTORY_WINDOW_S)
+        ax.set_title(f"Figure {number}: search trajectories of {algorithm.upper()}, first "
+                     f"{PAPER_TRAJECTORY_WINDOW_S:.0f} s\n(uniform layout, seed {seed}, shared by Figures 5 and 6)",
+                     fontsize=10)
+        path = folder / f"figure{number}_{algorithm}_trajectories.png"
+        ax.figure.savefig(path, dpi=dpi)
+        written.append(path)
+    for number, distribution in ((7, "clustered"), (8, "uniform")):
+        ax = plot_collection_times(curves, distribution)
+        path = folder / f"figure{number}_{distribution}_collection_times.png"
+        ax.figure.savefig(path, dpi=dpi)
+        written.append(path)
+    return written

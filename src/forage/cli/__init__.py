@@ -15,7 +15,7 @@ from typing import NoReturn
 
 from ..errors import ForageError
 
-COMMAND_MODULES = ("run", "campaign", "view")
+COMMAND_MODULES = ("run", "campaign", "view", "paper")
 
 
 class Parser(argparse.ArgumentParser):

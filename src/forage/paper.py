@@ -1,0 +1,286 @@
+"""The paper's experiment (SPEC section 6): Table I, Figures 5-8, and the platform calibration.
+
+Protocol: 25 runs for each of the uniform and clustered distributions; in each run DDSA and MMDF
+are applied to the same target layout (paired: one seed, hence one layout); N = 3, 256 targets, a
+15 m arena, 60 min. Table I is the mean percent of targets collected after 15, 30, 45 and 60 min,
+with 95% Student-t confidence intervals.
+
+Calibration (SPEC section 6): only the platform parameters (cruise speed, turn rate, pick-up and
+drop-off durations, camera footprint), only within their plausible ranges, and only on the DDSA
+rows of Table I; MMDF then runs on the same platform, so its rows are a prediction.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pandas as pd
+
+from .campaign import RunSpec, mean_ci, run_scenarios, run_seed
+from .errors import ConfigError
+from .scenario import Scenario
+
+MINUTES = (15, 30, 45, 60)
+DISTRIBUTIONS = ("uniform", "clustered")
+ALGORITHMS = ("mmdf", "ddsa")
+PAPER_SEED = 2018  # the campaign seed the per-run seeds derive from (the paper's year)
+
+# Table I of the paper: (mean, 95% half-width) of percent collected at 15, 30, 45, 60 min.
+PAPER_TABLE_I: dict[tuple[str, str], tuple[tuple[float, float], ...]] = {
+    ("uniform", "mmdf"): ((23.1, 0.9), (51.8, 1.9), (76.0, 2.0), (96.3, 2.1)),
+    ("uniform", "ddsa"): ((26.1, 0.6), (45.8, 0.6), (63.7, 0.6), (78.9, 0.7)),
+    ("clustered", "mmdf"): ((19.0, 1.1), (49.6, 2.3), (75.7, 2.9), (95.2, 2.3)),
+    ("clustered", "ddsa"): ((25.5, 2.4), (48.5, 3.7), (67.4, 3.7), (84.0, 3.6)),
+}
+
+# Platform parameters the calibration may change, with their plausible ranges (SPEC sections 1, 6).
+PLATFORM_RANGES: dict[str, tuple[float, float]] = {
+    "robots.speed": (0.15, 0.5),
+    "robots.turn_rate": (0.5, 3.0),
+    "handling.pickup_duration": (2.0, 10.0),
+    "handling.dropoff_duration": (2.0, 10.0),
+    "camera.far": (0.6, 1.1),
+    "camera.far_half_width": (0.3, 0.5),
+}
+
+PLATFORM_FILE = Path(__file__).resolve().parent / "campaigns" / "paper_platform.toml"
+
+
+def paper_scenario() -> Scenario:
+    """The paper's scenario on the calibrated platform (``campaigns/paper_platform.toml``)."""
+    return Scenario.load(PLATFORM_FILE)
+
+
+def paper_runs(base: Scenario, runs: int = 25, algorithms: Sequence[str] = ALGORITHMS,
+               seed: int = PAPER_SEED) -> list[RunSpec]:
+    """The paired runs of the protocol: for each distribution and replicate, one seed (one layout)
+    shared by every algorithm. Trajectories are not recorded (the figures re-run what they draw)."""
+    if runs < 2:
+        raise ConfigError(f"--runs must be >= 2 (a confidence interval needs two runs), got {runs}")
+    specs = []
+    for distribution in DISTRIBUTIONS:
+        for replicate in range(runs):
+            run_seed_value = run_seed(seed, {"targets.distribution": distribution}, replicate, None)
+            for algorithm in algorithms:
+                scenario = base.replace({
+                    "algorithm": algorithm, "targets.distribution": distribution, "seed": run_seed_value,
+                    "recording.rate": 0.0,
+                })
+                specs.append(RunSpec(scenario, {"distribution": distribution, "replicate": replicate}))
+    return specs
+
+
+# ------------------------------------------------------------------------------------------ table I
+def table_one(runs: pd.DataFrame) -> pd.DataFrame:
+    """Table I from the runs table: one row per (distribution, algorithm, minute) with our mean and
+    95% half-width, the paper's, and the difference of the means (percentage points)."""
+    rows = []
+    for (distribution, algorithm), paper in PAPER_TABLE_I.items():
+        mine = runs[(runs["distribution"] == distribution) & (runs["algorithm"] == algorithm) & (runs["status"] == "ok")]
+        if mine.empty:
+            continue
+        for minute, (paper_mean, paper_half) in zip(MINUTES, paper, strict=True):
+            ci = mean_ci(mine[f"percent_collected_{minute * 60}s"].to_numpy(dtype=float))
+            rows.append({
+                "distribution": distribution, "algorithm": algorithm, "minute": minute, "runs": len(mine),
+                "mean": ci.mean, "half_width": ci.half_width,
+                "paper_mean": paper_mean, "paper_half_width": paper_half,
+                "difference": ci.mean - paper_mean,
+                "within_intervals": abs(ci.mean - paper_mean) <= ci.half_width + paper_half,
+            })
+    return pd.DataFrame(rows)
+
+
+def table_one_markdown(table: pd.DataFrame) -> str:
+    """Table I side by side with the paper's, as a Markdown table."""
+    lines = ["| distribution | algorithm | " + " | ".join(f"{m} min: forage / paper (diff)" for m in MINUTES) + " |",
+             "| --- | --- |" + " --- |" * len(MINUTES)]
+    for (distribution, algorithm), group in table.groupby(["distribution", "algorithm"], sort=False):
+        cells = [
+            f"{r.mean:.1f} ± {r.half_width:.1f} / {r.paper_mean:.1f} ± {r.paper_half_width:.1f} ({r.difference:+.1f})"
+            for r in group.sort_values("minute").itertuples()
+        ]
+        lines.append(f"| {distribution.capitalize()} | {algorithm.upper()} | " + " | ".join(cells) + " |")
+    return "\n".join(lines) + "\n"
+
+
+def table_one_text(table: pd.DataFrame) -> str:
+    """Table I for a terminal: ours, the paper's and the difference, aligned."""
+    header = f"{'':<10}{'':<6}" + "".join(f"{f'{m} min':>26}" for m in MINUTES)
+    sub = f"{'':<16}" + "".join(f"{'forage':>12}{'paper':>9}{'diff':>5}" for _ in MINUTES)
+    lines = ["Table I: percent of targets collected, mean ± 95% CI", header, sub]
+    for (distribution, algorithm), group in table.groupby(["distribution", "algorithm"], sort=False):
+        cells = "".join(
+            f"{f'{r.mean:.1f}±{r.half_width:.1f}':>12}{f'{r.paper_mean:.1f}':>9}{r.difference:>+5.0f}"
+            for r in group.sort_values("minute").itertuples()
+        )
+        lines.append(f"{distribution.capitalize():<10}{algorithm.upper():<6}{cells}")
+    return "\n".join(lines)
+
+
+# ------------------------------------------------------------------------------- figures 7 and 8
+def collection_times(targets: pd.DataFrame, runs: pd.DataFrame, distribution: str, algorithm: str) -> pd.DataFrame:
+    """Mean time (s) at which the k-th target was delivered, k = 1..M, with its 95% interval, over
+    the runs that delivered at least k targets (``runs_reaching`` says how many)."""
+    ids = runs[(runs["distribution"] == distribution) & (runs["algorithm"] == algorithm) & (runs["status"] == "ok")]["run_id"]
+    per_run = [
+        np.sort(group["delivered_time"].dropna().to_numpy())
+        for _, group in targets[targets["run_id"].isin(ids)].groupby("run_id")
+    ]
+    total = int(targets[targets["run_id"].isin(ids)].groupby("run_id").size().max()) if per_run else 0
+    rows = []
+    for k in range(1, total + 1):
+        times = np.array([t[k - 1] for t in per_run if len(t) >= k])
+        if len(times) == 0:
+            break
+        if len(times) >= 2:
+            ci = mean_ci(times)
+            mean, half = ci.mean, ci.half_width
+        else:
+            mean, half = float(times[0]), math.nan
+        rows.append({"k": k, "mean_s": mean, "half_width_s": half, "runs_reaching": len(times)})
+    return pd.DataFrame(rows)
+
+
+# --------------------------------------------------------------------------------- the whole job
+@dataclass
+class Reproduction:
+    """What ``reproduce`` produced: Table I, the run tables and the files written."""
+
+    table: pd.DataFrame
+    runs: pd.DataFrame
+    targets: pd.DataFrame
+    files: list[Path]
+
+
+def reproduce(
+    out: str | Path = "reproduction",
+    runs: int = 25,
+    *,
+    base: Scenario | None = None,
+    executor: str = "local",
+    workers: int | None = None,
+    scheduler: str | None = None,
+    progress: bool = True,
+    figures: bool = True,
+    on_status: Callable[[str], None] | None = None,
+) -> Reproduction:
+    """Run the paper's protocol into ``out`` (resumable: its ``store/`` keeps every finished run),
+    write Table I (``table1.csv``, ``table1.md``) and Figures 5-8 (PNG), and return them."""
+    from .plots import paper_figures
+
+    base = base if base is not None else paper_scenario()
+    out = Path(out)
+    tables = run_scenarios(paper_runs(base, runs), out / "store", executor=executor, workers=workers,
+                           scheduler=scheduler, progress=progress, description="paper runs")
+    table = table_one(tables.runs)
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+        table.to_csv(out / "table1.csv", index=False)
+        (out / "table1.md").write_text(table_one_markdown(table))
+        tables.runs.to_parquet(out / "runs.parquet", index=False)
+    except OSError as exc:
+        raise ConfigError(f"cannot write to {out}: {exc.strerror or exc}") from None
+    files = [out / "table1.csv", out / "table1.md", out / "runs.parquet"]
+    if figures:
+        if on_status:
+            on_status("drawing figures")
+        curves = {
+            (d, a): collection_times(tables.targets, tables.runs, d, a) for d in DISTRIBUTIONS for a in ALGORITHMS
+        }
+        files += paper_figures(out, base, curves, seed=run_seed(PAPER_SEED, {"targets.distribution": "uniform"}, 0, None))
+    return Reproduction(table, tables.runs, tables.targets, files)
+
+
+def describe_platform(scenario: Scenario) -> dict[str, Any]:
+    """The platform parameters of a scenario (dotted name -> value)."""
+    values = {}
+    for name in PLATFORM_RANGES:
+        section, _, field = name.partition(".")
+        values[name] = getattr(getattr(scenario, section), field)
+    return values
+
+
+# ------------------------------------------------------------------------------------- calibration
+@dataclass
+class Calibration:
+    """The outcome of :func:`calibrate`: the chosen platform, its DDSA fit and the search history."""
+
+    platform: dict[str, float]
+    error: float  # root mean square of the DDSA cells' differences from the paper, points
+    ddsa_table: pd.DataFrame
+    history: pd.DataFrame  # one row per evaluated platform: its values and error
+
+
+def _ddsa_cells(base: Scenario, platform: dict[str, float], runs: int) -> np.ndarray:
+    """DDSA's Table I cells (2 distributions x 4 minutes) on ``platform``, the same seeds always."""
+    from .simulation import simulate
+
+    scenario = base.replace(platform)
+    cells = np.zeros((len(DISTRIBUTIONS), len(MINUTES)))
+    for spec in paper_runs(scenario, runs, algorithms=("ddsa",)):
+        d = DISTRIBUTIONS.index(spec.labels["distribution"])
+        metrics = simulate(spec.scenario).metrics["percent_collected"]
+        cells[d] += [metrics[str(m * 60)] for m in MINUTES]
+    return cells / runs
+
+
+def _paper_ddsa() -> np.ndarray:
+    return np.array([[mean for mean, _ in PAPER_TABLE_I[(d, "ddsa")]] for d in DISTRIBUTIONS])
+
+
+def calibrate(base: Scenario | None = None, runs: int = 25, evaluations: int = 120,
+              progress: Callable[[int, float], None] | None = None) -> Calibration:
+    """Fit the platform parameters (:data:`PLATFORM_RANGES`) to the DDSA rows of Table I.
+
+    Minimises the mean squared difference (percentage points) between DDSA's eight cells and the
+    paper's, over the same ``runs`` seeds per distribution for every candidate (common random
+    numbers make the objective a deterministic function of the parameters), with Nelder-Mead in
+    coordinates scaled to [0, 1] over each plausible range; candidates outside are clipped to it.
+    MMDF is not looked at.
+    """
+    from scipy.optimize import minimize
+
+    base = base if base is not None else Scenario()
+    names = list(PLATFORM_RANGES)
+    low = np.array([PLATFORM_RANGES[n][0] for n in names])
+    high = np.array([PLATFORM_RANGES[n][1] for n in names])
+    target = _paper_ddsa()
+    history: list[dict[str, float]] = []
+
+    def platform_of(u: np.ndarray) -> dict[str, float]:
+        values = low + np.clip(u, 0.0, 1.0) * (high - low)
+        return {n: round(float(v), 4) for n, v in zip(names, values, strict=True)}
+
+    def objective(u: np.ndarray) -> float:
+        platform = platform_of(u)
+        error = float(np.sqrt(np.mean((_ddsa_cells(base, platform, runs) - target) ** 2)))
+        history.append({**platform, "rms_error": error})
+        if progress is not None:
+            progress(len(history), error)
+        return error
+
+    start = (np.array([float(describe_platform(base)[n]) for n in names]) - low) / (high - low)
+    result = minimize(objective, start, method="Nelder-Mead",
+                      options={"maxfev": evaluations, "xatol": 0.01, "fatol": 0.05, "initial_simplex": _simplex(start)})
+    best = platform_of(result.x)
+    cells = _ddsa_cells(base, best, runs)
+    rows = [{"distribution": d, "minute": m, "forage": cells[i, j], "paper": target[i, j], "difference": cells[i, j] - target[i, j]}
+            for i, d in enumerate(DISTRIBUTIONS) for j, m in enumerate(MINUTES)]
+    return Calibration(best, float(np.sqrt(np.mean((cells - target) ** 2))), pd.DataFrame(rows), pd.DataFrame(history))
+
+
+def _simplex(start: np.ndarray, step: float = 0.25) -> np.ndarray:
+    """A starting simplex: the start and one point a quarter of each range away along each axis
+    (towards the middle of the range)."""
+    points = [start]
+    for k in range(len(start)):
+        point = start.copy()
+        point[k] += step if start[k] < 0.5 else -step
+        points.append(point)
+    return np.array(points)
