@@ -48,11 +48,11 @@ PLATFORM_RANGES: dict[str, tuple[float, float]] = {
     "camera.far_half_width": (0.3, 0.5),
 }
 
-PLATFORM_FILE = Path(__file__).resolve().parent / "campaigns" / "paper_platform.toml"
+PLATFORM_FILE = Path(__file__).resolve().parent / "scenarios" / "paper_platform.toml"
 
 
 def paper_scenario() -> Scenario:
-    """The paper's scenario on the calibrated platform (``campaigns/paper_platform.toml``)."""
+    """The paper's scenario on the calibrated platform (``scenarios/paper_platform.toml``)."""
     return Scenario.load(PLATFORM_FILE)
 
 

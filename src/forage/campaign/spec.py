@@ -53,11 +53,20 @@ def scenario_hash(scenario: Mapping[str, Any]) -> str:
 
 
 def run_id(scenario: Scenario) -> str:
-    """The identity of a run: the :func:`scenario_hash` of its resolved scenario.
+    """The identity of a run: the :func:`scenario_hash` of its resolved scenario and of the engine's
+    source fingerprint (``forage.engine.jit.source_fingerprint``).
 
-    A run's result depends only on its scenario, so two runs with one id are the same run.
+    A run's result depends only on its scenario and on the engine's code, so two runs with one id
+    are the same run, and a store never hands back a result computed by older engine code.
     """
-    return scenario_hash(scenario.to_dict())
+    from ..engine.jit import source_fingerprint
+
+    return content_id(scenario.to_dict(), source_fingerprint())
+
+
+def content_id(scenario: Mapping[str, Any], engine: str) -> str:
+    """The run id of a scenario dict computed by the engine with source fingerprint ``engine``."""
+    return scenario_hash({"scenario": scenario, "engine": engine})
 
 
 def run_seed(

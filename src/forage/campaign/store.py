@@ -30,7 +30,8 @@ import pyarrow.parquet as pq
 
 from .. import __version__
 from ..errors import ConfigError, ResultError
-from .spec import scenario_hash
+from ..engine.jit import source_fingerprint
+from .spec import content_id
 
 RECORD_KEY = b"forage.run"
 RUN_SUFFIX = ".parquet"
@@ -151,6 +152,7 @@ class RunStore:
             "error": record.error,
             "metrics": record.metrics,
             "scenario": record.scenario,
+            "engine": source_fingerprint(),
             "forage_version": __version__,
         }
         table = table.replace_schema_metadata(
@@ -189,10 +191,10 @@ class RunStore:
         path = self.path(run_id)
         try:
             header = json.loads((metadata or {})[RECORD_KEY])
-            content_id = scenario_hash(header["scenario"])
+            content = content_id(header["scenario"], header["engine"])
         except (KeyError, TypeError, ValueError):
             raise ResultError(f"{path}: not a forage run file; delete it to run it again") from None
-        if header.get("run_id") != run_id or content_id != run_id:
+        if header.get("run_id") != run_id or content != run_id:
             raise ResultError(
                 f"{path}: its scenario does not match its name; delete it to run it again"
             )

@@ -6,10 +6,14 @@ import argparse
 import sys
 from pathlib import Path
 
-from ..campaign import CampaignSpec, run_campaign
-from ..campaign.executors import EXECUTORS, make_executor
-from ..campaign.runner import TABLE_FILES, CampaignResult
+from typing import TYPE_CHECKING
+
 from ..errors import ConfigError
+
+if TYPE_CHECKING:
+    from ..campaign.runner import CampaignResult
+
+EXECUTORS = ("local", "dask")  # as forage.campaign.executors; not imported here, to start quickly
 
 
 def register(commands: argparse._SubParsersAction) -> None:
@@ -46,6 +50,9 @@ def register(commands: argparse._SubParsersAction) -> None:
 
 
 def cmd_campaign(args: argparse.Namespace) -> int:
+    from ..campaign import CampaignSpec, run_campaign
+    from ..campaign.executors import make_executor
+
     if args.workers is not None and args.workers < 1:
         raise ConfigError(f"--workers must be >= 1, got {args.workers}")
     spec = CampaignSpec.load(args.config)
@@ -80,6 +87,8 @@ def print_notes(result: CampaignResult) -> None:
 
 def report(result: CampaignResult) -> str:
     """The campaign in a few lines: what ran, where the tables are, the final percent collected."""
+    from ..campaign.runner import TABLE_FILES
+
     tables = result.tables
     lines = [
         f"{result.spec.name}: {len(tables.runs)} runs ({tables.executed} run now, "

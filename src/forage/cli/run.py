@@ -7,17 +7,15 @@ import math
 import sys
 from typing import Any
 
-import numpy as np
+from typing import TYPE_CHECKING
 
 from ..algorithms.registry import algorithm_names, get_algorithm
 from ..errors import ConfigError
-from ..engine import codes
-from ..layouts import outside_margins
-from ..progress import progress_bar
-from ..results import Result
 from ..scenario import Scenario
-from ..simulation import layout_for, plan_for, simulate
 from .options import add_scenario_options, parse_value, print_json, scenario_from_args
+
+if TYPE_CHECKING:
+    from ..results import Result
 
 JSON_KEYS = (
     "algorithm", "distribution", "layout", "robots", "targets", "arena_size_m", "duration_s", "seed",
@@ -65,6 +63,10 @@ def register(commands: argparse._SubParsersAction) -> None:
 
 # ------------------------------------------------------------------------------------------- run
 def cmd_run(args: argparse.Namespace) -> int:
+    from ..layouts import outside_margins
+    from ..progress import progress_bar
+    from ..simulation import layout_for, simulate
+
     scenario = scenario_from_args(args)
     layout = layout_for(scenario)
     if scenario.targets.distribution == "file":
@@ -123,6 +125,10 @@ def cmd_plan(args: argparse.Namespace) -> int:
         if not sep:
             raise ConfigError(f"--set expects KEY=VALUE, got {item!r}")
         overrides[key.strip()] = parse_value(text.strip())
+    import numpy as np
+
+    from ..simulation import plan_for
+
     scenario = base.replace(overrides)
     plan = plan_for(scenario)
     if args.json:
@@ -148,6 +154,8 @@ def cmd_params(args: argparse.Namespace) -> int:
 
 
 def cmd_algorithms(args: argparse.Namespace) -> int:
+    from ..engine import codes
+
     for name in algorithm_names():
         info = get_algorithm(name)
         module = info.load()

@@ -7,7 +7,6 @@ import sys
 from pathlib import Path
 
 from ..errors import ConfigError
-from ..results import Result
 
 
 def register(commands: argparse._SubParsersAction) -> None:
@@ -84,6 +83,8 @@ def cmd_view(args: argparse.Namespace) -> int:
     out = Path(args.out) if args.out else Path(args.result) / "replay.html"
     if out.suffix.lower() not in (".html", ".htm"):
         raise ConfigError(f"--out must end in .html, got {out.name!r}")
+    from ..results import Result
+
     result = Result.load(args.result)
     write_replay(result, out)
     print(f"replay written to {out} ({out.stat().st_size / 1e6:.2f} MB); open it in a browser")
@@ -94,6 +95,8 @@ def cmd_animate(args: argparse.Namespace) -> int:
     from ..video import animate, video_format
 
     video_format(args.out)  # a bad suffix fails before the result is read
+    from ..results import Result
+
     result = Result.load(args.result)
     path = animate(
         result,
@@ -114,6 +117,8 @@ def cmd_plot(args: argparse.Namespace) -> int:
 
     if not args.until > 0:
         raise ConfigError(f"--until must be > 0 s, got {args.until:g}")
+    from ..results import Result
+
     result = Result.load(args.result)
     for path in save_run_figures(result, args.out or args.result, until=args.until):
         print(f"figure written to {path}", file=sys.stdout)
