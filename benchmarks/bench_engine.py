@@ -29,8 +29,13 @@ from forage.simulation import layout_for
 
 RESULTS = Path(__file__).resolve().parent / "results"
 PAPER = {"robots.count": 3, "targets.count": 256, "arena.size": 15.0, "duration": 3600.0}
-SWARM = {"robots.count": 1000, "targets.count": 100_000, "arena.size": 300.0, "duration": 3600.0,
-         "recording.rate": 0.0}
+SWARM = {
+    "robots.count": 1000,
+    "targets.count": 100_000,
+    "arena.size": 300.0,
+    "duration": 3600.0,
+    "recording.rate": 0.0,
+}
 
 
 def _engine_seconds(scenario: forage.Scenario, layout=None) -> tuple[float, dict]:
@@ -47,7 +52,9 @@ def _median_runs(scenario: forage.Scenario, repeats: int) -> tuple[float, list[f
 def _python(code: str, env: dict | None = None, timeout: float = 3600) -> float:
     """Wall time of a fresh interpreter running ``code``."""
     started = time.perf_counter()
-    subprocess.run([sys.executable, "-c", code], check=True, env={**os.environ, **(env or {})}, timeout=timeout)
+    subprocess.run(
+        [sys.executable, "-c", code], check=True, env={**os.environ, **(env or {})}, timeout=timeout
+    )
     return time.perf_counter() - started
 
 
@@ -57,13 +64,20 @@ def bench_paper(report: dict, repeats: int) -> None:
     for algorithm in ("ddsa", "mmdf"):
         scenario = forage.Scenario().replace({**PAPER, "algorithm": algorithm})
         median, times = _median_runs(scenario, repeats)
-        rows[algorithm] = {"median_s": median, "min_s": min(times), "max_s": max(times), "repeats": repeats,
-                           "simulated_s_per_wall_s": 3600.0 / median}
+        rows[algorithm] = {
+            "median_s": median,
+            "min_s": min(times),
+            "max_s": max(times),
+            "repeats": repeats,
+            "simulated_s_per_wall_s": 3600.0 / median,
+        }
     report["paper_scenario"] = rows
     print("\nPaper scenario, engine wall time per run (goal: at most 0.05 s)")
     print(f"{'algorithm':<10}{'median s':>10}{'min':>9}{'max':>9}{'x real time':>14}")
     for algorithm, row in rows.items():
-        print(f"{algorithm:<10}{row['median_s']:>10.4f}{row['min_s']:>9.4f}{row['max_s']:>9.4f}{row['simulated_s_per_wall_s']:>14,.0f}")
+        print(
+            f"{algorithm:<10}{row['median_s']:>10.4f}{row['min_s']:>9.4f}{row['max_s']:>9.4f}{row['simulated_s_per_wall_s']:>14,.0f}"
+        )
 
 
 def bench_plain_python(report: dict) -> None:
@@ -75,31 +89,53 @@ def bench_plain_python(report: dict) -> None:
             f"r = forage.simulate(forage.Scenario().replace({dict(PAPER, algorithm=algorithm)!r})); "
             "print(json.dumps(r.metrics['wall_time_s']))"
         )
-        done = subprocess.run([sys.executable, "-c", code], check=True, capture_output=True, text=True,
-                              env={**os.environ, "NUMBA_DISABLE_JIT": "1"}, timeout=3600)
+        done = subprocess.run(
+            [sys.executable, "-c", code],
+            check=True,
+            capture_output=True,
+            text=True,
+            env={**os.environ, "NUMBA_DISABLE_JIT": "1"},
+            timeout=3600,
+        )
         plain = float(done.stdout.strip().splitlines()[-1])
         compiled = report["paper_scenario"][algorithm]["median_s"]
-        rows[algorithm] = {"plain_python_s": plain, "compiled_s": compiled, "ratio": plain / compiled}
+        rows[algorithm] = {
+            "plain_python_s": plain,
+            "compiled_s": compiled,
+            "ratio": plain / compiled,
+        }
     report["plain_python"] = rows
     print("\nThe same run as plain Python (NUMBA_DISABLE_JIT=1)")
     print(f"{'algorithm':<10}{'plain s':>10}{'compiled s':>12}{'ratio':>9}")
     for algorithm, row in rows.items():
-        print(f"{algorithm:<10}{row['plain_python_s']:>10.1f}{row['compiled_s']:>12.4f}{row['ratio']:>9.0f}")
+        print(
+            f"{algorithm:<10}{row['plain_python_s']:>10.1f}{row['compiled_s']:>12.4f}{row['ratio']:>9.0f}"
+        )
 
 
 def bench_startup(report: dict) -> None:
     """Cold compile (empty cache) and warm start of `forage run` (whole command)."""
     with tempfile.TemporaryDirectory() as cache:
         env = {"NUMBA_CACHE_DIR": cache}
-        cold = _python("import forage; forage.simulate(duration=1.0, algorithm='ddsa'); "
-                       "forage.simulate(duration=1.0, algorithm='mmdf')", env)
+        cold = _python(
+            "import forage; forage.simulate(duration=1.0, algorithm='ddsa'); "
+            "forage.simulate(duration=1.0, algorithm='mmdf')",
+            env,
+        )
         warm_import = _python("import forage; forage.simulate(duration=1.0)", env)
         started = time.perf_counter()
-        subprocess.run([sys.executable, "-m", "forage", "run", "--quiet"], check=True, env={**os.environ, **env},
-                       capture_output=True)
+        subprocess.run(
+            [sys.executable, "-m", "forage", "run", "--quiet"],
+            check=True,
+            env={**os.environ, **env},
+            capture_output=True,
+        )
         warm_run = time.perf_counter() - started
-    report["startup"] = {"cold_compile_s": cold, "warm_import_and_short_run_s": warm_import,
-                         "warm_forage_run_s": warm_run}
+    report["startup"] = {
+        "cold_compile_s": cold,
+        "warm_import_and_short_run_s": warm_import,
+        "warm_forage_run_s": warm_run,
+    }
     print("\nStart-up (goals: cold compile at most 20 s; warm `forage run` at most 2 s in all)")
     print(f"cold compile, both algorithms, in a fresh process : {cold:6.1f} s")
     print(f"warm: import + a 1 s run, fresh process           : {warm_import:6.2f} s")
@@ -112,11 +148,18 @@ def bench_swarm(report: dict, algorithm: str) -> None:
     layout = layout_for(scenario)
     forage.simulate(scenario.replace({"duration": 1.0}), layout=layout)
     wall, metrics = _engine_seconds(scenario, layout)
-    report[f"swarm_{algorithm}"] = {"wall_s": wall, "delivered": metrics["delivered"], "contacts": metrics["contacts"],
-                                    "obstacle_events": metrics["obstacle_events"], "messages": metrics["messages_total"]}
-    print(f"\n1,000 robots, 100,000 targets, 300 m, 3600 s, {algorithm.upper()}: {wall:.1f} s "
-          f"(delivered {metrics['delivered']}, contacts {metrics['contacts']['total']}, "
-          f"messages {metrics['messages_total']})")
+    report[f"swarm_{algorithm}"] = {
+        "wall_s": wall,
+        "delivered": metrics["delivered"],
+        "contacts": metrics["contacts"],
+        "obstacle_events": metrics["obstacle_events"],
+        "messages": metrics["messages_total"],
+    }
+    print(
+        f"\n1,000 robots, 100,000 targets, 300 m, 3600 s, {algorithm.upper()}: {wall:.1f} s "
+        f"(delivered {metrics['delivered']}, contacts {metrics['contacts']['total']}, "
+        f"messages {metrics['messages_total']})"
+    )
 
 
 def bench_scaling(report: dict, algorithm: str) -> None:
@@ -124,22 +167,42 @@ def bench_scaling(report: dict, algorithm: str) -> None:
     duration = 600.0
     by_robots = []
     for n in (10, 100, 1000, 10_000):
-        scenario = forage.Scenario().replace({**SWARM, "algorithm": algorithm, "robots.count": n, "duration": duration})
+        scenario = forage.Scenario().replace(
+            {**SWARM, "algorithm": algorithm, "robots.count": n, "duration": duration}
+        )
         layout = layout_for(scenario)
         wall, _ = _engine_seconds(scenario, layout)
-        by_robots.append({"robots": n, "wall_s": wall, "us_per_robot_step": 1e6 * wall / (n * duration / 0.1)})
+        by_robots.append(
+            {"robots": n, "wall_s": wall, "us_per_robot_step": 1e6 * wall / (n * duration / 0.1)}
+        )
     by_targets = []
     for m in (1000, 10_000, 100_000, 300_000):
-        scenario = forage.Scenario().replace({**SWARM, "algorithm": algorithm, "robots.count": 100,
-                                              "targets.count": m, "duration": duration})
+        scenario = forage.Scenario().replace(
+            {
+                **SWARM,
+                "algorithm": algorithm,
+                "robots.count": 100,
+                "targets.count": m,
+                "duration": duration,
+            }
+        )
         layout = layout_for(scenario)
         wall, _ = _engine_seconds(scenario, layout)
         by_targets.append({"targets": m, "wall_s": wall})
-    report[f"scaling_{algorithm}"] = {"duration_s": duration, "by_robots": by_robots, "by_targets": by_targets}
+    report[f"scaling_{algorithm}"] = {
+        "duration_s": duration,
+        "by_robots": by_robots,
+        "by_targets": by_targets,
+    }
     print(f"\nScaling, {algorithm.upper()}, 300 m arena, {duration:.0f} s simulated")
-    print(f"{'robots':>8}{'wall s':>9}{'us/robot-step':>15}     {'targets':>8}{'wall s':>9}  (100 robots)")
+    print(
+        f"{'robots':>8}{'wall s':>9}{'us/robot-step':>15}     {'targets':>8}{'wall s':>9}  (100 robots)"
+    )
     for a, b in zip(by_robots, by_targets, strict=True):
-        print(f"{a['robots']:>8}{a['wall_s']:>9.2f}{a['us_per_robot_step']:>15.3f}     {b['targets']:>8}{b['wall_s']:>9.2f}")
+        print(
+            f"{a['robots']:>8}{a['wall_s']:>9.2f}{a['us_per_robot_step']:>15.3f}     "
+            f"{b['targets']:>8}{b['wall_s']:>9.2f}"
+        )
 
 
 SECTIONS = {
@@ -155,16 +218,26 @@ SECTIONS = {
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
-    parser.add_argument("--quick", action="store_true", help="paper scenario, compile and start-up only")
-    parser.add_argument("--only", nargs="+", choices=sorted(SECTIONS), help="run only these sections")
+    parser.add_argument(
+        "--quick", action="store_true", help="paper scenario, compile and start-up only"
+    )
+    parser.add_argument(
+        "--only", nargs="+", choices=sorted(SECTIONS), help="run only these sections"
+    )
     parser.add_argument("--repeats", type=int, default=15, help="runs per median (default 15)")
     args = parser.parse_args()
     names = args.only or (["paper", "startup"] if args.quick else list(SECTIONS))
     if "plain" in names and "paper" not in names:
         names.insert(0, "paper")
-    report: dict = {"machine": {"python": platform.python_version(), "cpus": os.cpu_count(),
-                                "numpy": np.__version__, "forage": forage.__version__,
-                                "date": time.strftime("%Y-%m-%d %H:%M")}}
+    report: dict = {
+        "machine": {
+            "python": platform.python_version(),
+            "cpus": os.cpu_count(),
+            "numpy": np.__version__,
+            "forage": forage.__version__,
+            "date": time.strftime("%Y-%m-%d %H:%M"),
+        }
+    }
     for name in names:
         SECTIONS[name](report, args)
     RESULTS.mkdir(exist_ok=True)

@@ -23,8 +23,12 @@ def world_of(scenario: forage.Scenario, positions: np.ndarray | None = None):
     if scenario.targets.count != len(positions):
         scenario = scenario.replace({"targets.count": len(positions)})
     plan = plan_for(scenario)
-    world = initial_world(scenario, np.asarray(positions, dtype=np.float64).reshape(-1, 2), plan,
-                          np.random.SeedSequence(scenario.seed).spawn(2)[1])
+    world = initial_world(
+        scenario,
+        np.asarray(positions, dtype=np.float64).reshape(-1, 2),
+        plan,
+        np.random.SeedSequence(scenario.seed).spawn(2)[1],
+    )
     return world
 
 
@@ -32,8 +36,7 @@ def step_through(world, steps: int, check=None):
     """Run the loop for ``steps`` steps one step at a time (through the real driver, which grows
     the logs as needed), calling ``check(world, step)`` after each; returns the Outcome."""
     world.params.n_steps = steps
-    callback = None if check is None else (lambda done: check(world, done - 1))
-    return loop.run(world, uses_bus=len(world.messages) > 0, progress=callback, chunk_steps=1)
+    return loop.run(world, uses_bus=len(world.messages) > 0, inspect=check)
 
 
 @pytest.fixture(scope="session")
@@ -47,7 +50,11 @@ def placed_world(poses, *, targets=None, **overrides):
     the robot hash and neighbour lists are built, every robot is told to STOP."""
     poses = np.asarray(poses, dtype=np.float64).reshape(-1, 3)
     scenario = forage.Scenario().replace({"robots.count": len(poses), **overrides})
-    positions = np.zeros((0, 2)) if targets is None else np.asarray(targets, dtype=np.float64).reshape(-1, 2)
+    positions = (
+        np.zeros((0, 2))
+        if targets is None
+        else np.asarray(targets, dtype=np.float64).reshape(-1, 2)
+    )
     world = world_of(scenario, positions)
     loop.prepare(world)
     rob = world.robots

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import itertools
 import math
 
 import numpy as np
@@ -22,7 +23,7 @@ def swept(points, path, start_heading=None, step=0.04, turn_step=0.04):
     controller). Returns a (k,) bool mask."""
     seen = np.zeros(len(points), dtype=bool)
     heading = start_heading
-    for a, b in zip(path[:-1], path[1:], strict=True):
+    for a, b in itertools.pairwise(path):
         direction = math.atan2(b[1] - a[1], b[0] - a[0])
         if heading is not None:  # pivot at a
             turn = (direction - heading + math.pi) % (2 * math.pi) - math.pi
@@ -30,7 +31,13 @@ def swept(points, path, start_heading=None, step=0.04, turn_step=0.04):
                 _mark(seen, points, a[0], a[1], heading + math.copysign(k * turn_step, turn))
         length = math.hypot(b[0] - a[0], b[1] - a[1])
         for s in np.arange(0.0, length + 1e-9, step):
-            _mark(seen, points, a[0] + s * math.cos(direction), a[1] + s * math.sin(direction), direction)
+            _mark(
+                seen,
+                points,
+                a[0] + s * math.cos(direction),
+                a[1] + s * math.sin(direction),
+                direction,
+            )
         heading = direction
     return seen
 

@@ -4,23 +4,38 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from conftest import world_of
 from scipy import stats
 
+from conftest import world_of
 from forage import Scenario
 from forage.engine import bus, codes
+from forage.engine.state import empty_messages
 
 
 def _bus_world(**overrides):
-    scenario = Scenario().replace({"algorithm": "mmdf", "robots.count": 4, "targets.count": 8, **overrides})
+    scenario = Scenario().replace(
+        {"algorithm": "mmdf", "robots.count": 4, "targets.count": 8, **overrides}
+    )
     world = world_of(scenario)
     return world, world.params[0], world.counters[0]
 
 
 def _publish(world, topic, sender, target, step, x=1.0, y=2.0):
     p, c = world.params[0], world.counters[0]
-    return bus.publish(p, c, world.messages, world.targets, world.robots, (world.report_heads, world.report_rings),
-                       topic, sender, target, x, y, step)
+    return bus.publish(
+        p,
+        c,
+        world.messages,
+        world.targets,
+        world.robots,
+        (world.report_heads, world.report_rings),
+        topic,
+        sender,
+        target,
+        x,
+        y,
+        step,
+    )
 
 
 @pytest.mark.parametrize(("latency", "steps"), [(0.0, 1), (0.1, 1), (0.25, 3), (1.0, 10)])
@@ -35,14 +50,14 @@ def test_messages_arrive_after_their_latency(latency, steps):
 
 
 def test_messages_are_lost_at_their_rate_independently_of_evaluation_order():
-    world, p, _ = _bus_world(**{"comms.loss": 0.3, "robots.count": 3})
-    p = world.params[0]
+    _, p, _ = _bus_world(**{"comms.loss": 0.3, "robots.count": 3})
+    log = empty_messages(4000)
     pairs = [(m, r) for m in range(4000) for r in range(3)]
-    lost = np.array([bus.is_lost(p, m, r) for m, r in pairs])
+    lost = np.array([bus.is_lost(p, log, m, r) for m, r in pairs])
     rate = lost.mean()
     interval = stats.binomtest(int(lost.sum()), len(lost), 0.3).proportion_ci(0.999)
     assert interval.low <= 0.3 <= interval.high, rate
-    again = np.array([bus.is_lost(p, m, r) for m, r in reversed(pairs)])[::-1]
+    again = np.array([bus.is_lost(p, log, m, r) for m, r in reversed(pairs)])[::-1]
     assert np.array_equal(lost, again)
     # Receivers are independent: being lost for robot 0 says nothing about robot 1.
     per_robot = lost.reshape(-1, 3)
@@ -54,16 +69,17 @@ def test_a_lost_message_never_arrives_and_no_loss_means_none_lost():
     world, p, _ = _bus_world(**{"comms.loss": 0.5})
     m = _publish(world, codes.DETECTED, 0, 1, step=0)
     fates = [bus.visible(p, world.messages, m, r, 50) for r in (1, 2, 3)]
-    assert fates == [not bus.is_lost(p, m, r) for r in (1, 2, 3)]
+    assert fates == [not bus.is_lost(p, world.messages, m, r) for r in (1, 2, 3)]
     world, p, _ = _bus_world()
-    assert not any(bus.is_lost(p, m, r) for m in range(500) for r in range(4))
+    log = empty_messages(500)
+    assert not any(bus.is_lost(p, log, m, r) for m in range(500) for r in range(4))
 
 
 def test_messages_are_counted_per_topic_and_private_notes_are_not():
-    world, p, c = _bus_world()
+    world, _, c = _bus_world()
     for topic in (codes.DETECTED, codes.DETECTED, codes.CLAIMED, codes.PICKED_UP, codes.MARK_LOST):
         _publish(world, topic, 1, 2, step=5)
-    assert list(c.published) == [2, 1, 0, 1, 0]
+    assert list(c.published) == [2, 1, 0, 1, 0, 0, 0]
     assert c.messages == 5
 
 
@@ -75,10 +91,14 @@ def test_a_target_table_is_the_fold_of_what_reached_the_robot():
     assert view(5, 0, 10)[:3] == (codes.T_DETECTED, 3.0, -1.0)
     assert view(5, 2, 10)[0] == codes.T_UNKNOWN  # not arrived yet
     assert view(5, 2, 11)[:3] == (codes.T_DETECTED, 3.0, -1.0)
-    _publish(world, codes.DETECTED, 1, 5, step=12, x=3.5, y=-1.5)  # a second report: first one stands
+    _publish(
+        world, codes.DETECTED, 1, 5, step=12, x=3.5, y=-1.5
+    )  # a second report: first one stands
     assert view(5, 2, 20)[1:3] == (3.0, -1.0)
     _publish(world, codes.CLAIMED, 2, 5, step=20, x=3.0, y=-1.0)
-    _publish(world, codes.CLAIMED, 1, 5, step=20, x=3.0, y=-1.0)  # same step, lower id: this one stands
+    _publish(
+        world, codes.CLAIMED, 1, 5, step=20, x=3.0, y=-1.0
+    )  # same step, lower id: this one stands
     assert view(5, 3, 21)[0] == codes.T_CLAIMED and view(5, 3, 21)[4] == 1
     _publish(world, codes.UNCLAIMED, 2, 5, step=21)  # the loser withdraws: still claimed by 1
     assert view(5, 3, 22)[0] == codes.T_CLAIMED and view(5, 3, 22)[4] == 1

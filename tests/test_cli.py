@@ -7,8 +7,8 @@ import subprocess
 import sys
 
 import pytest
-from conftest import MAPS
 
+from conftest import MAPS
 from forage import Result
 from forage.cli import build_parser, main
 
@@ -33,8 +33,22 @@ def test_every_command_has_help():
 def test_run_json_has_the_documented_keys(capsys):
     assert main(["run", "--duration", "900", "--json", "--seed", "2"]) == 0
     data = json.loads(capsys.readouterr().out)
-    for key in ("algorithm", "distribution", "robots", "targets", "arena_size_m", "duration_s", "seed",
-                "delivered", "percent_collected", "delivery_times_s", "contacts", "messages", "steps", "wall_time_s"):
+    for key in (
+        "algorithm",
+        "distribution",
+        "robots",
+        "targets",
+        "arena_size_m",
+        "duration_s",
+        "seed",
+        "delivered",
+        "percent_collected",
+        "delivery_times_s",
+        "contacts",
+        "messages",
+        "steps",
+        "wall_time_s",
+    ):
         assert key in data
     assert list(data["percent_collected"]) == ["900"]
     assert len(data["delivery_times_s"]) == data["targets"] == 256
@@ -44,7 +58,12 @@ def test_run_json_has_the_documented_keys(capsys):
 
 def test_run_summary_and_result_folder(tmp_path, capsys):
     out = tmp_path / "res"
-    assert main(["run", "--algorithm", "mmdf", "--duration", "300", "--robots", "4", "--out", str(out)]) == 0
+    assert (
+        main(
+            ["run", "--algorithm", "mmdf", "--duration", "300", "--robots", "4", "--out", str(out)]
+        )
+        == 0
+    )
     text = capsys.readouterr().out
     assert "MMDF" in text and "delivered" in text and str(out) in text
     result = Result.load(out)
@@ -57,7 +76,10 @@ def test_run_summary_and_result_folder(tmp_path, capsys):
 def test_config_file_then_flags_then_set(tmp_path, capsys):
     config = tmp_path / "s.toml"
     config.write_text('algorithm = "mmdf"\nduration = 120.0\n[robots]\ncount = 5\n')
-    assert main(["run", "--config", str(config), "--robots", "2", "--set", "comms.loss=0.5", "--json"]) == 0
+    assert (
+        main(["run", "--config", str(config), "--robots", "2", "--set", "comms.loss=0.5", "--json"])
+        == 0
+    )
     data = json.loads(capsys.readouterr().out)
     assert (data["algorithm"], data["robots"], data["duration_s"]) == ("mmdf", 2, 120.0)
 
@@ -73,7 +95,9 @@ def test_plan_json_format(capsys):
     data = json.loads(capsys.readouterr().out)
     assert [r["id"] for r in data["robots"]] == [1, 2, 3]
     assert data["robots"][0]["waypoints"][0] == [0.0, 0.5]
-    assert main(["plan", "--algorithm", "mmdf", "--robots", "2", "--arena-size", "10", "--json"]) == 0
+    assert (
+        main(["plan", "--algorithm", "mmdf", "--robots", "2", "--arena-size", "10", "--json"]) == 0
+    )
     data = json.loads(capsys.readouterr().out)
     assert data["robots"][1]["region"]["outer_half_width"] == 5.0
 
@@ -91,7 +115,10 @@ def test_plan_json_format(capsys):
         (["run", "--set", "robots.colour=red"], "unknown parameter 'robots.colour'"),
         (["run", "--set", "robots.count"], "--set expects KEY=VALUE"),
         (["run", "--layout", str(MAPS / "round3_4clusters.world")], "outside the arena"),
-        (["run", "--layout", str(MAPS / "round1_random.world"), "--targets", "5"], "cannot be combined"),
+        (
+            ["run", "--layout", str(MAPS / "round1_random.world"), "--targets", "5"],
+            "cannot be combined",
+        ),
         (["run", "--bogus"], "unrecognized arguments"),
         (["plan", "--algorithm", "ddsa"], "required"),
         (["plan", "--algorithm", "nope", "--robots", "2"], "unknown algorithm"),
@@ -112,6 +139,9 @@ def test_malformed_files_are_errors(tmp_path):
     bad.write_text("robots = [\n")
     layout = tmp_path / "bad.csv"
     layout.write_text("x,y\n1,oops\n")
-    for args, message in ((["--config", str(bad)], "malformed TOML"), (["--layout", str(layout)], "line 2")):
-        done = subprocess.run(FORAGE + ["run", *args], capture_output=True, text=True)
+    for args, message in (
+        (["--config", str(bad)], "malformed TOML"),
+        (["--layout", str(layout)], "line 2"),
+    ):
+        done = subprocess.run([*FORAGE, "run", *args], capture_output=True, text=True)
         assert done.returncode == 2 and done.stderr.startswith("error:") and message in done.stderr

@@ -4,8 +4,8 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from coverage_tools import grid_points, swept
 
+from coverage_tools import grid_points, swept
 from forage import Scenario, simulate
 from forage.algorithms import ddsa
 from forage.layouts import Region
@@ -40,8 +40,12 @@ def test_rings_interleave_g_apart_and_are_clipped_at_the_margin():
     half_widths = set()
     for corners in plan.waypoints:
         assert np.all(np.abs(corners) <= limit + 1e-12)
-        assert np.isclose(np.abs(corners).max(), limit)  # every robot's last circuit reaches the margin
-        assert np.isclose(corners[-1, 0], -limit) and np.isclose(corners[-1, 1], limit)  # closing north leg
+        assert np.isclose(
+            np.abs(corners).max(), limit
+        )  # every robot's last circuit reaches the margin
+        assert np.isclose(corners[-1, 0], -limit) and np.isclose(
+            corners[-1, 1], limit
+        )  # closing north leg
         half_widths |= {round(v, 9) for v in np.abs(corners).max(axis=1)}
     assert sorted(half_widths) == [round(0.5 * k, 9) for k in range(1, 15)]
 
@@ -74,7 +78,11 @@ def test_robots_drive_to_the_nest_centre_first_and_return_to_the_pick_up_point()
         picked = events[(events.event == "picked_up") & (events.target == row.id)].iloc[0]
         mine = traj[traj.robot == robot]
         at_pickup = mine.iloc[(mine.time - picked.time).abs().argmin()]
-        following = events[(events.event == "picked_up") & (events.robot == robot) & (events.time > row.delivered_time)]
+        following = events[
+            (events.event == "picked_up")
+            & (events.robot == robot)
+            & (events.time > row.delivered_time)
+        ]
         until = following.time.min() if len(following) else np.inf
         later = mine[(mine.time > row.delivered_time) & (mine.time <= until)]
         if len(later) and np.hypot(later.x - at_pickup.x, later.y - at_pickup.y).min() < 0.25:

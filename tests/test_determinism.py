@@ -39,10 +39,18 @@ def test_compiled_and_plain_python_agree_exactly(algorithm, tmp_path):
     out = tmp_path / "plain"
     env = {**os.environ, "NUMBA_DISABLE_JIT": "1"}
     subprocess.run(
-        [sys.executable, "-c", f"import forage; forage.simulate(forage.Scenario.load({str(config)!r})).save({str(out)!r})"],
-        check=True, env=env, timeout=600,
+        [
+            sys.executable,
+            "-c",
+            f"import forage; forage.simulate(forage.Scenario.load({str(config)!r})).save({str(out)!r})",
+        ],
+        check=True,
+        env=env,
+        timeout=600,
     )
     plain = Result.load(out)
     for table in TABLES:
-        pd.testing.assert_frame_equal(getattr(plain, table), getattr(compiled, table), check_exact=True)
+        pd.testing.assert_frame_equal(
+            getattr(plain, table), getattr(compiled, table), check_exact=True
+        )
     assert _same(plain, compiled)

@@ -14,7 +14,11 @@ from forage.conformance import check_algorithm
 @pytest.fixture(scope="module", params=["ddsa", "mmdf"])
 def fine_run(request):
     """A run recorded at every step (10 Hz)."""
-    return simulate(Scenario().replace({"algorithm": request.param, "seed": 2, "duration": 1500, "recording.rate": 10.0}))
+    return simulate(
+        Scenario().replace(
+            {"algorithm": request.param, "seed": 2, "duration": 1500, "recording.rate": 10.0}
+        )
+    )
 
 
 def _track(result, robot):
@@ -31,7 +35,9 @@ def test_pick_up_stands_still_for_its_duration(fine_run):
         if k + 46 >= len(times):
             continue
         still = xy[k : k + 46]  # from the step it begins through the 45 standing steps
-        assert np.allclose(still, still[0], rtol=0, atol=1e-9), f"moved while picking up at {event.time}"
+        assert np.allclose(still, still[0], rtol=0, atol=1e-9), (
+            f"moved while picking up at {event.time}"
+        )
 
 
 def test_drop_off_stands_still_for_its_duration_and_delivers_at_its_end(fine_run):
@@ -42,7 +48,9 @@ def test_drop_off_stands_still_for_its_duration_and_delivers_at_its_end(fine_run
         k = int(np.argmin(np.abs(times - event.time)))
         still = xy[k - 40 : k + 1]  # 4.0 s standing, delivered as the drop-off completes
         assert np.allclose(still, still[0], rtol=0, atol=1e-9)
-        assert not np.allclose(xy[k - 41], xy[k - 40], rtol=0, atol=1e-9), "stood longer than the drop-off"
+        assert not np.allclose(xy[k - 41], xy[k - 40], rtol=0, atol=1e-9), (
+            "stood longer than the drop-off"
+        )
         assert max(abs(xy[k, 0]), abs(xy[k, 1])) < 0.508 + 0.2 + 1e-6  # gripper over the nest
         assert result_has_home_tags_in_view(xy[k])
 
@@ -51,7 +59,7 @@ def result_has_home_tags_in_view(pose):
     from forage.engine import sensors
     from forage.engine.setup import make_params
 
-    p = make_params(Scenario(), 0, 0)[0]
+    p = make_params(Scenario(), 0, np.zeros(3, dtype=np.uint64))[0]
     return sensors.sees_home(p, *map(float, pose))
 
 

@@ -4,10 +4,17 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from conftest import MAPS
 
+from conftest import MAPS
 from forage import LayoutError, Scenario
-from forage.layouts import Region, build_layout, check_in_arena, powerlaw_sizes, read_csv, read_world
+from forage.layouts import (
+    Region,
+    build_layout,
+    check_in_arena,
+    powerlaw_sizes,
+    read_csv,
+    read_world,
+)
 
 
 def _layout(**overrides):
@@ -26,7 +33,9 @@ def _inside_allowed_region(scenario, points):
     nest = scenario.arena.nest_size / 2
     dx = np.maximum(np.abs(points[:, 0]) - nest, 0)
     dy = np.maximum(np.abs(points[:, 1]) - nest, 0)
-    return (np.abs(points) <= half + 1e-12).all(axis=1) & (np.hypot(dx, dy) >= scenario.targets.nest_margin - 1e-12)
+    return (np.abs(points) <= half + 1e-12).all(axis=1) & (
+        np.hypot(dx, dy) >= scenario.targets.nest_margin - 1e-12
+    )
 
 
 @pytest.mark.parametrize("seed", [0, 1, 2])
@@ -84,7 +93,9 @@ def test_same_seed_same_layout_other_seed_other_layout():
 
 def test_region_area():
     region = Region.of(Scenario())
-    grid = np.stack(np.meshgrid(np.linspace(-7.5, 7.5, 601), np.linspace(-7.5, 7.5, 601)), -1).reshape(-1, 2)
+    grid = np.stack(
+        np.meshgrid(np.linspace(-7.5, 7.5, 601), np.linspace(-7.5, 7.5, 601)), -1
+    ).reshape(-1, 2)
     estimated = region.contains(grid).mean() * 15.0**2
     assert abs(estimated - region.area) / region.area < 0.01
 
@@ -120,7 +131,9 @@ def test_world_16x16_cluster_is_a_grid():
 
 def test_world_outside_the_arena_is_an_error_naming_the_entries():
     layout = read_world(MAPS / "round3_4clusters.world")
-    with pytest.raises(LayoutError, match=r"round3_4clusters.world: \d+ target\(s\) outside the arena .* #\d+ \("):
+    with pytest.raises(
+        LayoutError, match=r"round3_4clusters.world: \d+ target\(s\) outside the arena .* #\d+ \("
+    ):
         check_in_arena(layout, 15.0, 1.016)
     check_in_arena(layout, 23.1, 1.016)
 
@@ -130,7 +143,7 @@ def test_world_errors(tmp_path):
         read_world(tmp_path / "none.world")
     bad = tmp_path / "bad.world"
     bad.write_text("<sdf><world><model name='at0'>")
-    with pytest.raises(LayoutError, match="bad.world: not a Gazebo world file"):
+    with pytest.raises(LayoutError, match=r"bad\.world: not a Gazebo world file"):
         read_world(bad)
     empty = tmp_path / "empty.world"
     empty.write_text("<sdf><world><model name='ground_plane'/></world></sdf>")
@@ -167,8 +180,12 @@ def test_csv_import_and_errors(tmp_path):
 def test_csv_targets_inside_the_nest_are_errors(tmp_path):
     path = tmp_path / "nest.csv"
     path.write_text("x,y\n0.1,0.2\n3,3\n")
-    scenario = Scenario().replace({"targets.distribution": "file", "targets.layout_file": str(path)})
-    with pytest.raises(LayoutError, match=r"nest.csv: 1 target\(s\) inside the nest .*#0 \(0.100, 0.200\)"):
+    scenario = Scenario().replace(
+        {"targets.distribution": "file", "targets.layout_file": str(path)}
+    )
+    with pytest.raises(
+        LayoutError, match=r"nest.csv: 1 target\(s\) inside the nest .*#0 \(0.100, 0.200\)"
+    ):
         build_layout(scenario, np.random.default_rng(0))
 
 
@@ -178,4 +195,6 @@ def test_impossible_layouts_are_clear_errors():
     with pytest.raises(ConfigError, match="does not fit"):
         Scenario().replace({"targets.count": 30000})
     with pytest.raises(ConfigError, match="do not fit"):
-        Scenario().replace({"targets.distribution": "clustered", "targets.count": 40000, "targets.clusters": 1})
+        Scenario().replace(
+            {"targets.distribution": "clustered", "targets.count": 40000, "targets.clusters": 1}
+        )

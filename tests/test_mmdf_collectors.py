@@ -7,8 +7,8 @@ import math
 
 import numpy as np
 import pytest
-from conftest import placed_world
 
+from conftest import placed_world
 from forage import Scenario, simulate
 from forage.algorithms import mmdf
 from forage.engine import bus, codes, loop
@@ -22,7 +22,9 @@ def collector_world(poses, targets, reported=(), claims=(), **overrides):
     are (target, x, y) reports every robot has received by step 0; ``claims`` (robot, target)
     claims standing at step 0 (the robot heading for its target)."""
     world = placed_world(poses, targets=targets, algorithm="mmdf", **overrides)
-    world = world._replace(messages=grown(world.messages, 4 * ROOM), events=grown(world.events, 4 * ROOM))
+    world = world._replace(
+        messages=grown(world.messages, 4 * ROOM), events=grown(world.events, 4 * ROOM)
+    )
     rob = world.robots
     rob.role = codes.ROLE_COLLECTOR
     rob.mode = mmdf.NEED_TARGET
@@ -43,8 +45,20 @@ def collector_world(poses, targets, reported=(), claims=(), **overrides):
 
 
 def _publish(world, topic, sender, target, step, x=0.0, y=0.0):
-    return bus.publish(world.params[0], world.counters[0], world.messages, world.targets, world.robots,
-                       (world.report_heads, world.report_rings), topic, sender, target, x, y, step)
+    return bus.publish(
+        world.params[0],
+        world.counters[0],
+        world.messages,
+        world.targets,
+        world.robots,
+        (world.report_heads, world.report_rings),
+        topic,
+        sender,
+        target,
+        x,
+        y,
+        step,
+    )
 
 
 def advance(world, first, last):
@@ -72,16 +86,26 @@ SECTOR_REPORTS = [(t, x, y) for t, (x, y) in enumerate(SECTOR_TARGETS)]
 
 @pytest.mark.parametrize(("sector_deg", "expected"), [(30.0, 2), (1.0, 1)])
 def test_claims_the_nearest_target_outside_the_sectors_claimed_by_others(sector_deg, expected):
-    world = collector_world([(2.0, -0.5, 0.0), (0.0, -2.0, 0.0)], SECTOR_TARGETS, SECTOR_REPORTS,
-                            claims=[(0, 0)], **{"mmdf.sector_angle_deg": sector_deg})
+    world = collector_world(
+        [(2.0, -0.5, 0.0), (0.0, -2.0, 0.0)],
+        SECTOR_TARGETS,
+        SECTOR_REPORTS,
+        claims=[(0, 0)],
+        **{"mmdf.sector_angle_deg": sector_deg},
+    )
     advance(world, 0, 1)
     assert world.mmdf.claimed[1] == expected
     assert world.robots.mode[1] == mmdf.GO_TO_TARGET
 
 
 def test_waits_outside_the_nest_while_every_target_is_in_a_claimed_sector_then_claims_on_release():
-    world = collector_world([(2.0, -0.5, 0.0), (0.0, -1.0, 0.0)], SECTOR_TARGETS[:2], SECTOR_REPORTS[:2],
-                            claims=[(0, 0)], **{"mmdf.claim_retry_interval": 1.0})
+    world = collector_world(
+        [(2.0, -0.5, 0.0), (0.0, -1.0, 0.0)],
+        SECTOR_TARGETS[:2],
+        SECTOR_REPORTS[:2],
+        claims=[(0, 0)],
+        **{"mmdf.claim_retry_interval": 1.0},
+    )
     world.robots.motion[0] = 0  # robot 0 stays put holding its claim
     world.robots.mode[0] = mmdf.IDLE
     advance(world, 0, 30)
@@ -96,9 +120,13 @@ def test_two_robots_claiming_one_target_resolve_it_by_claim_order():
     world = collector_world([(0.0, 2.0, 0.0), (0.0, -2.0, 0.0)], [(4.0, 0.0)], [(0, 4.0, 0.0)])
     advance(world, 0, 3)
     claimed = events(world, "claimed")
-    assert sorted(claimed.robot.tolist()) == [0, 1] and set(claimed.step) == {0}  # both claimed at once
+    assert sorted(claimed.robot.tolist()) == [0, 1] and set(claimed.step) == {
+        0
+    }  # both claimed at once
     withdrawn = events(world, "unclaimed")
-    assert withdrawn.robot.tolist() == [1] and withdrawn.step.tolist() == [1]  # the later (higher id) yields
+    assert withdrawn.robot.tolist() == [1] and withdrawn.step.tolist() == [
+        1
+    ]  # the later (higher id) yields
     # With the only target claimed by robot 0, none is DETECTED for robot 1: it goes home to idle
     # (an unclaimed, should robot 0 release it, would wake it up).
     assert world.mmdf.claimed[0] == 0 and world.robots.mode[1] == mmdf.PARK
@@ -120,8 +148,12 @@ def test_a_target_met_on_the_way_is_picked_up_instead(known):
 
 def test_a_target_not_where_expected_is_searched_for_then_released_and_marked_lost():
     # Reported at (3, 3), actually at (3, -3): the collector searches about (3, 3) and gives up.
-    world = collector_world([(1.5, 1.5, math.pi / 4)], [(3.0, -3.0)], [(0, 3.0, 3.0)],
-                            **{"mmdf.search_timeout": 20.0, "mmdf.random_search_radius": 0.8})
+    world = collector_world(
+        [(1.5, 1.5, math.pi / 4)],
+        [(3.0, -3.0)],
+        [(0, 3.0, 3.0)],
+        **{"mmdf.search_timeout": 20.0, "mmdf.random_search_radius": 0.8},
+    )
     advance(world, 0, 600)
     arrived = None
     lost = events(world, "marked_lost")
@@ -132,15 +164,22 @@ def test_a_target_not_where_expected_is_searched_for_then_released_and_marked_lo
     assert view == codes.T_LOST
     claimed_at = events(world, "claimed").step[0]
     searching = lost.step[0] - claimed_at
-    assert 200 <= searching <= 200 + 200, (arrived, searching)  # drive there (< 20 s), then 20 s of search
+    assert 200 <= searching <= 200 + 200, (
+        arrived,
+        searching,
+    )  # drive there (< 20 s), then 20 s of search
     assert world.robots.mode[0] in (mmdf.PARK, mmdf.IDLE)  # nothing else left to claim
 
 
 def test_without_home_tags_in_view_a_collector_searches_about_home():
     # A camera that sees only 0.25-0.3 m ahead never shows the nest border while the gripper is
     # entering the nest: the collector must search about home, leaving and re-entering, to deliver.
-    world = collector_world([(3.0, 0.0, math.pi)], [(2.0, 0.0)], [(0, 2.0, 0.0)],
-                            **{"camera.far": 0.3, "camera.far_half_width": 0.22})
+    world = collector_world(
+        [(3.0, 0.0, math.pi)],
+        [(2.0, 0.0)],
+        [(0, 2.0, 0.0)],
+        **{"camera.far": 0.3, "camera.far_half_width": 0.22},
+    )
     advance(world, 0, 3000)
     assert events(world, "delivered").target.tolist() == [0]
 
@@ -164,8 +203,17 @@ def test_a_detected_report_wakes_an_idle_collector():
 
 # ------------------------------------------------------------------------- latency and loss at scale
 def _busy(**overrides):
-    return Scenario().replace({"algorithm": "mmdf", "robots.count": 6, "arena.size": 12.0, "targets.count": 160,
-                               "duration": 1800.0, "seed": 4, **overrides})
+    return Scenario().replace(
+        {
+            "algorithm": "mmdf",
+            "robots.count": 6,
+            "arena.size": 12.0,
+            "targets.count": 160,
+            "duration": 1800.0,
+            "seed": 4,
+            **overrides,
+        }
+    )
 
 
 def test_message_loss_makes_robots_report_targets_others_already_reported():

@@ -4,8 +4,8 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from coverage_tools import grid_points, swept
 
+from coverage_tools import grid_points, swept
 from forage import Scenario
 from forage.algorithms import mmdf
 from forage.layouts import Region
@@ -76,7 +76,9 @@ def test_a_fine_grid_of_targets_is_all_detected_by_the_end_of_the_search_phase(t
     grid = grid_points(Region.of(scenario), spacing=0.3)
     layout = tmp_path / "grid.csv"
     layout.write_text("x,y\n" + "\n".join(f"{x:.4f},{y:.4f}" for x, y in grid))
-    result = simulate(scenario.replace({"targets.distribution": "file", "targets.layout_file": str(layout)}))
+    result = simulate(
+        scenario.replace({"targets.distribution": "file", "targets.layout_file": str(layout)})
+    )
     traj = result.trajectory
     became_collector = traj[traj.role == 2].groupby("robot").time.min()
     assert len(became_collector) == 3  # every searcher finished its region

@@ -5,8 +5,8 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from conftest import drive_to, placed_world, step_through, world_of
 
+from conftest import drive_to, placed_world, step_through, world_of
 from forage import Scenario
 from forage.engine import loop
 
@@ -87,14 +87,20 @@ def test_speed_and_turn_limits_and_unicycle_motion():
 
 
 def test_crowded_swarm_never_overlaps_nor_leaves_the_arena():
-    scenario = Scenario().replace({"robots.count": 40, "arena.size": 8.0, "targets.count": 60, "duration": 200})
+    scenario = Scenario().replace(
+        {"robots.count": 40, "arena.size": 8.0, "targets.count": 60, "duration": 200}
+    )
     world = world_of(scenario)
     reach = 4.0 - 0.17
 
     def check(w, step):
         assert _pairwise_min(w) >= 0.34 - 1e-9, f"overlap at step {step}"
-        assert np.all(np.abs(w.robots.x) <= reach + 1e-12) and np.all(np.abs(w.robots.y) <= reach + 1e-12)
-        assert np.all(np.abs(w.robots.v) <= 0.3 + 1e-12) and np.all(np.abs(w.robots.w) <= 1.0 + 1e-12)
+        assert np.all(np.abs(w.robots.x) <= reach + 1e-12) and np.all(
+            np.abs(w.robots.y) <= reach + 1e-12
+        )
+        assert np.all(np.abs(w.robots.v) <= 0.3 + 1e-12) and np.all(
+            np.abs(w.robots.w) <= 1.0 + 1e-12
+        )
 
     step_through(world, 2000, check)
     assert world.counters[0].contact_tally[0] > 0  # the test did crowd them

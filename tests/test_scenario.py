@@ -15,9 +15,18 @@ def test_defaults_are_the_swarmathon_preliminary_round():
     assert (s.targets.count, s.targets.distribution) == (256, "uniform")
     assert (s.dt, s.duration, s.steps) == (0.1, 3600.0, 36000)
     assert (s.robots.speed, s.robots.turn_rate) == (0.3, 1.0)
-    assert (s.camera.near, s.camera.far, s.camera.near_half_width, s.camera.far_half_width) == (0.25, 0.85, 0.2, 0.4)
+    assert (s.camera.near, s.camera.far, s.camera.near_half_width, s.camera.far_half_width) == (
+        0.25,
+        0.85,
+        0.2,
+        0.4,
+    )
     assert (s.sonar.side_angle_deg, s.sonar.range, s.sonar.trigger_distance) == (25.0, 3.0, 0.6)
-    assert (s.handling.pickup_duration, s.handling.dropoff_duration, s.handling.capacity) == (4.5, 4.0, 1)
+    assert (s.handling.pickup_duration, s.handling.dropoff_duration, s.handling.capacity) == (
+        4.5,
+        4.0,
+        1,
+    )
     assert (s.mmdf.sector_angle_deg, s.ddsa.gap, s.mmdf.search_spacing) == (30.0, 0.5, 0.5)
 
 
@@ -66,11 +75,11 @@ def test_bad_values_name_the_parameter_and_range(overrides, message):
 
 
 def test_unknown_keys_are_errors(tmp_path):
-    with pytest.raises(ConfigError, match="unknown parameter robots.colour"):
+    with pytest.raises(ConfigError, match=r"unknown parameter robots\.colour"):
         Scenario.from_dict({"robots": {"colour": "red"}})
     with pytest.raises(ConfigError, match="unknown parameter 'swarm'"):
         Scenario.from_dict({"swarm": {}})
-    with pytest.raises(ConfigError, match="unknown parameter 'robots.colour'"):
+    with pytest.raises(ConfigError, match=r"unknown parameter 'robots\.colour'"):
         Scenario().replace({"robots.colour": "red"})
     bad = tmp_path / "bad.toml"
     bad.write_text("[arena]\nsise = 15\n")
@@ -83,7 +92,7 @@ def test_file_errors_name_the_file(tmp_path):
         Scenario.load(tmp_path / "missing.toml")
     broken = tmp_path / "broken.toml"
     broken.write_text("[arena\nsize = 15\n")
-    with pytest.raises(ConfigError, match="broken.toml: malformed TOML"):
+    with pytest.raises(ConfigError, match=r"broken\.toml: malformed TOML"):
         Scenario.load(broken)
 
 
@@ -102,6 +111,8 @@ def test_every_parameter_is_described_and_addressable():
 
 def test_layout_paths_resolve_against_the_scenario_file(tmp_path):
     (tmp_path / "layout.csv").write_text("x,y\n2,2\n")
-    (tmp_path / "s.toml").write_text('[targets]\ndistribution = "file"\nlayout_file = "layout.csv"\n')
+    (tmp_path / "s.toml").write_text(
+        '[targets]\ndistribution = "file"\nlayout_file = "layout.csv"\n'
+    )
     loaded = Scenario.load(tmp_path / "s.toml")
     assert loaded.targets.layout_file == str((tmp_path / "layout.csv").resolve())

@@ -6,8 +6,8 @@ import math
 
 import numpy as np
 import pytest
-from conftest import placed_world
 
+from conftest import placed_world
 from forage.algorithms import common
 from forage.engine import sensors
 
@@ -22,7 +22,9 @@ def _in_footprint(pose, points):
     return (ahead >= 0.25) & (ahead <= 0.85) & (np.abs(left) <= half)
 
 
-@pytest.mark.parametrize("pose", [(0.0, 3.0, 0.0), (2.3, -4.1, 1.1), (-5.0, -5.0, -2.7), (6.2, 6.0, math.pi)])
+@pytest.mark.parametrize(
+    "pose", [(0.0, 3.0, 0.0), (2.3, -4.1, 1.1), (-5.0, -5.0, -2.7), (6.2, 6.0, math.pi)]
+)
 def test_camera_sees_exactly_its_footprint_nearest_first(pose):
     xs = np.arange(-1.2, 1.2, 0.037)
     grid = np.stack(np.meshgrid(xs, xs), -1).reshape(-1, 2) + pose[:2]
@@ -42,7 +44,9 @@ def test_camera_reports_at_most_max_targets_the_nearest():
     xs = np.arange(-1.0, 1.0, 0.05)
     grid = np.stack(np.meshgrid(xs, xs), -1).reshape(-1, 2) + pose[:2]
     world = placed_world([pose], targets=grid, **{"camera.max_targets": 10})
-    n = sensors.camera(world.params[0], world.targets, world.target_grid, *pose, world.seen, world.seen_d2)
+    n = sensors.camera(
+        world.params[0], world.targets, world.target_grid, *pose, world.seen, world.seen_d2
+    )
     inside = np.flatnonzero(_in_footprint(pose, grid))
     nearest = inside[np.argsort(np.hypot(*(grid[inside] - pose[:2]).T), kind="stable")][:10]
     assert n == 10 and set(world.seen[:n]) == set(nearest)
@@ -67,7 +71,11 @@ def test_home_tags_are_seen_when_the_nest_border_is_in_the_footprint(pose, seen)
 def test_sonar_rays_name_the_side_that_is_blocked():
     def mask(obstacle_bearing, distance):
         pose = (0.0, 3.0, 0.0)
-        other = (distance * math.cos(obstacle_bearing), 3.0 + distance * math.sin(obstacle_bearing), 0.0)
+        other = (
+            distance * math.cos(obstacle_bearing),
+            3.0 + distance * math.sin(obstacle_bearing),
+            0.0,
+        )
         world = placed_world([pose, other])
         return sensors.sonar(world.params[0], world.robots, world.near, world.n_near, 0)
 
@@ -105,4 +113,6 @@ def test_a_robot_ahead_is_an_obstacle_unless_the_goal_is_nearer():
 
 def test_a_standing_robot_has_no_obstacle_events():
     world = placed_world([(6.83, 0.0, 0.0)])
-    assert common.handle_obstacles(world.params[0], world.robots, 0, world.near, world.n_near) is False
+    assert (
+        common.handle_obstacles(world.params[0], world.robots, 0, world.near, world.n_near) is False
+    )

@@ -1,8 +1,8 @@
 """forage: a fast, faithful simulator and experiment toolkit for multi-robot central place foraging.
 
-    >>> import forage
-    >>> result = forage.simulate(algorithm="mmdf", seed=1)      # doctest: +SKIP
-    >>> result.metrics["percent_collected"]                      # doctest: +SKIP
+>>> import forage
+>>> result = forage.simulate(algorithm="mmdf", seed=1)      # doctest: +SKIP
+>>> result.metrics["percent_collected"]                      # doctest: +SKIP
 """
 
 from .errors import ConfigError, ForageError, LayoutError, ResultError
@@ -11,4 +11,12 @@ from .scenario import Scenario
 from .simulation import simulate
 
 __version__ = "0.1.0"
-__all__ = ["ConfigError", "ForageError", "LayoutError", "Result", "ResultError", "Scenario", "simulate"]
+__all__ = [
+    "ConfigError",
+    "ForageError",
+    "LayoutError",
+    "Result",
+    "ResultError",
+    "Scenario",
+    "simulate",
+]

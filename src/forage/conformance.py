@@ -22,10 +22,16 @@ from .simulation import layout_for, plan_for
 
 def default_check_scenario(algorithm: str) -> Scenario:
     """A short, busy scenario: enough robots and targets to crowd the nest."""
-    return Scenario().replace({
-        "algorithm": algorithm, "robots.count": 8, "targets.count": 120, "arena.size": 10.0,
-        "duration": 600.0, "recording.rate": 10.0,
-    })
+    return Scenario().replace(
+        {
+            "algorithm": algorithm,
+            "robots.count": 8,
+            "targets.count": 120,
+            "arena.size": 10.0,
+            "duration": 600.0,
+            "recording.rate": 10.0,
+        }
+    )
 
 
 def step_world(scenario: Scenario, check=None) -> loop.Outcome:
@@ -34,10 +40,13 @@ def step_world(scenario: Scenario, check=None) -> loop.Outcome:
     layout = layout_for(scenario)
     if len(layout) != scenario.targets.count:
         scenario = scenario.replace({"targets.count": len(layout)})
-    world = initial_world(scenario, layout.positions, plan_for(scenario),
-                          np.random.SeedSequence(scenario.seed).spawn(2)[1])
-    callback = None if check is None else (lambda done: check(world, done - 1))
-    return loop.run(world, uses_bus=get_algorithm(scenario.algorithm).uses_bus, progress=callback, chunk_steps=1)
+    world = initial_world(
+        scenario,
+        layout.positions,
+        plan_for(scenario),
+        np.random.SeedSequence(scenario.seed).spawn(2)[1],
+    )
+    return loop.run(world, uses_bus=get_algorithm(scenario.algorithm).uses_bus, inspect=check)
 
 
 def _world_rules(scenario: Scenario, problems: list[str]):
@@ -62,12 +71,13 @@ def _world_rules(scenario: Scenario, problems: list[str]):
         if delivered < state["delivered"]:
             problems.append(f"step {step}: the delivered count went down")
         state["delivered"] = delivered
-        steps = world.targets.delivered_step.copy()
+        real = world.targets[: int(world.params[0].n_real)]  # beyond: false detections
+        steps = real.delivered_step.copy()
         before = state["delivered_steps"]
         if before is not None and np.any((before >= 0) & (steps != before)):
             problems.append(f"step {step}: a delivered target was delivered again")
         state["delivered_steps"] = steps
-        if np.count_nonzero(world.targets.state == codes.DELIVERED) != delivered:
+        if np.count_nonzero(real.state == codes.DELIVERED) != delivered:
             problems.append(f"step {step}: delivered count and target states disagree")
 
     return check
@@ -77,9 +87,14 @@ def _fingerprint(outcome: loop.Outcome) -> tuple:
     w = outcome.world
     return (
         outcome.steps,
-        w.robots.x.tobytes(), w.robots.y.tobytes(), w.robots.theta.tobytes(),
-        w.targets.delivered_step.tobytes(), w.targets.detected_step.tobytes(),
-        w.trajectory.tobytes(), int(w.counters[0].messages),
+        w.robots.x.tobytes(),
+        w.robots.y.tobytes(),
+        w.robots.theta.tobytes(),
+        w.targets.delivered_step.tobytes(),
+        w.targets.detected_step.tobytes(),
+        w.targets.x.tobytes(),
+        w.trajectory.tobytes(),
+        int(w.counters[0].messages),
     )
 
 
@@ -92,8 +107,12 @@ def check_algorithm(name: str, scenario: Scenario | None = None) -> None:
         problems.append("the check scenario delivered nothing: it exercises too little")
     if _fingerprint(step_world(scenario)) != _fingerprint(first):
         problems.append("the same seed gave a different run")
-    if _fingerprint(step_world(scenario.replace({"seed": scenario.seed + 1}))) == _fingerprint(first):
+    if _fingerprint(step_world(scenario.replace({"seed": scenario.seed + 1}))) == _fingerprint(
+        first
+    ):
         problems.append("another seed gave the same run")
     if problems:
-        shown = "; ".join(problems[:10]) + (f" (and {len(problems) - 10} more)" if len(problems) > 10 else "")
+        shown = "; ".join(problems[:10]) + (
+            f" (and {len(problems) - 10} more)" if len(problems) > 10 else ""
+        )
         raise AssertionError(f"{name} fails conformance: {shown}")

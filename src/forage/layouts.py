@@ -80,7 +80,11 @@ class Region:
     @property
     def area(self) -> float:
         """Area (m^2) of the region (the rounded exclusion zone about the nest removed)."""
-        inner = (2 * self.nest_half) ** 2 + 4 * 2 * self.nest_half * self.margin + math.pi * self.margin**2
+        inner = (
+            (2 * self.nest_half) ** 2
+            + 4 * 2 * self.nest_half * self.margin
+            + math.pi * self.margin**2
+        )
         return max(0.0, (2 * self.outer) ** 2 - inner)
 
 
@@ -113,7 +117,11 @@ class _SpacingGrid:
 
 # ---------------------------------------------------------------------------------- generators
 def uniform_points(
-    count: int, region: Region, spacing: float, rng: np.random.Generator, placed: _SpacingGrid | None = None,
+    count: int,
+    region: Region,
+    spacing: float,
+    rng: np.random.Generator,
+    placed: _SpacingGrid | None = None,
     forbidden: list[tuple[float, float, float, float]] | None = None,
 ) -> np.ndarray:
     """``count`` i.i.d. uniform points of ``region`` no closer than ``spacing`` to each other (and to
@@ -130,7 +138,9 @@ def uniform_points(
                 f"cannot place {count} targets {spacing:g} m apart in the allowed region "
                 f"({region.area:.3g} m^2): lower targets.count or targets.min_spacing, or enlarge arena.size"
             )
-        batch = rng.uniform(-region.outer, region.outer, size=(max(64, 2 * (count - placed_count)), 2))
+        batch = rng.uniform(
+            -region.outer, region.outer, size=(max(64, 2 * (count - placed_count)), 2)
+        )
         draws += len(batch)
         for x, y in batch[region.contains(batch)]:
             if any(x0 <= x <= x1 and y0 <= y <= y1 for x0, y0, x1, y1 in boxes):
@@ -164,13 +174,18 @@ def place_clusters(
         offsets = _cluster_offsets(size, pitch)
         half = (math.ceil(math.sqrt(size)) - 1) * pitch / 2
         if region.outer - half <= 0:
-            raise LayoutError(f"a cluster of {size} targets does not fit in the arena: enlarge arena.size")
+            raise LayoutError(
+                f"a cluster of {size} targets does not fit in the arena: enlarge arena.size"
+            )
         for _ in range(_MAX_CLUSTER_TRIES):
             centre = rng.uniform(-(region.outer - half), region.outer - half, size=2)
             cluster = centre + offsets
             box = (centre[0] - half, centre[1] - half, centre[0] + half, centre[1] + half)
             if region.contains(cluster).all() and all(
-                box[0] > b[2] + pitch or box[2] < b[0] - pitch or box[1] > b[3] + pitch or box[3] < b[1] - pitch
+                box[0] > b[2] + pitch
+                or box[2] < b[0] - pitch
+                or box[1] > b[3] + pitch
+                or box[3] < b[1] - pitch
                 for b in boxes
             ):
                 boxes.append(box)
@@ -192,7 +207,9 @@ def _split(total: int, parts: int) -> list[int]:
     return [base + (1 if k < extra else 0) for k in range(parts)]
 
 
-def clustered(count: int, clusters: int, pitch: float, region: Region, rng: np.random.Generator) -> Layout:
+def clustered(
+    count: int, clusters: int, pitch: float, region: Region, rng: np.random.Generator
+) -> Layout:
     sizes = [s for s in _split(count, clusters) if s > 0]
     positions, groups, _ = place_clusters(sizes, pitch, region, rng)
     return Layout(positions, groups, "clustered")
@@ -206,7 +223,9 @@ def powerlaw_sizes(count: int) -> tuple[list[int], int]:
     return sizes, count - sum(sizes)
 
 
-def powerlaw(count: int, pitch: float, spacing: float, region: Region, rng: np.random.Generator) -> Layout:
+def powerlaw(
+    count: int, pitch: float, spacing: float, region: Region, rng: np.random.Generator
+) -> Layout:
     sizes, singles = powerlaw_sizes(count)
     positions, groups, boxes = place_clusters(sizes, pitch, region, rng)
     grid = _SpacingGrid(spacing)
@@ -229,14 +248,18 @@ def read_csv(path: str | Path) -> Layout:
             reader = csv.DictReader(handle)
             fields = [f.strip().lower() for f in (reader.fieldnames or [])]
             if "x" not in fields or "y" not in fields:
-                raise LayoutError(f"{path}: needs a header with columns x and y (found: {', '.join(fields) or 'none'})")
+                raise LayoutError(
+                    f"{path}: needs a header with columns x and y (found: {', '.join(fields) or 'none'})"
+                )
             reader.fieldnames = fields
             rows = []
             for line, row in enumerate(reader, start=2):
                 try:
                     x, y = float(row["x"]), float(row["y"])
                 except (TypeError, ValueError):
-                    raise LayoutError(f"{path}, line {line}: x and y must be numbers, got {row['x']!r}, {row['y']!r}") from None
+                    raise LayoutError(
+                        f"{path}, line {line}: x and y must be numbers, got {row['x']!r}, {row['y']!r}"
+                    ) from None
                 if not (math.isfinite(x) and math.isfinite(y)):
                     raise LayoutError(f"{path}, line {line}: x and y must be finite, got {x}, {y}")
                 rows.append((x, y))
@@ -274,7 +297,9 @@ def read_world(path: str | Path) -> Layout:
         try:
             x, y = float(values[0]), float(values[1])
         except (IndexError, ValueError):
-            raise LayoutError(f"{path}: model {name} has no readable <pose> (got {pose.text if pose is not None else None!r})") from None
+            raise LayoutError(
+                f"{path}: model {name} has no readable <pose> (got {pose.text if pose is not None else None!r})"
+            ) from None
         if not (math.isfinite(x) and math.isfinite(y)):
             raise LayoutError(f"{path}: model {name} has a non-finite pose {x}, {y}")
         found.append((int(name[2:]), x, y))
@@ -297,10 +322,16 @@ def check_in_arena(layout: Layout, arena_size: float, nest_size: float) -> None:
     nest = nest_size / 2
     p = layout.positions
     problems = [
-        ("outside the arena", (np.abs(p[:, 0]) > half) | (np.abs(p[:, 1]) > half),
-         f"(|x| or |y| > {half:g} m; arena.size = {arena_size:g} m)"),
-        ("inside the nest", (np.abs(p[:, 0]) < nest) & (np.abs(p[:, 1]) < nest),
-         f"(|x| and |y| < {nest:g} m)"),
+        (
+            "outside the arena",
+            (np.abs(p[:, 0]) > half) | (np.abs(p[:, 1]) > half),
+            f"(|x| or |y| > {half:g} m; arena.size = {arena_size:g} m)",
+        ),
+        (
+            "inside the nest",
+            (np.abs(p[:, 0]) < nest) & (np.abs(p[:, 1]) < nest),
+            f"(|x| and |y| < {nest:g} m)",
+        ),
     ]
     for what, bad, rule in problems:
         if bad.any():
@@ -353,7 +384,11 @@ def build_layout(scenario: Scenario, rng: np.random.Generator) -> Layout:
         return layout
     region = Region.of(scenario)
     if t.distribution == "uniform":
-        return Layout(uniform_points(t.count, region, t.min_spacing, rng), np.full(t.count, -1, dtype=np.int64), "uniform")
+        return Layout(
+            uniform_points(t.count, region, t.min_spacing, rng),
+            np.full(t.count, -1, dtype=np.int64),
+            "uniform",
+        )
     if t.distribution == "clustered":
         return clustered(t.count, t.clusters, t.cluster_pitch, region, rng)
     return powerlaw(t.count, t.cluster_pitch, t.min_spacing, region, rng)

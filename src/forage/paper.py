@@ -56,8 +56,9 @@ def paper_scenario() -> Scenario:
     return Scenario.load(PLATFORM_FILE)
 
 
-def paper_runs(base: Scenario, runs: int = 25, algorithms: Sequence[str] = ALGORITHMS,
-               seed: int = PAPER_SEED) -> list[RunSpec]:
+def paper_runs(
+    base: Scenario, runs: int = 25, algorithms: Sequence[str] = ALGORITHMS, seed: int = PAPER_SEED
+) -> list[RunSpec]:
     """The paired runs of the protocol: for each distribution and replicate, one seed (one layout)
     shared by every algorithm. Trajectories are not recorded (the figures re-run what they draw)."""
     if runs < 2:
@@ -67,11 +68,17 @@ def paper_runs(base: Scenario, runs: int = 25, algorithms: Sequence[str] = ALGOR
         for replicate in range(runs):
             run_seed_value = run_seed(seed, {"targets.distribution": distribution}, replicate, None)
             for algorithm in algorithms:
-                scenario = base.replace({
-                    "algorithm": algorithm, "targets.distribution": distribution, "seed": run_seed_value,
-                    "recording.rate": 0.0,
-                })
-                specs.append(RunSpec(scenario, {"distribution": distribution, "replicate": replicate}))
+                scenario = base.replace(
+                    {
+                        "algorithm": algorithm,
+                        "targets.distribution": distribution,
+                        "seed": run_seed_value,
+                        "recording.rate": 0.0,
+                    }
+                )
+                specs.append(
+                    RunSpec(scenario, {"distribution": distribution, "replicate": replicate})
+                )
     return specs
 
 
@@ -81,31 +88,50 @@ def table_one(runs: pd.DataFrame) -> pd.DataFrame:
     95% half-width, the paper's, and the difference of the means (percentage points)."""
     rows = []
     for (distribution, algorithm), paper in PAPER_TABLE_I.items():
-        mine = runs[(runs["distribution"] == distribution) & (runs["algorithm"] == algorithm) & (runs["status"] == "ok")]
+        mine = runs[
+            (runs["distribution"] == distribution)
+            & (runs["algorithm"] == algorithm)
+            & (runs["status"] == "ok")
+        ]
         if mine.empty:
             continue
         for minute, (paper_mean, paper_half) in zip(MINUTES, paper, strict=True):
             ci = mean_ci(mine[f"percent_collected_{minute * 60}s"].to_numpy(dtype=float))
-            rows.append({
-                "distribution": distribution, "algorithm": algorithm, "minute": minute, "runs": len(mine),
-                "mean": ci.mean, "half_width": ci.half_width,
-                "paper_mean": paper_mean, "paper_half_width": paper_half,
-                "difference": ci.mean - paper_mean,
-                "within_intervals": abs(ci.mean - paper_mean) <= ci.half_width + paper_half,
-            })
+            rows.append(
+                {
+                    "distribution": distribution,
+                    "algorithm": algorithm,
+                    "minute": minute,
+                    "runs": len(mine),
+                    "mean": ci.mean,
+                    "half_width": ci.half_width,
+                    "paper_mean": paper_mean,
+                    "paper_half_width": paper_half,
+                    "difference": ci.mean - paper_mean,
+                    "within_intervals": abs(ci.mean - paper_mean) <= ci.half_width + paper_half,
+                }
+            )
     return pd.DataFrame(rows)
 
 
 def table_one_markdown(table: pd.DataFrame) -> str:
     """Table I side by side with the paper's, as a Markdown table."""
-    lines = ["| distribution | algorithm | " + " | ".join(f"{m} min: forage / paper (diff)" for m in MINUTES) + " |",
-             "| --- | --- |" + " --- |" * len(MINUTES)]
-    for (distribution, algorithm), group in table.groupby(["distribution", "algorithm"], sort=False):
+    lines = [
+        "| distribution | algorithm | "
+        + " | ".join(f"{m} min: forage / paper (diff)" for m in MINUTES)
+        + " |",
+        "| --- | --- |" + " --- |" * len(MINUTES),
+    ]
+    for (distribution, algorithm), group in table.groupby(
+        ["distribution", "algorithm"], sort=False
+    ):
         cells = [
             f"{r.mean:.1f} ± {r.half_width:.1f} / {r.paper_mean:.1f} ± {r.paper_half_width:.1f} ({r.difference:+.1f})"
             for r in group.sort_values("minute").itertuples()
         ]
-        lines.append(f"| {distribution.capitalize()} | {algorithm.upper()} | " + " | ".join(cells) + " |")
+        lines.append(
+            f"| {distribution.capitalize()} | {algorithm.upper()} | " + " | ".join(cells) + " |"
+        )
     return "\n".join(lines) + "\n"
 
 
@@ -114,7 +140,9 @@ def table_one_text(table: pd.DataFrame) -> str:
     header = f"{'':<10}{'':<6}" + "".join(f"{f'{m} min':>26}" for m in MINUTES)
     sub = f"{'':<16}" + "".join(f"{'forage':>12}{'paper':>9}{'diff':>5}" for _ in MINUTES)
     lines = ["Table I: percent of targets collected, mean ± 95% CI", header, sub]
-    for (distribution, algorithm), group in table.groupby(["distribution", "algorithm"], sort=False):
+    for (distribution, algorithm), group in table.groupby(
+        ["distribution", "algorithm"], sort=False
+    ):
         cells = "".join(
             f"{f'{r.mean:.1f}±{r.half_width:.1f}':>12}{f'{r.paper_mean:.1f}':>9}{r.difference:>+5.0f}"
             for r in group.sort_values("minute").itertuples()
@@ -124,15 +152,23 @@ def table_one_text(table: pd.DataFrame) -> str:
 
 
 # ------------------------------------------------------------------------------- figures 7 and 8
-def collection_times(targets: pd.DataFrame, runs: pd.DataFrame, distribution: str, algorithm: str) -> pd.DataFrame:
+def collection_times(
+    targets: pd.DataFrame, runs: pd.DataFrame, distribution: str, algorithm: str
+) -> pd.DataFrame:
     """Mean time (s) at which the k-th target was delivered, k = 1..M, with its 95% interval, over
     the runs that delivered at least k targets (``runs_reaching`` says how many)."""
-    ids = runs[(runs["distribution"] == distribution) & (runs["algorithm"] == algorithm) & (runs["status"] == "ok")]["run_id"]
+    ids = runs[
+        (runs["distribution"] == distribution)
+        & (runs["algorithm"] == algorithm)
+        & (runs["status"] == "ok")
+    ]["run_id"]
     per_run = [
         np.sort(group["delivered_time"].dropna().to_numpy())
         for _, group in targets[targets["run_id"].isin(ids)].groupby("run_id")
     ]
-    total = int(targets[targets["run_id"].isin(ids)].groupby("run_id").size().max()) if per_run else 0
+    total = (
+        int(targets[targets["run_id"].isin(ids)].groupby("run_id").size().max()) if per_run else 0
+    )
     rows = []
     for k in range(1, total + 1):
         times = np.array([t[k - 1] for t in per_run if len(t) >= k])
@@ -176,8 +212,15 @@ def reproduce(
 
     base = base if base is not None else paper_scenario()
     out = Path(out)
-    tables = run_scenarios(paper_runs(base, runs), out / "store", executor=executor, workers=workers,
-                           scheduler=scheduler, progress=progress, description="paper runs")
+    tables = run_scenarios(
+        paper_runs(base, runs),
+        out / "store",
+        executor=executor,
+        workers=workers,
+        scheduler=scheduler,
+        progress=progress,
+        description="paper runs",
+    )
     table = table_one(tables.runs)
     try:
         out.mkdir(parents=True, exist_ok=True)
@@ -191,9 +234,16 @@ def reproduce(
         if on_status:
             on_status("drawing figures")
         curves = {
-            (d, a): collection_times(tables.targets, tables.runs, d, a) for d in DISTRIBUTIONS for a in ALGORITHMS
+            (d, a): collection_times(tables.targets, tables.runs, d, a)
+            for d in DISTRIBUTIONS
+            for a in ALGORITHMS
         }
-        files += paper_figures(out, base, curves, seed=run_seed(PAPER_SEED, {"targets.distribution": "uniform"}, 0, None))
+        files += paper_figures(
+            out,
+            base,
+            curves,
+            seed=run_seed(PAPER_SEED, {"targets.distribution": "uniform"}, 0, None),
+        )
     return Reproduction(table, tables.runs, tables.targets, files)
 
 
@@ -234,8 +284,12 @@ def _paper_ddsa() -> np.ndarray:
     return np.array([[mean for mean, _ in PAPER_TABLE_I[(d, "ddsa")]] for d in DISTRIBUTIONS])
 
 
-def calibrate(base: Scenario | None = None, runs: int = 25, evaluations: int = 120,
-              progress: Callable[[int, float], None] | None = None) -> Calibration:
+def calibrate(
+    base: Scenario | None = None,
+    runs: int = 25,
+    evaluations: int = 120,
+    progress: Callable[[int, float], None] | None = None,
+) -> Calibration:
     """Fit the platform parameters (:data:`PLATFORM_RANGES`) to the DDSA rows of Table I.
 
     Minimises the mean squared difference (percentage points) between DDSA's eight cells and the
@@ -266,13 +320,36 @@ def calibrate(base: Scenario | None = None, runs: int = 25, evaluations: int = 1
         return error
 
     start = (np.array([float(describe_platform(base)[n]) for n in names]) - low) / (high - low)
-    result = minimize(objective, start, method="Nelder-Mead",
-                      options={"maxfev": evaluations, "xatol": 0.01, "fatol": 0.05, "initial_simplex": _simplex(start)})
+    result = minimize(
+        objective,
+        start,
+        method="Nelder-Mead",
+        options={
+            "maxfev": evaluations,
+            "xatol": 0.01,
+            "fatol": 0.05,
+            "initial_simplex": _simplex(start),
+        },
+    )
     best = platform_of(result.x)
     cells = _ddsa_cells(base, best, runs)
-    rows = [{"distribution": d, "minute": m, "forage": cells[i, j], "paper": target[i, j], "difference": cells[i, j] - target[i, j]}
-            for i, d in enumerate(DISTRIBUTIONS) for j, m in enumerate(MINUTES)]
-    return Calibration(best, float(np.sqrt(np.mean((cells - target) ** 2))), pd.DataFrame(rows), pd.DataFrame(history))
+    rows = [
+        {
+            "distribution": d,
+            "minute": m,
+            "forage": cells[i, j],
+            "paper": target[i, j],
+            "difference": cells[i, j] - target[i, j],
+        }
+        for i, d in enumerate(DISTRIBUTIONS)
+        for j, m in enumerate(MINUTES)
+    ]
+    return Calibration(
+        best,
+        float(np.sqrt(np.mean((cells - target) ** 2))),
+        pd.DataFrame(rows),
+        pd.DataFrame(history),
+    )
 
 
 def _simplex(start: np.ndarray, step: float = 0.25) -> np.ndarray:

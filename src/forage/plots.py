@@ -295,16 +295,37 @@ def plot_collection_times(curves: dict, distribution: str, ax: Axes | None = Non
         full = curve[curve["runs_reaching"] == runs]  # k reached by every run: a like-for-like mean
         # Beyond, the mean is over the runs that got that far (the faster ones): drawn dotted, and
         # only while at least a fifth of the runs remain.
-        partial = curve[(curve["runs_reaching"] < runs) & (curve["runs_reaching"] >= max(2, runs / 5))]
+        partial = curve[
+            (curve["runs_reaching"] < runs) & (curve["runs_reaching"] >= max(2, runs / 5))
+        ]
         colour = ALGORITHM_COLOURS[algorithm]
         minutes = full["mean_s"] / 60
         band = full["half_width_s"].fillna(0) / 60
-        ax.plot(full["k"], minutes, color=colour, linewidth=1.6, label=f"{algorithm.upper()} (mean of {runs} runs)")
-        ax.fill_between(full["k"], minutes - band, minutes + band, color=colour, alpha=0.25, linewidth=0,
-                        label=f"{algorithm.upper()} 95% confidence band")
+        ax.plot(
+            full["k"],
+            minutes,
+            color=colour,
+            linewidth=1.6,
+            label=f"{algorithm.upper()} (mean of {runs} runs)",
+        )
+        ax.fill_between(
+            full["k"],
+            minutes - band,
+            minutes + band,
+            color=colour,
+            alpha=0.25,
+            linewidth=0,
+            label=f"{algorithm.upper()} 95% confidence band",
+        )
         if not partial.empty:
-            ax.plot(partial["k"], partial["mean_s"] / 60, color=colour, linewidth=1.0, linestyle=":",
-                    label=f"{algorithm.upper()}, k not reached by every run")
+            ax.plot(
+                partial["k"],
+                partial["mean_s"] / 60,
+                color=colour,
+                linewidth=1.0,
+                linestyle=":",
+                label=f"{algorithm.upper()}, k not reached by every run",
+            )
     ax.set_xlim(0, max(most, 1))
     ax.set_ylim(0, 60)
     ax.set_xlabel("number of targets collected, k")
@@ -312,11 +333,15 @@ def plot_collection_times(curves: dict, distribution: str, ax: Axes | None = Non
     ax.grid(color="#e5e5e5", linewidth=0.6)
     ax.legend(loc="upper left", fontsize=8, frameon=False)
     label = "Figure 7: clustered" if distribution == "clustered" else "Figure 8: uniform"
-    ax.set_title(f"{label} distribution: time to complete collections vs number of targets", fontsize=10)
+    ax.set_title(
+        f"{label} distribution: time to complete collections vs number of targets", fontsize=10
+    )
     return ax
 
 
-def paper_figures(folder: str | Path, base: Scenario, curves: dict, seed: int, dpi: int = 150) -> list[Path]:
+def paper_figures(
+    folder: str | Path, base: Scenario, curves: dict, seed: int, dpi: int = 150
+) -> list[Path]:
     """Write the paper's Figures 5-8 into ``folder``: 5 and 6 are MMDF's and DDSA's trajectories over
     the first 400 s on one shared (uniform) layout, re-run with ``seed``; 7 and 8 the collection
     times of ``curves``. Returns the paths."""
@@ -325,12 +350,22 @@ def paper_figures(folder: str | Path, base: Scenario, curves: dict, seed: int, d
     folder = Path(folder)
     written = []
     for number, algorithm in ((5, "mmdf"), (6, "ddsa")):
-        run = simulate(base.replace({"algorithm": algorithm, "seed": seed, "targets.distribution": "uniform",
-                                     "duration": PAPER_TRAJECTORY_WINDOW_S}))
+        run = simulate(
+            base.replace(
+                {
+                    "algorithm": algorithm,
+                    "seed": seed,
+                    "targets.distribution": "uniform",
+                    "duration": PAPER_TRAJECTORY_WINDOW_S,
+                }
+            )
+        )
         ax = plot_trajectories(run, until=PAPER_TRAJECTORY_WINDOW_S)
-        ax.set_title(f"Figure {number}: search trajectories of {algorithm.upper()}, first "
-                     f"{PAPER_TRAJECTORY_WINDOW_S:.0f} s\n(uniform layout, seed {seed}, shared by Figures 5 and 6)",
-                     fontsize=10)
+        ax.set_title(
+            f"Figure {number}: search trajectories of {algorithm.upper()}, first "
+            f"{PAPER_TRAJECTORY_WINDOW_S:.0f} s\n(uniform layout, seed {seed}, shared by Figures 5 and 6)",
+            fontsize=10,
+        )
         path = folder / f"figure{number}_{algorithm}_trajectories.png"
         ax.figure.savefig(path, dpi=dpi)
         written.append(path)

@@ -98,18 +98,28 @@ class Result:
             raise ResultError(f"{folder}: no such result folder")
         missing = [name for name in _FILES if not (folder / name).is_file()]
         if missing:
-            raise ResultError(f"{folder}: not a complete forage result (missing {', '.join(missing)})")
+            raise ResultError(
+                f"{folder}: not a complete forage result (missing {', '.join(missing)})"
+            )
         try:
             scenario = Scenario.load(folder / "scenario.json")
             metrics = json.loads((folder / "metrics.json").read_text())
             plan = Plan.from_dict(json.loads((folder / "plan.json").read_text()))
             tables = {name: pd.read_parquet(folder / f"{name}.parquet") for name in TABLES}
-            for table, column, names in _CATEGORIES:  # Parquet drops the categories of empty columns
+            for (
+                table,
+                column,
+                names,
+            ) in _CATEGORIES:  # Parquet drops the categories of empty columns
                 tables[table][column] = pd.Categorical(tables[table][column], categories=names)
         except (ConfigError, ValueError, KeyError, TypeError, OSError) as exc:
-            raise ResultError(f"{folder}: damaged result ({exc.__class__.__name__}: {exc})") from None
+            raise ResultError(
+                f"{folder}: damaged result ({exc.__class__.__name__}: {exc})"
+            ) from None
         except Exception as exc:  # pyarrow raises its own families for corrupt files
-            raise ResultError(f"{folder}: damaged result ({exc.__class__.__name__}: {exc})") from None
+            raise ResultError(
+                f"{folder}: damaged result ({exc.__class__.__name__}: {exc})"
+            ) from None
         result = cls(scenario, plan, metrics, **tables)
         result.check()
         return result
@@ -118,9 +128,13 @@ class Result:
         """Raise ResultError if the tables do not agree with each other and the scenario."""
         problems = []
         if len(self.robots) != self.scenario.robots.count:
-            problems.append(f"{len(self.robots)} robot rows for {self.scenario.robots.count} robots")
+            problems.append(
+                f"{len(self.robots)} robot rows for {self.scenario.robots.count} robots"
+            )
         if len(self.targets) != self.scenario.targets.count:
-            problems.append(f"{len(self.targets)} target rows for {self.scenario.targets.count} targets")
+            problems.append(
+                f"{len(self.targets)} target rows for {self.scenario.targets.count} targets"
+            )
         for name, columns in _REQUIRED_COLUMNS.items():
             absent = [c for c in columns if c not in getattr(self, name).columns]
             if absent:
@@ -159,40 +173,48 @@ def build_result(scenario: Scenario, plan: Plan, layout_groups: np.ndarray, outc
     """Tables and metrics of a finished run from the engine's final World."""
     dt = scenario.dt
     w = outcome.world
-    tg, rb, c = w.targets, w.robots, w.counters[0]
+    m_real = int(w.params[0].n_real)
+    tg, rb, c = w.targets[:m_real], w.robots, w.counters[0]
     module = get_algorithm(scenario.algorithm).load()
-    targets = pd.DataFrame({
-        "id": np.arange(len(tg)),
-        "x": tg.x,
-        "y": tg.y,
-        "cluster": layout_groups,
-        "detected_time": _times(tg.detected_step, dt),
-        "detected_by": _robot_ids(tg.detected_by),
-        "claimed_time": _times(tg.claimed_step, dt),
-        "claimed_by": _robot_ids(tg.claimed_by),
-        "claims": tg.n_claims,
-        "picked_up_time": _times(tg.picked_step, dt),
-        "picked_up_by": _robot_ids(tg.picked_by),
-        "delivered_time": _times(tg.delivered_step, dt),
-        "delivered_by": _robot_ids(tg.delivered_by),
-    })
-    activity = {f"{name}_s": rb.activity_steps[:, k] * dt for k, name in enumerate(codes.ACTIVITY_NAMES)}
-    robots = pd.DataFrame({
-        "id": np.arange(1, len(rb) + 1),
-        "start_x": rb.park_x,
-        "start_y": rb.park_y,
-        "distance_m": rb.distance,
-        "robot_contacts": rb.robot_contacts,
-        "wall_contacts": rb.wall_contacts,
-        "nest_area_contacts": rb.nest_contacts,
-        "obstacle_events": rb.obstacle_events,
-        "nest_area_obstacle_events": rb.nest_obstacle_events,
-        "pickups": rb.pickups,
-        "deliveries": rb.deliveries,
-        **activity,
-        "final_role": [codes.ROLE_NAMES[k] for k in rb.role],
-        "final_mode": [module.MODE_NAMES[k] for k in rb.mode],
-    })
+    targets = pd.DataFrame(
+        {
+            "id": np.arange(len(tg)),
+            "x": tg.x,
+            "y": tg.y,
+            "cluster": layout_groups,
+            "detected_time": _times(tg.detected_step, dt),
+            "detected_by": _robot_ids(tg.detected_by),
+            "claimed_time": _times(tg.claimed_step, dt),
+            "claimed_by": _robot_ids(tg.claimed_by),
+            "claims": tg.n_claims,
+            "picked_up_time": _times(tg.picked_step, dt),
+            "picked_up_by": _robot_ids(tg.picked_by),
+            "delivered_time": _times(tg.delivered_step, dt),
+            "delivered_by": _robot_ids(tg.delivered_by),
+        }
+    )
+    activity = {
+        f"{name}_s": rb.activity_steps[:, k] * dt for k, name in enumerate(codes.ACTIVITY_NAMES)
+    }
+    robots = pd.DataFrame(
+        {
+            "id": np.arange(1, len(rb) + 1),
+            "start_x": rb.park_x,
+            "start_y": rb.park_y,
+            "distance_m": rb.distance,
+            "robot_contacts": rb.robot_contacts,
+            "wall_contacts": rb.wall_contacts,
+            "nest_area_contacts": rb.nest_contacts,
+            "obstacle_events": rb.obstacle_events,
+            "nest_area_obstacle_events": rb.nest_obstacle_events,
+            "pickups": rb.pickups,
+            "deliveries": rb.deliveries,
+            **activity,
+            "died_at_s": _times(np.where(rb.alive, -1, rb.death_step), dt),
+            "final_role": [codes.ROLE_NAMES[k] for k in rb.role],
+            "final_mode": [module.MODE_NAMES[k] for k in rb.mode],
+        }
+    )
     n_samples = int(c.samples)
     n = len(rb)
     record_every = int(w.params[0].record_every)
@@ -200,33 +222,46 @@ def build_result(scenario: Scenario, plan: Plan, layout_groups: np.ndarray, outc
     if n_samples:
         sample_steps[-1] = outcome.steps  # the last sample is the final state
     samples = w.trajectory[:n_samples]
-    trajectory = pd.DataFrame({
-        "time": np.repeat(sample_steps * dt, n).astype(np.float32),
-        "robot": np.tile(np.arange(1, n + 1, dtype=np.int32), n_samples),
-        "x": samples.x.ravel(),
-        "y": samples.y.ravel(),
-        "theta": samples.theta.ravel(),
-        "mode": samples.mode.ravel(),
-        "role": samples.role.ravel(),
-        "carried": samples.carried.ravel(),
-    })
+    trajectory = pd.DataFrame(
+        {
+            "time": np.repeat(sample_steps * dt, n).astype(np.float32),
+            "robot": np.tile(np.arange(1, n + 1, dtype=np.int32), n_samples),
+            "x": samples.x.ravel(),
+            "y": samples.y.ravel(),
+            "theta": samples.theta.ravel(),
+            "est_x": samples.est_x.ravel(),
+            "est_y": samples.est_y.ravel(),
+            "mode": samples.mode.ravel(),
+            "role": samples.role.ravel(),
+            "carried": samples.carried.ravel(),
+        }
+    )
     ev = w.events[: int(c.events)]
-    events = pd.DataFrame({
-        "time": _times(ev.step, dt),
-        "target": ev.target,
-        "event": pd.Categorical.from_codes(ev.kind.astype(np.int8), codes.EVENT_NAMES),
-        "robot": ev.robot + 1,
-    })
+    ev = ev[ev.target < m_real]
+    events = pd.DataFrame(
+        {
+            "time": _times(ev.step, dt),
+            "target": ev.target,
+            "event": pd.Categorical.from_codes(ev.kind.astype(np.int8), codes.EVENT_NAMES),
+            "robot": ev.robot + 1,
+        }
+    )
     log = w.messages[: int(c.messages)]
     log = log[log.topic != codes.MARK_LOST]
-    messages = pd.DataFrame({
-        "time": _times(log.step, dt),
-        "topic": pd.Categorical.from_codes(log.topic.astype(np.int8), codes.TOPIC_NAMES[: codes.N_TOPICS]),
-        "sender": log.sender + 1,
-        "target": log.target,
-        "x": log.x,
-        "y": log.y,
-    })
+    # Messages about targets name the target; "searched" and "takeover" name a robot (as 1..N).
+    robot_subject = (log.topic == codes.SEARCHED) | (log.topic == codes.TAKEOVER)
+    messages = pd.DataFrame(
+        {
+            "time": _times(log.step, dt),
+            "topic": pd.Categorical.from_codes(
+                log.topic.astype(np.int8), codes.TOPIC_NAMES[: codes.N_TOPICS]
+            ),
+            "sender": log.sender + 1,
+            "target": np.where(robot_subject, log.target + 1, log.target),
+            "x": log.x,
+            "y": log.y,
+        }
+    )
     result = Result(scenario, plan, {}, targets, robots, trajectory, events, messages)
     result.metrics = _metrics(result, outcome)
     return result
@@ -253,8 +288,12 @@ def _metrics(result: Result, outcome: Any) -> dict[str, Any]:
         "duration_s": s.duration,
         "seed": s.seed,
         "delivered": delivered,
-        "percent_collected": {str(t): result.percent_collected(t) for t in CHECKPOINTS_S if t <= s.duration + 1e-9},
-        "time_to_deliver_all_s": float(np.nanmax(times)) if delivered == len(times) and delivered else None,
+        "percent_collected": {
+            str(t): result.percent_collected(t) for t in CHECKPOINTS_S if t <= s.duration + 1e-9
+        },
+        "time_to_deliver_all_s": float(np.nanmax(times))
+        if delivered == len(times) and delivered
+        else None,
         "delivery_times_s": [None if math.isnan(t) else float(t) for t in times],
         "contacts": {
             "total": pairs + walls,
@@ -263,13 +302,19 @@ def _metrics(result: Result, outcome: Any) -> dict[str, Any]:
             "nest_area": pairs_nest + walls_nest,
             "elsewhere": pairs + walls - pairs_nest - walls_nest,
         },
-        "obstacle_events": {"total": obstacle, "nest_area": nest_obstacle, "elsewhere": obstacle - nest_obstacle},
+        "obstacle_events": {
+            "total": obstacle,
+            "nest_area": nest_obstacle,
+            "elsewhere": obstacle - nest_obstacle,
+        },
         "messages": published,
         "messages_total": int(sum(published.values())),
         "time_by_activity_s": activity,
         "distance_m": float(rb["distance_m"].sum()),
+        "robot_deaths": int(c.deaths),
+        "false_detections": int(c.ghosts),
+        "takeovers": int(c.takeovers),
         "steps": outcome.steps,
         "finished_early": outcome.finished_early,
         "wall_time_s": outcome.wall_time,
     }
-

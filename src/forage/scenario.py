@@ -41,7 +41,15 @@ def param(
     choices: tuple[str, ...] | None = None,
 ) -> Any:
     """A scenario parameter: its default, unit, one-line description and allowed range."""
-    metadata = {"unit": unit, "doc": doc, "ge": ge, "gt": gt, "le": le, "lt": lt, "choices": choices}
+    metadata = {
+        "unit": unit,
+        "doc": doc,
+        "ge": ge,
+        "gt": gt,
+        "le": le,
+        "lt": lt,
+        "choices": choices,
+    }
     return field(default=default, metadata=metadata)
 
 
@@ -79,6 +87,10 @@ def _check_value(name: str, value: Any, kind: type, meta: Mapping[str, Any]) -> 
     elif kind is bool:
         if not isinstance(value, bool):
             raise ConfigError(f"{name} must be true or false, got {value!r}")
+    elif kind is tuple:
+        if not isinstance(value, list | tuple):
+            raise ConfigError(f"{name} must be a list, got {value!r}")
+        value = tuple(value)
     choices = meta["choices"]
     if choices is not None and value not in choices:
         raise ConfigError(f"{name} must be one of {', '.join(choices)}; got {value!r}")
@@ -94,7 +106,9 @@ def _check_value(name: str, value: Any, kind: type, meta: Mapping[str, Any]) -> 
     return value
 
 
-_KINDS = {"float": float, "int": int, "str": str, "bool": bool}
+_KINDS = {"float": float, "int": int, "str": str, "bool": bool, "tuple": tuple}
+_RANGE_GE1 = {"unit": "", "doc": "", "ge": 1, "gt": None, "le": None, "lt": None, "choices": None}
+_RANGE_GE0 = {"unit": "s", "doc": "", "ge": 0, "gt": None, "le": None, "lt": None, "choices": None}
 
 
 @dataclass(frozen=True)
@@ -140,11 +154,17 @@ class TargetParams(Section):
     """The resources and how they are laid out."""
 
     name: ClassVar[str] = "targets"
-    count: int = param(256, "", "number of targets (ignored for a layout file: the file decides)", ge=0)
+    count: int = param(
+        256, "", "number of targets (ignored for a layout file: the file decides)", ge=0
+    )
     distribution: str = param("uniform", "", "layout generator", choices=DISTRIBUTIONS)
-    layout_file: str = param("", "", "CSV (columns x, y) or Gazebo .world file when distribution = file")
+    layout_file: str = param(
+        "", "", "CSV (columns x, y) or Gazebo .world file when distribution = file"
+    )
     wall_margin: float = param(0.5, "m", "no generated target closer than this to a wall", ge=0)
-    nest_margin: float = param(0.5, "m", "no generated target closer than this to the nest edge", ge=0)
+    nest_margin: float = param(
+        0.5, "m", "no generated target closer than this to the nest edge", ge=0
+    )
     min_spacing: float = param(0.1, "m", "uniform layout: minimum distance between targets", ge=0)
     clusters: int = param(4, "", "clustered layout: number of square clusters", ge=1)
     cluster_pitch: float = param(0.1, "m", "grid pitch inside clusters (clustered, powerlaw)", gt=0)
@@ -157,8 +177,12 @@ class RobotParams(Section):
     name: ClassVar[str] = "robots"
     count: int = param(3, "", "number of robots N", ge=1)
     radius: float = param(0.17, "m", "collision disc radius", gt=0)
-    start_radius: float = param(1.308, "m", "distance of the first ring of start poses from (0, 0)", gt=0)
-    start_spacing: float = param(0.5, "m", "spacing of further start rings and of robots on them", gt=0)
+    start_radius: float = param(
+        1.308, "m", "distance of the first ring of start poses from (0, 0)", gt=0
+    )
+    start_spacing: float = param(
+        0.5, "m", "spacing of further start rings and of robots on them", gt=0
+    )
     speed: float = param(0.3, "m/s", "cruise speed (plausible 0.15-0.5)", gt=0)
     turn_rate: float = param(1.0, "rad/s", "maximum |omega| (plausible 0.5-3)", gt=0)
 
@@ -168,10 +192,14 @@ class ControllerParams(Section):
     """The waypoint controller u = g(x_c, x_g) (paper eq. 2) and the rotation pivot controller."""
 
     name: ClassVar[str] = "controller"
-    heading_tolerance: float = param(0.4, "rad", "turn in place while |heading error| exceeds this", gt=0, le=math.pi)
+    heading_tolerance: float = param(
+        0.4, "rad", "turn in place while |heading error| exceeds this", gt=0, le=math.pi
+    )
     heading_gain: float = param(1.0, "1/s", "omega = gain * heading error while driving", gt=0)
     goal_tolerance: float = param(0.15, "m", "a goal is reached within this distance", gt=0)
-    pivot_tolerance: float = param(0.05, "rad", "a pivot ends when facing the next waypoint within this", gt=0)
+    pivot_tolerance: float = param(
+        0.05, "rad", "a pivot ends when facing the next waypoint within this", gt=0
+    )
 
 
 @dataclass(frozen=True)
@@ -183,7 +211,9 @@ class CameraParams(Section):
     far: float = param(0.85, "m", "distance ahead of the far edge", gt=0)
     near_half_width: float = param(0.20, "m", "half-width of the near edge", gt=0)
     far_half_width: float = param(0.40, "m", "half-width of the far edge", gt=0)
-    max_targets: int = param(64, "", "most targets reported in one frame (nearest first)", ge=1, le=1024)
+    max_targets: int = param(
+        64, "", "most targets reported in one frame (nearest first)", ge=1, le=1024
+    )
 
 
 @dataclass(frozen=True)
@@ -191,9 +221,13 @@ class SonarParams(Section):
     """The three-ray obstacle sonar and its Obstacle Detection rule."""
 
     name: ClassVar[str] = "sonar"
-    side_angle_deg: float = param(25.0, "deg", "angle of the left and right rays from straight ahead", gt=0, lt=90)
+    side_angle_deg: float = param(
+        25.0, "deg", "angle of the left and right rays from straight ahead", gt=0, lt=90
+    )
     range: float = param(3.0, "m", "maximum range of each ray", gt=0)
-    trigger_distance: float = param(0.6, "m", "an obstacle nearer than this (and than the goal) fires an event", gt=0)
+    trigger_distance: float = param(
+        0.6, "m", "an obstacle nearer than this (and than the goal) fires an event", gt=0
+    )
 
 
 @dataclass(frozen=True)
@@ -202,10 +236,19 @@ class AvoidanceParams(Section):
 
     name: ClassVar[str] = "avoidance"
     sidestep_distance: float = param(0.5, "m", "distance of the alternate location", gt=0)
-    sidestep_angle_deg: float = param(60.0, "deg", "bearing of the alternate location away from the obstacle", gt=0, le=135)
+    sidestep_angle_deg: float = param(
+        60.0, "deg", "bearing of the alternate location away from the obstacle", gt=0, le=135
+    )
     sidestep_timeout: float = param(5.0, "s", "a side step not reached by then is abandoned", gt=0)
-    give_up_after: int = param(10, "", "obstacle episodes after which a search goal is skipped (0 = never)", ge=0)
-    stall_timeout: float = param(2.0, "s", "driving but held in place by contacts this long counts as an obstacle (0 = never)", ge=0)
+    give_up_after: int = param(
+        10, "", "obstacle episodes after which a search goal is skipped (0 = never)", ge=0
+    )
+    stall_timeout: float = param(
+        2.0,
+        "s",
+        "driving but held in place by contacts this long counts as an obstacle (0 = never)",
+        ge=0,
+    )
 
 
 @dataclass(frozen=True)
@@ -214,11 +257,17 @@ class HandlingParams(Section):
 
     name: ClassVar[str] = "handling"
     capacity: int = param(1, "", "targets a robot can carry at once", ge=1, le=64)
-    gripper_offset: float = param(0.2, "m", "distance of the gripper point ahead of the centre", ge=0)
-    pickup_radius: float = param(0.25, "m", "a target within this of the gripper point can be picked up", gt=0)
+    gripper_offset: float = param(
+        0.2, "m", "distance of the gripper point ahead of the centre", ge=0
+    )
+    pickup_radius: float = param(
+        0.25, "m", "a target within this of the gripper point can be picked up", gt=0
+    )
     pickup_duration: float = param(4.5, "s", "the robot stands still this long to pick up", ge=0)
     dropoff_duration: float = param(4.0, "s", "the robot stands still this long to drop off", ge=0)
-    home_search_radius: float = param(1.0, "m", "random goals about the nest centre when home tags are not in view", gt=0)
+    home_search_radius: float = param(
+        1.0, "m", "random goals about the nest centre when home tags are not in view", gt=0
+    )
 
 
 @dataclass(frozen=True)
@@ -227,7 +276,9 @@ class CommsParams(Section):
 
     name: ClassVar[str] = "comms"
     latency: float = param(0.0, "s", "delay before a message can arrive (at least one step)", ge=0)
-    loss: float = param(0.0, "", "probability that a message is lost for a given receiver", ge=0, lt=1)
+    loss: float = param(
+        0.0, "", "probability that a message is lost for a given receiver", ge=0, lt=1
+    )
 
 
 @dataclass(frozen=True)
@@ -236,7 +287,9 @@ class RecordingParams(Section):
 
     name: ClassVar[str] = "recording"
     rate: float = param(2.0, "Hz", "trajectory samples per simulated second (0 = none)", ge=0)
-    nest_area_radius: float = param(2.0, "m", "contacts and obstacle events within this of (0, 0) count as nest area", gt=0)
+    nest_area_radius: float = param(
+        2.0, "m", "contacts and obstacle events within this of (0, 0) count as nest area", gt=0
+    )
 
 
 @dataclass(frozen=True)
@@ -252,12 +305,81 @@ class MMDFParams(Section):
     """MMDF (the paper's algorithm): SPEC section 3."""
 
     name: ClassVar[str] = "mmdf"
-    search_spacing: float = param(0.5, "m", "distance between consecutive parallel search passes", gt=0)
+    search_spacing: float = param(
+        0.5, "m", "distance between consecutive parallel search passes", gt=0
+    )
     sector_angle_deg: float = param(30.0, "deg", "angle beta of a claimed sector", gt=0, lt=360)
-    search_timeout: float = param(60.0, "s", "randomized search for a missing target gives up after this", gt=0)
-    random_search_radius: float = param(1.0, "m", "random nearby goals lie within this of the expected location", gt=0)
-    claim_retry_interval: float = param(1.0, "s", "a waiting collector tries to claim again this often", gt=0)
-    wait_radius: float = param(1.5, "m", "a waiting collector keeps at least this far from (0, 0)", gt=0)
+    search_timeout: float = param(
+        60.0, "s", "randomized search for a missing target gives up after this", gt=0
+    )
+    random_search_radius: float = param(
+        1.0, "m", "random nearby goals lie within this of the expected location", gt=0
+    )
+    claim_retry_interval: float = param(
+        1.0, "s", "a waiting collector tries to claim again this often", gt=0
+    )
+    wait_radius: float = param(
+        1.5, "m", "a waiting collector keeps at least this far from (0, 0)", gt=0
+    )
+
+
+@dataclass(frozen=True)
+class NoiseParams(Section):
+    """Error models, all off by default (the paper's world is exact). See docs/robustness.md."""
+
+    name: ClassVar[str] = "noise"
+    gps_std: float = param(
+        0.0, "m", "std of the GPS-like error of each pose estimate (Swarmathon: about 0.45)", ge=0
+    )
+    gps_correlation_time: float = param(
+        30.0, "s", "correlation time of that error (first-order Gauss-Markov)", gt=0
+    )
+    odometry_drift: float = param(
+        0.0, "m/m^0.5", "random-walk drift of the estimate, per square root of metre driven", ge=0
+    )
+    detection_probability: float = param(
+        1.0, "", "chance that a target in the camera footprint is seen in a frame", gt=0, le=1
+    )
+    false_detection_rate: float = param(
+        0.0, "1/frame", "expected false detections per camera frame", ge=0, le=1
+    )
+    blackout_fraction: float = param(
+        0.0, "", "share of time each robot is out of contact, in bursts", ge=0, lt=1
+    )
+    blackout_duration: float = param(30.0, "s", "length of one burst out of contact", gt=0)
+
+
+@dataclass(frozen=True)
+class FailureParams(Section):
+    """Robot failures: a dead robot stops where it is and stays an obstacle. See docs/robustness.md."""
+
+    name: ClassVar[str] = "failures"
+    rate: float = param(0.0, "1/h", "failures per robot-hour (exponential lifetimes)", ge=0)
+    schedule: tuple = param(
+        (), "", "robots that die at given times: [[robot (1..N), seconds], ...]"
+    )
+    drop_cargo: bool = param(True, "", "a dying robot drops what it carries (else keeps it)")
+    takeover: bool = param(False, "", "MMDF: robots that notice a dead searcher search its region")
+    heartbeat_interval: float = param(
+        2.0, "s", "how often every robot signals it is alive (with takeover)", gt=0
+    )
+    heartbeat_timeout: float = param(
+        20.0, "s", "silence after which a robot is presumed dead", gt=0
+    )
+
+    def __post_init__(self) -> None:
+        super().__post_init__()
+        entries = []
+        for entry in self.schedule:
+            if not isinstance(entry, list | tuple) or len(entry) != 2:
+                raise ConfigError(
+                    f"failures.schedule entries must be [robot, seconds], got {entry!r}"
+                )
+            robot, seconds = entry
+            robot = _check_value("failures.schedule robot", robot, int, _RANGE_GE1)
+            seconds = _check_value("failures.schedule time", seconds, float, _RANGE_GE0)
+            entries.append((robot, seconds))
+        object.__setattr__(self, "schedule", tuple(entries))
 
 
 SECTIONS: tuple[type[Section], ...] = (
@@ -273,12 +395,16 @@ SECTIONS: tuple[type[Section], ...] = (
     RecordingParams,
     DDSAParams,
     MMDFParams,
+    NoiseParams,
+    FailureParams,
 )
 _SECTION_BY_NAME = {s.name: s for s in SECTIONS}
 _TOP_LEVEL = {
     "algorithm": param("ddsa", "", "algorithm name (see `forage algorithms`)"),
     "seed": param(0, "", "seed of the run: layout, start and every random draw", ge=0, lt=2**63),
-    "duration": param(3600.0, "s", "simulated time (the run also ends when every target is delivered)", gt=0),
+    "duration": param(
+        3600.0, "s", "simulated time (the run also ends when every target is delivered)", gt=0
+    ),
     "dt": param(0.1, "s", "time step of the control loop", gt=0),
 }
 
@@ -309,6 +435,8 @@ class Scenario:
     recording: RecordingParams = field(default_factory=RecordingParams)
     ddsa: DDSAParams = field(default_factory=DDSAParams)
     mmdf: MMDFParams = field(default_factory=MMDFParams)
+    noise: NoiseParams = field(default_factory=NoiseParams)
+    failures: FailureParams = field(default_factory=FailureParams)
 
     def __post_init__(self) -> None:
         for key, meta_field in _TOP_LEVEL.items():
@@ -345,9 +473,16 @@ class Scenario:
                     f"got {self.arena.size:g}"
                 )
         if self.targets.distribution == "file" and not self.targets.layout_file:
-            raise ConfigError("targets.layout_file must name a CSV or .world file when distribution = file")
+            raise ConfigError(
+                "targets.layout_file must name a CSV or .world file when distribution = file"
+            )
         if self.targets.distribution != "file" and self.targets.layout_file:
             raise ConfigError("targets.layout_file is set but targets.distribution is not 'file'")
+        for robot, _ in self.failures.schedule:
+            if robot > self.robots.count:
+                raise ConfigError(
+                    f"failures.schedule names robot {robot}, but robots.count = {self.robots.count}"
+                )
         from .layouts import check_capacity
 
         check_capacity(self)
@@ -455,13 +590,22 @@ class Scenario:
 
     def describe(self) -> str:
         """One line per parameter: dotted name, value, unit and meaning."""
-        rows = []
+        rows: list[tuple[str, Any, str, str]] = []
         for key, meta_field in _TOP_LEVEL.items():
-            rows.append((key, getattr(self, key), meta_field.metadata["unit"], meta_field.metadata["doc"]))
+            rows.append(
+                (key, getattr(self, key), meta_field.metadata["unit"], meta_field.metadata["doc"])
+            )
         for section in SECTIONS:
             sec = getattr(self, section.name)
             for f in fields(sec):
-                rows.append((f"{section.name}.{f.name}", getattr(sec, f.name), f.metadata["unit"], f.metadata["doc"]))
+                rows.append(
+                    (
+                        f"{section.name}.{f.name}",
+                        getattr(sec, f.name),
+                        f.metadata["unit"],
+                        f.metadata["doc"],
+                    )
+                )
         width = max(len(r[0]) for r in rows)
         return "\n".join(f"{k:<{width}}  {v!r:>10} {u:<6} {d}" for k, v, u, d in rows)
 
@@ -494,7 +638,9 @@ def set_dotted(data: dict[str, Any], key: str, value: Any) -> None:
         raise ConfigError(f"unknown parameter {key!r} (see `forage params` for the list)")
     known = {f.name for f in fields(_SECTION_BY_NAME[section])}
     if name not in known:
-        raise ConfigError(f"unknown parameter {key!r} (known in [{section}]: {', '.join(sorted(known))})")
+        raise ConfigError(
+            f"unknown parameter {key!r} (known in [{section}]: {', '.join(sorted(known))})"
+        )
     data.setdefault(section, {})[name] = value
 
 
@@ -512,7 +658,9 @@ def read_table(path: Path) -> dict[str, Any]:
         else:
             data = tomllib.loads(text)
     except (tomllib.TOMLDecodeError, json.JSONDecodeError) as exc:
-        raise ConfigError(f"{path}: malformed {'JSON' if path.suffix == '.json' else 'TOML'}: {exc}") from None
+        raise ConfigError(
+            f"{path}: malformed {'JSON' if path.suffix == '.json' else 'TOML'}: {exc}"
+        ) from None
     if not isinstance(data, dict):
         raise ConfigError(f"{path}: must contain a table of parameters")
     return data

@@ -19,7 +19,7 @@ def resolve(scenario: Scenario | None = None, **overrides: Any) -> Scenario:
     ``duration``, ``dt``, ``robots``, ``targets``, ``arena_size``, ``distribution``, ``layout``."""
     base = scenario if scenario is not None else Scenario()
     dotted = {ALIASES.get(key, key): value for key, value in overrides.items()}
-    if "targets.layout_file" in dotted and dotted["targets.layout_file"]:
+    if dotted.get("targets.layout_file"):
         dotted.setdefault("targets.distribution", "file")
     return base.replace(dotted) if dotted else base
 

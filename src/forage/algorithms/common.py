@@ -21,6 +21,7 @@ from ..engine.codes import (
     DRIVE,
     DROPPING,
     EV_DELIVERED,
+    EV_DROPPED,
     EV_PICKED_UP,
     NO_ACTION,
     ON_GROUND,
@@ -169,7 +170,9 @@ def handle_obstacles(p, robots, r, near, n_near):
 @jit
 def gripper_position(p, rob):
     """True position of the robot's gripper point."""
-    return rob.x + p.gripper_offset * math.cos(rob.theta), rob.y + p.gripper_offset * math.sin(rob.theta)
+    return rob.x + p.gripper_offset * math.cos(rob.theta), rob.y + p.gripper_offset * math.sin(
+        rob.theta
+    )
 
 
 @jit
@@ -193,6 +196,47 @@ def _remove_from_ground(targets, target_grid, t):
     tgt.grid_next = -1
     tgt.grid_prev = -1
     tgt.grid_cell = -1
+
+
+@jit
+def place_on_ground(p, targets, target_grid, t, x, y):
+    """Put target ``t`` on the ground at (x, y) (clipped to the arena), linked into its cell."""
+    limit = p.arena_half - 1e-9
+    tgt = targets[t]
+    tgt.x = clamp(x, -limit, limit)
+    tgt.y = clamp(y, -limit, limit)
+    ix = min(max(int((tgt.x + p.arena_half) / p.grid_size), 0), p.grid_n - 1)
+    iy = min(max(int((tgt.y + p.arena_half) / p.grid_size), 0), p.grid_n - 1)
+    cell = iy * p.grid_n + ix
+    first = target_grid[cell]
+    tgt.grid_cell = cell
+    tgt.grid_prev = -1
+    tgt.grid_next = first
+    if first != -1:
+        targets[first].grid_prev = t
+    target_grid[cell] = t
+    tgt.state = ON_GROUND
+    tgt.holder = -1
+
+
+@jit
+def die(p, c, rob, r, cargo, targets, target_grid, events, step):
+    """Robot ``r`` fails: it stops for good where it is (an obstacle still) and, if
+    ``failures.drop_cargo``, what it carries falls to the ground under its gripper."""
+    rob.alive = False
+    rob.action = NO_ACTION
+    rob.v = 0.0
+    rob.w = 0.0
+    stand_still(rob)
+    c.deaths += 1
+    if p.drop_cargo:
+        gx, gy = gripper_position(p, rob)
+        for k in range(rob.n_carried):
+            t = cargo[r, k]
+            place_on_ground(p, targets, target_grid, t, gx, gy)
+            log_event(c, events, step, t, EV_DROPPED, r)
+            cargo[r, k] = -1
+        rob.n_carried = 0
 
 
 @jit
@@ -240,8 +284,10 @@ def approach(p, c, rob, r, cargo, targets, target_grid, events, seen, n_seen, st
         return APPROACHING
     gx = rob.est_x + p.gripper_offset * math.cos(rob.est_theta)
     gy = rob.est_y + p.gripper_offset * math.sin(rob.est_theta)
-    if math.hypot(rob.approach_x - gx, rob.approach_y - gy) < p.pickup_radius or \
-            math.hypot(rob.approach_x - rob.est_x, rob.approach_y - rob.est_y) < p.goal_tolerance:
+    if (
+        math.hypot(rob.approach_x - gx, rob.approach_y - gy) < p.pickup_radius
+        or math.hypot(rob.approach_x - rob.est_x, rob.approach_y - rob.est_y) < p.goal_tolerance
+    ):
         rob.approach_target = -1
         return NOT_THERE
     return APPROACHING

@@ -10,7 +10,8 @@ north, east, south, west whose lengths, in units of the gap g, are for circuit j
 
 so after circuit j it stands at (-(i + jN), -(i + jN)) g and the N robots' rings interleave g apart.
 Corners beyond the wall margin are clipped to it; the pattern ends once the first ring to reach the
-margin is complete (its west side is the next circuit's north leg). A robot that sees a target (while it has room) picks up the nearest in view,
+margin is complete (its west side is the next circuit's north leg). A robot that sees a target (while
+it has room) picks up the nearest in view,
 returns it to the nest, drives back to the pick-up point and resumes the spiral. DDSA robots share
 nothing and publish no messages. With its pattern exhausted a robot goes home (its start position
 beside the nest) and stops.
@@ -46,7 +47,15 @@ FINISH = 5  # pattern exhausted: go home
 STOPPED = 6
 MODE_NAMES = ("go_to_nest", "search", "approach", "return", "go_back", "finish", "stopped")
 MODE_ACTIVITY = np.array(
-    [ACT_SEARCHING, ACT_SEARCHING, ACT_COLLECTING, ACT_COLLECTING, ACT_COLLECTING, ACT_SEARCHING, ACT_IDLE],
+    [
+        ACT_SEARCHING,
+        ACT_SEARCHING,
+        ACT_COLLECTING,
+        ACT_COLLECTING,
+        ACT_COLLECTING,
+        ACT_SEARCHING,
+        ACT_IDLE,
+    ],
     dtype=np.int8,
 )
 
@@ -126,8 +135,24 @@ def _resume(p, rob, mem, waypoints, mode):
 
 
 @jit
-def decide(p, c, robots, r, cargo, waypoints, targets, target_grid, events, memory, step,
-           seen, n_seen, near, n_near, completed):
+def decide(
+    p,
+    c,
+    robots,
+    r,
+    cargo,
+    waypoints,
+    targets,
+    target_grid,
+    events,
+    memory,
+    step,
+    seen,
+    n_seen,
+    near,
+    n_near,
+    completed,
+):
     """One DDSA decision of robot ``r`` at ``step`` (see the module docstring). ``memory`` holds
     DDSA's per-robot fields (``state.DDSA_ROBOT``)."""
     rob = robots[r]
@@ -152,10 +177,14 @@ def decide(p, c, robots, r, cargo, waypoints, targets, target_grid, events, memo
         t = seen[0]
         mem.before_approach = mode
         rob.mode = APPROACH
-        common.begin_approach(p, rob, t, rob.est_x + targets[t].x - rob.x, rob.est_y + targets[t].y - rob.y)
+        common.begin_approach(
+            p, rob, t, rob.est_x + targets[t].x - rob.x, rob.est_y + targets[t].y - rob.y
+        )
         mode = APPROACH
     if mode == APPROACH:
-        outcome = common.approach(p, c, rob, r, cargo, targets, target_grid, events, seen, n_seen, step)
+        outcome = common.approach(
+            p, c, rob, r, cargo, targets, target_grid, events, seen, n_seen, step
+        )
         if outcome == common.PICKED:
             return
         if outcome == common.NOT_THERE:

@@ -34,9 +34,10 @@ real and resolved only as fast as messages arrive.
 from __future__ import annotations
 
 import math
+
 import numpy as np
 
-from ..engine.bus import publish, sector_view, target_view, visible
+from ..engine.bus import presumed_dead, publish, sector_view, target_view, visible
 from ..engine.codes import (
     ACT_COLLECTING,
     ACT_IDLE,
@@ -56,9 +57,11 @@ from ..engine.codes import (
     PIVOT,
     ROLE_COLLECTOR,
     ROLE_SEARCHER,
+    SEARCHED,
     T_CLAIMED,
     T_DETECTED,
     T_UNKNOWN,
+    TAKEOVER,
     UNCLAIMED,
 )
 from ..engine.geometry import angle_between
@@ -79,11 +82,28 @@ WAIT = 6  # every remaining target lies in a claimed sector: wait outside the ne
 PARK = 7  # nothing left: drive to the parking place
 IDLE = 8  # parked; wakes up when new targets are reported
 MODE_NAMES = (
-    "search", "need_target", "go_to_target", "search_target", "approach", "go_to_home", "wait", "park", "idle",
+    "search",
+    "need_target",
+    "go_to_target",
+    "search_target",
+    "approach",
+    "go_to_home",
+    "wait",
+    "park",
+    "idle",
 )
 MODE_ACTIVITY = np.array(
-    [ACT_SEARCHING, ACT_COLLECTING, ACT_COLLECTING, ACT_COLLECTING, ACT_COLLECTING, ACT_COLLECTING,
-     ACT_WAITING, ACT_IDLE, ACT_IDLE],
+    [
+        ACT_SEARCHING,
+        ACT_COLLECTING,
+        ACT_COLLECTING,
+        ACT_COLLECTING,
+        ACT_COLLECTING,
+        ACT_COLLECTING,
+        ACT_WAITING,
+        ACT_IDLE,
+        ACT_IDLE,
+    ],
     dtype=np.int8,
 )
 
@@ -94,7 +114,9 @@ def partition_sides(arena_size: float, n_robots: int) -> np.ndarray:
     return arena_size * np.sqrt(np.arange(n_robots + 1) / n_robots)
 
 
-def pass_half_widths(outer: float, inner: float, spacing: float, band_outer: float, band_inner: float) -> np.ndarray:
+def pass_half_widths(
+    outer: float, inner: float, spacing: float, band_outer: float, band_inner: float
+) -> np.ndarray:
     """Half-widths (descending) of the square passes that search the ring between half-widths
     ``inner`` and ``outer``, where targets may lie only between ``band_inner`` and ``band_outer``.
 
@@ -141,7 +163,9 @@ def plan(scenario: Scenario) -> Plan:
     waypoints, regions = [], []
     for k in range(1, n + 1):
         outer, inner = sides[k] / 2, sides[k - 1] / 2
-        passes = pass_half_widths(outer, inner, scenario.mmdf.search_spacing, band_outer, band_inner)
+        passes = pass_half_widths(
+            outer, inner, scenario.mmdf.search_spacing, band_outer, band_inner
+        )
         waypoints.append(spiral_through(passes))
         regions.append((float(outer), float(inner)))
     return Plan(waypoints, regions)
@@ -151,13 +175,14 @@ def plan(scenario: Scenario) -> Plan:
 @jit
 def _locked_sectors(p, c, messages, robots, claimers, sectors, locked, r, step):
     """Bearings of the sectors robot ``r`` knows to be claimed by others, in ``locked``; returns how
-    many. Without message loss every robot sees another's sector alike (only latency matters), so
-    the list is built once per step in ``sectors`` (owner, bearing) and shared."""
+    many. With perfect communication (no loss, no blackouts) every robot sees another's sector
+    alike (only latency matters), so the list is built once per step in ``sectors`` (owner,
+    bearing) and shared. With the failure takeover on, the sectors of robots presumed dead are free."""
     n = 0
-    if p.loss > 0.0:
+    if not p.perfect_comms or p.takeover:
         for k in range(c.claimers):
             j = claimers[k]
-            if j != r:
+            if j != r and not (p.takeover and presumed_dead(p, robots, j, r, step)):
                 is_locked, bearing = sector_view(p, messages, robots, j, r, step)
                 if is_locked:
                     locked[n] = bearing
@@ -182,7 +207,7 @@ def _locked_sectors(p, c, messages, robots, claimers, sectors, locked, r, step):
 
 @jit
 def _is_locked(locked, n_locked, half, bearing):
-    for k in range(n_locked):
+    for k in range(n_locked):  # noqa: SIM110 (compiled: no generators)
         if angle_between(bearing, locked[k]) < half:
             return True
     return False
@@ -246,19 +271,37 @@ def _arcs(locked, n_locked, half, arcs):
 
 
 @jit
-def _scan_cell(p, messages, targets, heads, r, step, cell, px, py, locked, n_locked, best, only_exists):
+def _claimable_view(p, messages, targets, robots, t, r, step):
+    """Robot ``r``'s table entry of target ``t`` as a claim candidate: (is it DETECTED, believed x,
+    believed y, defining report). With the failure takeover on, a target claimed by a robot
+    presumed dead counts as DETECTED again."""
+    view, bx, by, report, holder = target_view(p, messages, targets, t, r, step)
+    claimable = view == T_DETECTED
+    if p.takeover and view == T_CLAIMED and presumed_dead(p, robots, holder, r, step):
+        claimable = True
+    return claimable, bx, by, report
+
+
+@jit
+def _scan_cell(
+    p, messages, targets, robots, heads, r, step, cell, px, py, locked, n_locked, best, only_exists
+):
     """Examine the reports in one polar cell. ``best`` = [d2, target, x, y, exists] is updated with
     the nearest claimable target and whether any DETECTED target was met (claimable or not).
 
-    Without message loss, a report whose target was picked up more than a latency ago can never be
-    DETECTED in any table again (the pick-up has reached everyone): it is unlinked from the cell on
-    the way, so stale reports cost one visit."""
+    With perfect communication, a report whose target was picked up more than a latency ago can
+    never be DETECTED in any table again (the pick-up has reached everyone): it is unlinked from
+    the cell on the way, so stale reports cost one visit."""
     previous = -1
     m = heads[cell]
     while m != -1:
         following = messages[m].report_next
         t = messages[m].target
-        if p.loss == 0.0 and targets[t].picked_step >= 0 and step >= targets[t].picked_step + p.latency_steps:
+        if (
+            p.perfect_comms
+            and targets[t].picked_step >= 0
+            and step >= targets[t].picked_step + p.latency_steps
+        ):
             if previous == -1:
                 heads[cell] = following
             else:
@@ -267,8 +310,8 @@ def _scan_cell(p, messages, targets, heads, r, step, cell, px, py, locked, n_loc
             continue
         previous = m
         if visible(p, messages, m, r, step):
-            view, bx, by, report, _ = target_view(p, messages, targets, t, r, step)
-            if view == T_DETECTED and report == m:
+            claimable, bx, by, report = _claimable_view(p, messages, targets, robots, t, r, step)
+            if claimable and report == m:
                 best[4] = 1.0
                 if only_exists:
                     return
@@ -283,7 +326,24 @@ def _scan_cell(p, messages, targets, heads, r, step, cell, px, py, locked, n_loc
 
 
 @jit
-def _scan_arc(p, messages, targets, reports, r, step, ring, lo, hi, px, py, locked, n_locked, best, only_exists):
+def _scan_arc(
+    p,
+    messages,
+    targets,
+    robots,
+    reports,
+    r,
+    step,
+    ring,
+    lo,
+    hi,
+    px,
+    py,
+    locked,
+    n_locked,
+    best,
+    only_exists,
+):
     """Scan the cells of one ring whose bearings meet [lo, hi] (within [-pi, pi])."""
     heads, rings = reports
     first = rings[ring]
@@ -293,7 +353,22 @@ def _scan_arc(p, messages, targets, reports, r, step, ring, lo, hi, px, py, lock
     b_hi = min(max(int((hi + math.pi) / width), 0), buckets - 1)
     for b in range(b_lo, b_hi + 1):
         if heads[first + b] != -1:
-            _scan_cell(p, messages, targets, heads, r, step, first + b, px, py, locked, n_locked, best, only_exists)
+            _scan_cell(
+                p,
+                messages,
+                targets,
+                robots,
+                heads,
+                r,
+                step,
+                first + b,
+                px,
+                py,
+                locked,
+                n_locked,
+                best,
+                only_exists,
+            )
             if only_exists and best[4] > 0.0:
                 return
 
@@ -336,7 +411,9 @@ def _first_arc_ending_after(arcs, split, n_free, angle):
 
 
 @jit
-def nearest_claimable(p, c, messages, targets, robots, reports, claimers, sectors, locked, arcs, best, r, step, px, py):
+def nearest_claimable(
+    p, c, messages, targets, robots, reports, claimers, sectors, locked, arcs, best, r, step, px, py
+):
     """The DETECTED target of robot ``r``'s table nearest to (px, py) outside every sector claimed
     by another robot. Fills ``best`` = [d2, target (-1 if none), x, y, exists], where exists tells
     whether any DETECTED target is left at all (claimable or in a locked sector).
@@ -370,8 +447,24 @@ def nearest_claimable(p, c, messages, targets, robots, reports, claimers, sector
                 continue
             if window >= math.pi:
                 for k in range(n_free):
-                    _scan_arc(p, messages, targets, reports, r, step, ring, arcs[split + k, 0], arcs[split + k, 1],
-                              px, py, locked, n_locked, best, False)
+                    _scan_arc(
+                        p,
+                        messages,
+                        targets,
+                        robots,
+                        reports,
+                        r,
+                        step,
+                        ring,
+                        arcs[split + k, 0],
+                        arcs[split + k, 1],
+                        px,
+                        py,
+                        locked,
+                        n_locked,
+                        best,
+                        False,
+                    )
             else:
                 for turn in range(-1, 2):  # the window, unwrapped into [-pi, pi]
                     a = max(-math.pi, phi - window + 2.0 * math.pi * turn)
@@ -380,15 +473,47 @@ def nearest_claimable(p, c, messages, targets, robots, reports, claimers, sector
                         continue
                     k = _first_arc_ending_after(arcs, split, n_free, a)
                     while k < n_free and arcs[split + k, 0] <= b:
-                        _scan_arc(p, messages, targets, reports, r, step, ring, max(a, arcs[split + k, 0]),
-                                  min(b, arcs[split + k, 1]), px, py, locked, n_locked, best, False)
+                        _scan_arc(
+                            p,
+                            messages,
+                            targets,
+                            robots,
+                            reports,
+                            r,
+                            step,
+                            ring,
+                            max(a, arcs[split + k, 0]),
+                            min(b, arcs[split + k, 1]),
+                            px,
+                            py,
+                            locked,
+                            n_locked,
+                            best,
+                            False,
+                        )
                         k += 1
             ring += 1 - 2 * direction
     if best[1] < 0 and best[4] == 0.0:
         for ring in range(p.n_rings):
             for k in range(n_merged):
-                _scan_arc(p, messages, targets, reports, r, step, ring, arcs[k, 0], arcs[k, 1], px, py,
-                          locked, n_locked, best, True)
+                _scan_arc(
+                    p,
+                    messages,
+                    targets,
+                    robots,
+                    reports,
+                    r,
+                    step,
+                    ring,
+                    arcs[k, 0],
+                    arcs[k, 1],
+                    px,
+                    py,
+                    locked,
+                    n_locked,
+                    best,
+                    True,
+                )
                 if best[4] > 0.0:
                     return
 
@@ -425,10 +550,25 @@ def _release(p, c, messages, targets, robots, reports, events, mem, r, step, los
     t = mem.claimed
     if t < 0:
         return
-    publish(p, c, messages, targets, robots, reports, UNCLAIMED, r, t, mem.claim_x, mem.claim_y, step)
+    publish(
+        p, c, messages, targets, robots, reports, UNCLAIMED, r, t, mem.claim_x, mem.claim_y, step
+    )
     log_event(c, events, step, t, EV_UNCLAIMED, r)
     if lost:
-        publish(p, c, messages, targets, robots, reports, MARK_LOST, r, t, mem.claim_x, mem.claim_y, step)
+        publish(
+            p,
+            c,
+            messages,
+            targets,
+            robots,
+            reports,
+            MARK_LOST,
+            r,
+            t,
+            mem.claim_x,
+            mem.claim_y,
+            step,
+        )
         log_event(c, events, step, t, EV_MARKED_LOST, r)
     mem.claimed = -1
 
@@ -447,7 +587,9 @@ def _go_wait(p, rob, mem, step):
     bearing = rob.est_theta
     if rho > 1e-9:
         bearing = math.atan2(rob.est_y, rob.est_x)
-    common.set_goal(p, rob, mem.wait_distance * math.cos(bearing), mem.wait_distance * math.sin(bearing), DRIVE)
+    common.set_goal(
+        p, rob, mem.wait_distance * math.cos(bearing), mem.wait_distance * math.sin(bearing), DRIVE
+    )
 
 
 @jit
@@ -471,13 +613,60 @@ def _claim(p, c, robots, r, targets, messages, reports, claimers, events, mem, t
 
 
 @jit
-def _claim_next(p, c, robots, r, targets, messages, reports, claimers, events, mem, sectors, locked, arcs, best, step):
+def _claim_next(
+    p,
+    c,
+    robots,
+    r,
+    targets,
+    messages,
+    reports,
+    claimers,
+    events,
+    mem,
+    sectors,
+    locked,
+    arcs,
+    best,
+    step,
+):
     """Needing a target: claim the nearest claimable one, else go home with cargo, wait, or park."""
     rob = robots[r]
-    nearest_claimable(p, c, messages, targets, robots, reports, claimers, sectors, locked, arcs, best, r, step, rob.est_x, rob.est_y)
+    nearest_claimable(
+        p,
+        c,
+        messages,
+        targets,
+        robots,
+        reports,
+        claimers,
+        sectors,
+        locked,
+        arcs,
+        best,
+        r,
+        step,
+        rob.est_x,
+        rob.est_y,
+    )
     t = int(best[1])
     if t >= 0:
-        _claim(p, c, robots, r, targets, messages, reports, claimers, events, mem, t, best[2], best[3], step)
+        _claim(
+            p,
+            c,
+            robots,
+            r,
+            targets,
+            messages,
+            reports,
+            claimers,
+            events,
+            mem,
+            t,
+            best[2],
+            best[3],
+            step,
+        )
     elif rob.n_carried > 0:
         rob.mode = GO_TO_HOME
         common.set_goal(p, rob, 0.0, 0.0, DRIVE)
@@ -516,7 +705,23 @@ def _unlocks(p, messages, m, r, step):
 
 
 @jit
-def _retry_claim(p, c, robots, r, targets, messages, reports, claimers, events, mem, sectors, locked, arcs, best, step):
+def _retry_claim(
+    p,
+    c,
+    robots,
+    r,
+    targets,
+    messages,
+    reports,
+    claimers,
+    events,
+    mem,
+    sectors,
+    locked,
+    arcs,
+    best,
+    step,
+):
     """A waiting collector's next attempt. Its last attempt found nothing claimable, and its table
     changes only with what it sees and what reaches it, so it looks at the messages it got since
     (others' published after failed_at - latency, its own reports after failed_at): a sector message
@@ -532,7 +737,23 @@ def _retry_claim(p, c, robots, r, targets, messages, reports, claimers, events, 
         if msg.topic == DETECTED:
             fresh = True
         elif msg.topic != MARK_LOST and msg.sender != r and _unlocks(p, messages, m, r, step):
-            _claim_next(p, c, robots, r, targets, messages, reports, claimers, events, mem, sectors, locked, arcs, best, step)
+            _claim_next(
+                p,
+                c,
+                robots,
+                r,
+                targets,
+                messages,
+                reports,
+                claimers,
+                events,
+                mem,
+                sectors,
+                locked,
+                arcs,
+                best,
+                step,
+            )
             return
     if fresh:  # the nearest claimable among the new reports
         rob = robots[r]
@@ -543,11 +764,15 @@ def _retry_claim(p, c, robots, r, targets, messages, reports, claimers, events, 
             msg = messages[m]
             if msg.topic != DETECTED or not visible(p, messages, m, r, step):
                 continue
-            view, bx, by, report, _ = target_view(p, messages, targets, msg.target, r, step)
-            if view != T_DETECTED or report != m:
+            claimable, bx, by, report = _claimable_view(
+                p, messages, targets, robots, msg.target, r, step
+            )
+            if not claimable or report != m:
                 continue
             if n_locked < 0:
-                n_locked = _locked_sectors(p, c, messages, robots, claimers, sectors, locked, r, step)
+                n_locked = _locked_sectors(
+                    p, c, messages, robots, claimers, sectors, locked, r, step
+                )
             if not _is_locked(locked, n_locked, p.sector_half, math.atan2(by, bx)):
                 d2 = (bx - rob.est_x) ** 2 + (by - rob.est_y) ** 2
                 if d2 < best[0] or (d2 == best[0] and msg.target < best[1]):
@@ -556,7 +781,22 @@ def _retry_claim(p, c, robots, r, targets, messages, reports, claimers, events, 
                     best[2] = bx
                     best[3] = by
         if best[1] >= 0:
-            _claim(p, c, robots, r, targets, messages, reports, claimers, events, mem, int(best[1]), best[2], best[3], step)
+            _claim(
+                p,
+                c,
+                robots,
+                r,
+                targets,
+                messages,
+                reports,
+                claimers,
+                events,
+                mem,
+                int(best[1]),
+                best[2],
+                best[3],
+                step,
+            )
             return
     mem.failed_at = step
     mem.retry_at = step + p.retry_steps
@@ -577,7 +817,10 @@ def _claim_still_stands(p, c, messages, mem, r, step):
         if msg.topic == CLAIMED:
             earlier = msg.step < mem.claim_step or (msg.step == mem.claim_step and msg.sender < r)
             if earlier:
-                if msg.target == mem.claimed or angle_between(math.atan2(msg.y, msg.x), bearing) < p.sector_half:
+                if (
+                    msg.target == mem.claimed
+                    or angle_between(math.atan2(msg.y, msg.x), bearing) < p.sector_half
+                ):
                     return False
     return True
 
@@ -609,8 +852,75 @@ def _alternative_in_view(p, messages, targets, mem, r, step, seen, n_seen):
 
 
 @jit
-def decide(p, c, robots, r, cargo, waypoints, targets, target_grid, messages, reports, claimers,
-           events, memory, sectors, locked, arcs, best, step, seen, n_seen, near, n_near, completed):
+def _orphan(p, messages, robots, r, step):
+    """The region of a dead searcher that robot ``r`` should search: the first robot it presumes
+    dead whose region is neither finished nor taken over (as far as r has heard); -1 if none."""
+    for j in range(robots.shape[0]):
+        if j == r or robots[j].wp_begin >= robots[j].wp_plan_end:
+            continue
+        m = robots[j].searched_msg
+        if m != -1 and visible(p, messages, m, r, step):
+            continue
+        m = robots[j].takeover_msg
+        if m != -1 and visible(p, messages, m, r, step):
+            continue
+        if presumed_dead(p, robots, j, r, step):
+            return j
+    return -1
+
+
+@jit
+def _take_over(p, c, messages, targets, robots, reports, waypoints, r, j, step):
+    """Robot ``r`` searches dead robot ``j``'s region, all of it (where j stopped is not known)."""
+    rob = robots[r]
+    publish(p, c, messages, targets, robots, reports, TAKEOVER, r, j, 0.0, 0.0, step)
+    c.takeovers += 1
+    rob.covering = j
+    rob.role = ROLE_SEARCHER
+    rob.mode = SEARCH
+    rob.wp_next = robots[j].wp_begin
+    rob.wp_end = robots[j].wp_plan_end
+    common.head_for_waypoint(p, rob, waypoints, DRIVE)
+
+
+@jit
+def _finish_search(p, c, messages, targets, robots, reports, r, step):
+    """The waypoint stack is empty: the searcher becomes a collector (and, with the failure takeover
+    on, tells the others the region it searched is done)."""
+    rob = robots[r]
+    if p.takeover:
+        done = r if rob.covering < 0 else rob.covering
+        publish(p, c, messages, targets, robots, reports, SEARCHED, r, done, 0.0, 0.0, step)
+        rob.covering = -1
+    rob.role = ROLE_COLLECTOR
+
+
+@jit
+def decide(
+    p,
+    c,
+    robots,
+    r,
+    cargo,
+    waypoints,
+    targets,
+    target_grid,
+    messages,
+    reports,
+    claimers,
+    events,
+    memory,
+    sectors,
+    locked,
+    arcs,
+    best,
+    step,
+    seen,
+    n_seen,
+    near,
+    n_near,
+    completed,
+):
     """One MMDF decision of robot ``r`` at ``step`` (see the module docstring). ``memory`` holds
     MMDF's per-robot fields (``state.MMDF_ROBOT``)."""
     rob = robots[r]
@@ -624,7 +934,20 @@ def decide(p, c, robots, r, cargo, waypoints, targets, target_grid, messages, re
             common.set_goal(p, rob, 0.0, 0.0, DRIVE)
     elif completed == DROPPING:
         for k in range(rob.n_carried):
-            publish(p, c, messages, targets, robots, reports, DROPPED_OFF, r, cargo[r, k], 0.0, 0.0, step)
+            publish(
+                p,
+                c,
+                messages,
+                targets,
+                robots,
+                reports,
+                DROPPED_OFF,
+                r,
+                cargo[r, k],
+                0.0,
+                0.0,
+                step,
+            )
         common.deliver_cargo(c, rob, r, cargo, targets, events, step)
         rob.mode = NEED_TARGET
 
@@ -636,6 +959,15 @@ def decide(p, c, robots, r, cargo, waypoints, targets, target_grid, messages, re
             publish(p, c, messages, targets, robots, reports, DETECTED, r, t, x, y, step)
 
     mode = rob.mode
+    if (
+        mode == SEARCH and rob.covering >= 0
+    ):  # covering for a dead robot: someone else got there first?
+        first = robots[rob.covering].takeover_msg
+        if messages[first].sender != r and visible(p, messages, first, r, step):
+            rob.covering = -1
+            rob.role = ROLE_COLLECTOR
+            rob.wp_next = rob.wp_end
+            mode = NEED_TARGET
     if mode == SEARCH:
         if common.handle_obstacles(p, robots, r, near, n_near):
             return
@@ -644,8 +976,20 @@ def decide(p, c, robots, r, cargo, waypoints, targets, target_grid, messages, re
         common.pop_waypoint(rob)
         if common.head_for_waypoint(p, rob, waypoints, PIVOT):
             return
-        rob.role = ROLE_COLLECTOR
+        _finish_search(p, c, messages, targets, robots, reports, r, step)
         mode = NEED_TARGET
+    if (
+        p.takeover
+        and rob.n_carried == 0
+        and (
+            mode == NEED_TARGET
+            or ((mode == WAIT or mode == PARK or mode == IDLE) and step % p.heartbeat_steps == 0)
+        )
+    ):
+        orphan = _orphan(p, messages, robots, r, step)
+        if orphan >= 0:
+            _take_over(p, c, messages, targets, robots, reports, waypoints, r, orphan, step)
+            return
 
     # ---- collector
     travelling = mode == GO_TO_TARGET or mode == SEARCH_TARGET
@@ -663,7 +1007,9 @@ def decide(p, c, robots, r, cargo, waypoints, targets, target_grid, messages, re
             mode = APPROACH
     if mode == APPROACH:
         t = rob.approach_target
-        outcome = common.approach(p, c, rob, r, cargo, targets, target_grid, events, seen, n_seen, step)
+        outcome = common.approach(
+            p, c, rob, r, cargo, targets, target_grid, events, seen, n_seen, step
+        )
         if outcome == common.PICKED:
             rob.mode = APPROACH  # until the pick-up completes
             mem.claimed = t
@@ -676,7 +1022,23 @@ def decide(p, c, robots, r, cargo, waypoints, targets, target_grid, messages, re
             mode = NEED_TARGET
     rob.mode = mode
     if mode == NEED_TARGET:
-        _claim_next(p, c, robots, r, targets, messages, reports, claimers, events, mem, sectors, locked, arcs, best, step)
+        _claim_next(
+            p,
+            c,
+            robots,
+            r,
+            targets,
+            messages,
+            reports,
+            claimers,
+            events,
+            mem,
+            sectors,
+            locked,
+            arcs,
+            best,
+            step,
+        )
         mode = rob.mode
     if common.handle_obstacles(p, robots, r, near, n_near):
         return
@@ -689,19 +1051,67 @@ def decide(p, c, robots, r, cargo, waypoints, targets, target_grid, messages, re
     elif mode == SEARCH_TARGET:
         if step >= mem.deadline:
             _release(p, c, messages, targets, robots, reports, events, mem, r, step, True)
-            _claim_next(p, c, robots, r, targets, messages, reports, claimers, events, mem, sectors, locked, arcs, best, step)
+            _claim_next(
+                p,
+                c,
+                robots,
+                r,
+                targets,
+                messages,
+                reports,
+                claimers,
+                events,
+                mem,
+                sectors,
+                locked,
+                arcs,
+                best,
+                step,
+            )
         elif done:
             common.random_goal_near(p, rob, mem.claim_x, mem.claim_y, p.random_radius)
     elif mode == GO_TO_HOME:
         common.head_home(p, rob)
     elif mode == WAIT:
         if step >= mem.retry_at:
-            _retry_claim(p, c, robots, r, targets, messages, reports, claimers, events, mem, sectors, locked, arcs, best, step)
+            _retry_claim(
+                p,
+                c,
+                robots,
+                r,
+                targets,
+                messages,
+                reports,
+                claimers,
+                events,
+                mem,
+                sectors,
+                locked,
+                arcs,
+                best,
+                step,
+            )
         elif done:
             common.stand_still(rob)
     elif mode == PARK or mode == IDLE:
         if _news_for_idle(p, c, messages, r, step):
-            _claim_next(p, c, robots, r, targets, messages, reports, claimers, events, mem, sectors, locked, arcs, best, step)
+            _claim_next(
+                p,
+                c,
+                robots,
+                r,
+                targets,
+                messages,
+                reports,
+                claimers,
+                events,
+                mem,
+                sectors,
+                locked,
+                arcs,
+                best,
+                step,
+            )
         elif mode == PARK and done:
             rob.mode = IDLE
             common.stand_still(rob)

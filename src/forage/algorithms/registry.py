@@ -40,13 +40,17 @@ class AlgorithmInfo:
 
 _REGISTRY: dict[str, AlgorithmInfo] = {
     "ddsa": AlgorithmInfo(
-        "ddsa", 1, "forage.algorithms.ddsa",
+        "ddsa",
+        1,
+        "forage.algorithms.ddsa",
         "Distributed Deterministic Spiral Search (Fricke et al. 2016): interleaved square spirals, "
         "collect on sight, return to the pick-up point",
         uses_bus=False,
     ),
     "mmdf": AlgorithmInfo(
-        "mmdf", 2, "forage.algorithms.mmdf",
+        "mmdf",
+        2,
+        "forage.algorithms.mmdf",
         "Multimodal Distributed Foraging (Dolan-Stern et al.): searchers cover equal-area partitions, "
         "then collectors claim targets in locked sectors",
         uses_bus=True,
@@ -63,7 +67,9 @@ def get_algorithm(name: str) -> AlgorithmInfo:
     try:
         return _REGISTRY[name]
     except KeyError:
-        raise ConfigError(f"unknown algorithm {name!r} (known: {', '.join(algorithm_names())})") from None
+        raise ConfigError(
+            f"unknown algorithm {name!r} (known: {', '.join(algorithm_names())})"
+        ) from None
 
 
 @dataclass(frozen=True)
@@ -95,5 +101,7 @@ class Plan:
         waypoints = [np.asarray(r["waypoints"], dtype=np.float64).reshape(-1, 2) for r in robots]
         regions = None
         if robots and "region" in robots[0]:
-            regions = [(r["region"]["outer_half_width"], r["region"]["inner_half_width"]) for r in robots]
+            regions = [
+                (r["region"]["outer_half_width"], r["region"]["inner_half_width"]) for r in robots
+            ]
         return cls(waypoints, regions)

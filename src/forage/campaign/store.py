@@ -29,8 +29,8 @@ import pyarrow as pa
 import pyarrow.parquet as pq
 
 from .. import __version__
-from ..errors import ConfigError, ResultError
 from ..engine.jit import source_fingerprint
+from ..errors import ConfigError, ResultError
 from .spec import content_id
 
 RECORD_KEY = b"forage.run"

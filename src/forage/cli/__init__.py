@@ -22,7 +22,12 @@ class Parser(argparse.ArgumentParser):
     """An ArgumentParser whose errors are one ``error: ...`` line and exit status 2."""
 
     def error(self, message: str) -> NoReturn:
-        self.exit(2, f"error: {self.prog.split(' ', 1)[-1]}: {message}\n" if " " in self.prog else f"error: {message}\n")
+        self.exit(
+            2,
+            f"error: {self.prog.split(' ', 1)[-1]}: {message}\n"
+            if " " in self.prog
+            else f"error: {message}\n",
+        )
 
 
 def build_parser() -> Parser:

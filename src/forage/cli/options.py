@@ -26,18 +26,33 @@ SCENARIO_FLAGS = {
 
 def add_scenario_options(parser: argparse.ArgumentParser, *, with_layout: bool = True) -> None:
     group = parser.add_argument_group("scenario (defaults: the Swarmathon 2017 preliminary round)")
-    group.add_argument("--config", metavar="FILE.toml", help="scenario file (TOML or JSON); flags override it")
+    group.add_argument(
+        "--config", metavar="FILE.toml", help="scenario file (TOML or JSON); flags override it"
+    )
     group.add_argument("--algorithm", metavar="NAME", help="ddsa or mmdf (default: ddsa)")
-    group.add_argument("--distribution", metavar="NAME", help="uniform, clustered or powerlaw (default: uniform)")
+    group.add_argument(
+        "--distribution", metavar="NAME", help="uniform, clustered or powerlaw (default: uniform)"
+    )
     group.add_argument("--robots", type=int, metavar="N", help="number of robots (default: 3)")
     group.add_argument("--targets", type=int, metavar="M", help="number of targets (default: 256)")
-    group.add_argument("--arena-size", type=float, metavar="L", help="arena side in metres (default: 15)")
-    group.add_argument("--duration", type=float, metavar="S", help="simulated seconds (default: 3600)")
+    group.add_argument(
+        "--arena-size", type=float, metavar="L", help="arena side in metres (default: 15)"
+    )
+    group.add_argument(
+        "--duration", type=float, metavar="S", help="simulated seconds (default: 3600)"
+    )
     group.add_argument("--seed", type=int, metavar="K", help="seed of the run (default: 0)")
     if with_layout:
-        group.add_argument("--layout", metavar="FILE", help="targets from a CSV (x, y columns) or Gazebo .world file")
+        group.add_argument(
+            "--layout",
+            metavar="FILE",
+            help="targets from a CSV (x, y columns) or Gazebo .world file",
+        )
     group.add_argument(
-        "--set", action="append", default=[], metavar="KEY=VALUE",
+        "--set",
+        action="append",
+        default=[],
+        metavar="KEY=VALUE",
         help="any parameter by dotted name, e.g. --set comms.loss=0.1 (see `forage params`)",
     )
 
@@ -59,7 +74,9 @@ def scenario_from_args(args: argparse.Namespace) -> Scenario:
             set_dotted(data, key, value)
     if getattr(args, "layout", None):
         if args.targets is not None:
-            raise ConfigError("--targets cannot be combined with --layout (the layout file decides the count)")
+            raise ConfigError(
+                "--targets cannot be combined with --layout (the layout file decides the count)"
+            )
         if not Path(args.layout).is_file():
             raise ConfigError(f"{args.layout}: no such layout file")
         set_dotted(data, "targets.layout_file", str(Path(args.layout).resolve()))

@@ -10,31 +10,56 @@ from pathlib import Path
 
 def register(commands: argparse._SubParsersAction) -> None:
     reproduce = commands.add_parser(
-        "reproduce", help="reproduce the paper: Table I and Figures 5-8 (the main job)",
+        "reproduce",
+        help="reproduce the paper: Table I and Figures 5-8 (the main job)",
         description="Run the paper's protocol (25 paired runs per distribution: DDSA and MMDF on the "
         "same layout; 3 robots, 256 targets, 15 m, 60 min) on the calibrated platform, print Table I "
         "beside the paper's, and write table1.csv, table1.md and Figures 5-8 (PNG). Finished runs are "
         "kept in OUT/store: running again resumes.",
     )
-    reproduce.add_argument("--runs", type=int, default=25, metavar="N", help="runs per distribution (default 25)")
-    reproduce.add_argument("--out", default="reproduction", metavar="DIR", help="output folder (default ./reproduction)")
-    reproduce.add_argument("--workers", type=int, metavar="N", help="worker processes (default: every CPU)")
-    reproduce.add_argument("--executor", default="local", choices=("local", "dask"), help="local processes or Dask")
-    reproduce.add_argument("--scheduler", metavar="ADDRESS", help="an existing Dask scheduler (with --executor dask)")
-    reproduce.add_argument("--config", metavar="FILE.toml", help="the base scenario (default: the calibrated platform)")
+    reproduce.add_argument(
+        "--runs", type=int, default=25, metavar="N", help="runs per distribution (default 25)"
+    )
+    reproduce.add_argument(
+        "--out",
+        default="reproduction",
+        metavar="DIR",
+        help="output folder (default ./reproduction)",
+    )
+    reproduce.add_argument(
+        "--workers", type=int, metavar="N", help="worker processes (default: every CPU)"
+    )
+    reproduce.add_argument(
+        "--executor", default="local", choices=("local", "dask"), help="local processes or Dask"
+    )
+    reproduce.add_argument(
+        "--scheduler", metavar="ADDRESS", help="an existing Dask scheduler (with --executor dask)"
+    )
+    reproduce.add_argument(
+        "--config", metavar="FILE.toml", help="the base scenario (default: the calibrated platform)"
+    )
     reproduce.add_argument("--quiet", action="store_true", help="no progress bar")
     reproduce.set_defaults(handler=cmd_reproduce)
 
     calibrate = commands.add_parser(
-        "calibrate", help="fit the platform parameters to the paper's DDSA rows",
+        "calibrate",
+        help="fit the platform parameters to the paper's DDSA rows",
         description="Fit cruise speed, turn rate, pick-up and drop-off durations and camera footprint "
         "(within their plausible ranges) to the DDSA rows of Table I only, and write the platform as a "
         "scenario file for `forage reproduce --config`.",
     )
-    calibrate.add_argument("--runs", type=int, default=25, metavar="N", help="runs per distribution (default 25)")
-    calibrate.add_argument("--evaluations", type=int, default=120, metavar="N", help="platforms to try (default 120)")
-    calibrate.add_argument("--config", metavar="FILE.toml", help="the starting scenario (default: the defaults)")
-    calibrate.add_argument("--out", default="platform.toml", metavar="FILE.toml", help="where to write the platform")
+    calibrate.add_argument(
+        "--runs", type=int, default=25, metavar="N", help="runs per distribution (default 25)"
+    )
+    calibrate.add_argument(
+        "--evaluations", type=int, default=120, metavar="N", help="platforms to try (default 120)"
+    )
+    calibrate.add_argument(
+        "--config", metavar="FILE.toml", help="the starting scenario (default: the defaults)"
+    )
+    calibrate.add_argument(
+        "--out", default="platform.toml", metavar="FILE.toml", help="where to write the platform"
+    )
     calibrate.add_argument("--quiet", action="store_true", help="no progress")
     calibrate.set_defaults(handler=cmd_calibrate)
 
@@ -49,15 +74,26 @@ def cmd_reproduce(args: argparse.Namespace) -> int:
     base = Scenario.load(args.config) if args.config else paper_scenario()
     started = time.perf_counter()
     quiet = args.quiet or not sys.stderr.isatty()
-    done = reproduce(args.out, args.runs, base=base, executor=args.executor, workers=args.workers,
-                     scheduler=args.scheduler, progress=not args.quiet,
-                     on_status=None if quiet else (lambda text: print(text, file=sys.stderr)))
+    done = reproduce(
+        args.out,
+        args.runs,
+        base=base,
+        executor=args.executor,
+        workers=args.workers,
+        scheduler=args.scheduler,
+        progress=not args.quiet,
+        on_status=None if quiet else (lambda text: print(text, file=sys.stderr)),
+    )
     print(table_one_text(done.table))
     outside = done.table[~done.table["within_intervals"]]
-    print(f"\n{len(outside)} of {len(done.table)} cells differ from the paper by more than the two "
-          "confidence intervals (see docs/reproduction.md for why).")
-    print(f"{len(done.runs)} runs; wrote {', '.join(str(Path(f).name) for f in done.files)} to {args.out} "
-          f"in {time.perf_counter() - started:.1f} s")
+    print(
+        f"\n{len(outside)} of {len(done.table)} cells differ from the paper by more than the two "
+        "confidence intervals (see docs/reproduction.md for why)."
+    )
+    print(
+        f"{len(done.runs)} runs; wrote {', '.join(str(Path(f).name) for f in done.files)} to {args.out} "
+        f"in {time.perf_counter() - started:.1f} s"
+    )
     return 0
 
 
@@ -69,7 +105,13 @@ def cmd_calibrate(args: argparse.Namespace) -> int:
     if args.runs < 2 or args.evaluations < 1:
         raise ConfigError("--runs must be >= 2 and --evaluations >= 1")
     base = Scenario.load(args.config) if args.config else Scenario()
-    show = None if args.quiet else (lambda n, error: print(f"platform {n}: rms error {error:.2f} points", file=sys.stderr))
+    show = (
+        None
+        if args.quiet
+        else (
+            lambda n, error: print(f"platform {n}: rms error {error:.2f} points", file=sys.stderr)
+        )
+    )
     result = calibrate(base, runs=args.runs, evaluations=args.evaluations, progress=show)
     scenario = base.replace(result.platform)
     try:

@@ -5,9 +5,7 @@ from __future__ import annotations
 import argparse
 import math
 import sys
-from typing import Any
-
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any
 
 from ..algorithms.registry import algorithm_names, get_algorithm
 from ..errors import ConfigError
@@ -18,16 +16,34 @@ if TYPE_CHECKING:
     from ..results import Result
 
 JSON_KEYS = (
-    "algorithm", "distribution", "layout", "robots", "targets", "arena_size_m", "duration_s", "seed",
-    "delivered", "percent_collected", "time_to_deliver_all_s", "delivery_times_s", "contacts",
-    "obstacle_events", "messages", "messages_total", "time_by_activity_s", "distance_m", "steps",
-    "finished_early", "wall_time_s",
+    "algorithm",
+    "distribution",
+    "layout",
+    "robots",
+    "targets",
+    "arena_size_m",
+    "duration_s",
+    "seed",
+    "delivered",
+    "percent_collected",
+    "time_to_deliver_all_s",
+    "delivery_times_s",
+    "contacts",
+    "obstacle_events",
+    "messages",
+    "messages_total",
+    "time_by_activity_s",
+    "distance_m",
+    "steps",
+    "finished_early",
+    "wall_time_s",
 )
 
 
 def register(commands: argparse._SubParsersAction) -> None:
     run = commands.add_parser(
-        "run", help="run one simulation and print (or save) what it recorded",
+        "run",
+        help="run one simulation and print (or save) what it recorded",
         description="Run one simulation. Without --json, print a readable summary; with --out, write "
         "the result folder (Parquet tables, JSON scenario and metrics).",
     )
@@ -38,26 +54,48 @@ def register(commands: argparse._SubParsersAction) -> None:
     run.set_defaults(handler=cmd_run)
 
     plan = commands.add_parser(
-        "plan", help="print each robot's planned search waypoints",
+        "plan",
+        help="print each robot's planned search waypoints",
         description="Each robot's planned search waypoints (and, for MMDF, its region).",
     )
-    plan.add_argument("--algorithm", required=True, metavar="NAME", help=f"one of {', '.join(algorithm_names())}")
+    plan.add_argument(
+        "--algorithm", required=True, metavar="NAME", help=f"one of {', '.join(algorithm_names())}"
+    )
     plan.add_argument("--robots", type=int, required=True, metavar="N", help="number of robots")
-    plan.add_argument("--arena-size", type=float, metavar="L", help="arena side in metres (default: 15)")
-    plan.add_argument("--config", metavar="FILE.toml", help="scenario file for the other parameters")
-    plan.add_argument("--set", action="append", default=[], metavar="KEY=VALUE", help="any parameter by dotted name")
-    plan.add_argument("--json", action="store_true", help='print {"robots": [{"id": 1, "waypoints": [[x, y], ...]}, ...]}')
+    plan.add_argument(
+        "--arena-size", type=float, metavar="L", help="arena side in metres (default: 15)"
+    )
+    plan.add_argument(
+        "--config", metavar="FILE.toml", help="scenario file for the other parameters"
+    )
+    plan.add_argument(
+        "--set",
+        action="append",
+        default=[],
+        metavar="KEY=VALUE",
+        help="any parameter by dotted name",
+    )
+    plan.add_argument(
+        "--json",
+        action="store_true",
+        help='print {"robots": [{"id": 1, "waypoints": [[x, y], ...]}, ...]}',
+    )
     plan.set_defaults(handler=cmd_plan)
 
     params = commands.add_parser(
-        "params", help="list every scenario parameter with its default, unit and meaning",
+        "params",
+        help="list every scenario parameter with its default, unit and meaning",
         description="List every scenario parameter (dotted names, for --set and campaign grids).",
     )
-    params.add_argument("--config", metavar="FILE.toml", help="show this scenario's values instead of the defaults")
+    params.add_argument(
+        "--config", metavar="FILE.toml", help="show this scenario's values instead of the defaults"
+    )
     params.add_argument("--toml", action="store_true", help="print as a TOML scenario file to edit")
     params.set_defaults(handler=cmd_params)
 
-    algorithms = commands.add_parser("algorithms", help="list the algorithms", description="List the algorithms.")
+    algorithms = commands.add_parser(
+        "algorithms", help="list the algorithms", description="List the algorithms."
+    )
     algorithms.set_defaults(handler=cmd_algorithms)
 
 
@@ -72,9 +110,14 @@ def cmd_run(args: argparse.Namespace) -> int:
     if scenario.targets.distribution == "file":
         stray = outside_margins(layout, scenario)
         if stray and not args.json:
-            print(f"note: {stray} target(s) of the layout lie within targets.wall_margin of a wall or "
-                  "targets.nest_margin of the nest, where search paths may not look", file=sys.stderr)
-    with progress_bar(scenario.duration, "simulated s", f"{scenario.algorithm} run", args.quiet or args.json) as bar:
+            print(
+                f"note: {stray} target(s) of the layout lie within targets.wall_margin of a wall or "
+                "targets.nest_margin of the nest, where search paths may not look",
+                file=sys.stderr,
+            )
+    with progress_bar(
+        scenario.duration, "simulated s", f"{scenario.algorithm} run", args.quiet or args.json
+    ) as bar:
         result = simulate(scenario, layout=layout, progress=lambda t: bar.update(t - bar.n))
     if args.out:
         result.save(args.out)
@@ -96,17 +139,28 @@ def summary(result: Result) -> str:
         f"{s.arena.size:g} m arena, {s.duration:g} s, seed {s.seed}",
         f"delivered {m['delivered']} of {m['targets']} "
         f"({100 * m['delivered'] / max(1, m['targets']):.1f} %)"
-        + (f", all by {m['time_to_deliver_all_s']:.0f} s" if m["time_to_deliver_all_s"] is not None else ""),
+        + (
+            f", all by {m['time_to_deliver_all_s']:.0f} s"
+            if m["time_to_deliver_all_s"] is not None
+            else ""
+        ),
     ]
     if m["percent_collected"]:
-        lines.append("  " + "   ".join(f"{int(t) // 60} min {p:5.1f} %" for t, p in m["percent_collected"].items()))
+        lines.append(
+            "  "
+            + "   ".join(
+                f"{int(t) // 60} min {p:5.1f} %" for t, p in m["percent_collected"].items()
+            )
+        )
     c, o = m["contacts"], m["obstacle_events"]
     lines.append(
         f"contacts {c['total']} (robot-robot {c['robot_robot']}, wall {c['robot_wall']}; nest area "
         f"{c['nest_area']}), obstacle events {o['total']} (nest area {o['nest_area']})"
     )
     sent = {k: v for k, v in m["messages"].items() if v}
-    lines.append("messages: " + (", ".join(f"{k} {v}" for k, v in sent.items()) if sent else "none"))
+    lines.append(
+        "messages: " + (", ".join(f"{k} {v}" for k, v in sent.items()) if sent else "none")
+    )
     activity = ", ".join(f"{k} {v:.0f}" for k, v in m["time_by_activity_s"].items() if v)
     lines.append(f"distance {m['distance_m']:.0f} m; robot time (s): {activity}")
     speed = m["steps"] * s.dt / m["wall_time_s"] if m["wall_time_s"] > 0 else math.inf
@@ -117,7 +171,10 @@ def summary(result: Result) -> str:
 # ------------------------------------------------------------------------------------------ plan
 def cmd_plan(args: argparse.Namespace) -> int:
     base = Scenario.load(args.config) if args.config else Scenario()
-    overrides: dict[str, Any] = {"algorithm": get_algorithm(args.algorithm).name, "robots.count": args.robots}
+    overrides: dict[str, Any] = {
+        "algorithm": get_algorithm(args.algorithm).name,
+        "robots.count": args.robots,
+    }
     if args.arena_size is not None:
         overrides["arena.size"] = args.arena_size
     for item in args.set:
@@ -134,7 +191,9 @@ def cmd_plan(args: argparse.Namespace) -> int:
     if args.json:
         print_json(plan.to_dict())
         return 0
-    print(f"{scenario.algorithm.upper()} plan: {scenario.robots.count} robots, {scenario.arena.size:g} m arena")
+    print(
+        f"{scenario.algorithm.upper()} plan: {scenario.robots.count} robots, {scenario.arena.size:g} m arena"
+    )
     for r, points in enumerate(plan.waypoints):
         length = float(np.sum(np.hypot(*np.diff(points, axis=0).T))) if len(points) > 1 else 0.0
         region = ""
@@ -142,7 +201,9 @@ def cmd_plan(args: argparse.Namespace) -> int:
             outer, inner = plan.regions[r]
             region = f", region {inner:.3f}-{outer:.3f} m half-width"
         first = ", ".join(f"({x:.2f}, {y:.2f})" for x, y in points[:3])
-        print(f"  robot {r + 1}: {len(points)} waypoints, {length:.1f} m of path{region}; first {first}")
+        print(
+            f"  robot {r + 1}: {len(points)} waypoints, {length:.1f} m of path{region}; first {first}"
+        )
     return 0
 
 
@@ -160,6 +221,8 @@ def cmd_algorithms(args: argparse.Namespace) -> int:
         info = get_algorithm(name)
         module = info.load()
         print(f"{name}: {info.summary}")
-        print(f"  modes: {', '.join(module.MODE_NAMES)}; parameters: [{name}] section (`forage params`)")
+        print(
+            f"  modes: {', '.join(module.MODE_NAMES)}; parameters: [{name}] section (`forage params`)"
+        )
     print(f"roles: {', '.join(codes.ROLE_NAMES)}")
     return 0

@@ -1,6 +1,7 @@
 """The message bus and the robots' target tables (compiled).
 
-Every message ever published is appended once to a log (``messages``, dtype ``state.MESSAGE``). Delivery is a rule, not a
+Every message ever published is appended once to a log (``messages``, dtype ``state.MESSAGE``).
+Delivery is a rule, not a
 copy: message m, published at step s by robot j, reaches robot r != j at step s + latency_steps
 unless it is lost for r; whether it is lost is a hash of (run key, m, r) compared with the loss
 probability, so the outcome does not depend on the order in which anything is evaluated. A sender
@@ -27,12 +28,14 @@ from .codes import (
     DROPPED_OFF,
     MARK_LOST,
     PICKED_UP,
+    SEARCHED,
     T_CARRIED,
     T_CLAIMED,
     T_DELIVERED,
     T_DETECTED,
     T_LOST,
     T_UNKNOWN,
+    TAKEOVER,
     UNCLAIMED,
 )
 from .jit import jit
@@ -62,6 +65,13 @@ def publish(p, c, messages, targets, robots, reports, topic, sender, target, x, 
     msg.y = y
     msg.step = step
     msg.next_same_target = -1
+    if topic == SEARCHED or topic == TAKEOVER:  # about a robot's region: ``target`` is that robot
+        if topic == SEARCHED and robots[target].searched_msg == -1:
+            robots[target].searched_msg = m
+        if topic == TAKEOVER and robots[target].takeover_msg == -1:
+            robots[target].takeover_msg = m
+        c.published[topic] += 1
+        return m
     tgt = targets[target]
     if tgt.last_msg == -1:
         tgt.first_msg = m
@@ -82,11 +92,27 @@ def publish(p, c, messages, targets, robots, reports, topic, sender, target, x, 
 
 
 @jit
-def is_lost(p, m, r):
-    """True if message ``m`` never reaches robot ``r`` (independent of evaluation order)."""
-    if p.loss <= 0.0:
+def blacked_out(p, robot, step):
+    """True if ``robot`` is out of contact at ``step``. Time is cut into windows of
+    ``noise.blackout_duration``; each robot is out for a whole window with probability
+    ``noise.blackout_fraction``, a hash of (key, robot, window): no schedule to store, and the same
+    answer whoever asks."""
+    if p.blackout_fraction <= 0.0:
         return False
-    return hash_uniform(p.loss_key, m, r) < p.loss
+    return hash_uniform(p.blackout_key, robot, step // p.blackout_steps) < p.blackout_fraction
+
+
+@jit
+def is_lost(p, messages, m, r):
+    """True if message ``m`` never reaches robot ``r``: lost on the way (probability ``comms.loss``
+    for each message and receiver), or sent or due while its sender or ``r`` was out of contact.
+    Independent of evaluation order."""
+    if p.perfect_comms:
+        return False
+    if p.loss > 0.0 and hash_uniform(p.loss_key, m, r) < p.loss:
+        return True
+    msg = messages[m]
+    return blacked_out(p, msg.sender, msg.step) or blacked_out(p, r, msg.step + p.latency_steps)
 
 
 @jit
@@ -97,7 +123,32 @@ def visible(p, messages, m, r, step):
         return msg.step <= step
     if msg.topic == MARK_LOST or step < msg.step + p.latency_steps:
         return False
-    return not is_lost(p, m, r)
+    return not is_lost(p, messages, m, r)
+
+
+@jit
+def heartbeat_lost(p, j, k, r):
+    """True if robot ``j``'s k-th heartbeat (sent at step k * heartbeat_steps) never reaches robot
+    ``r``: lost like a message, or sent or due while either was out of contact. Heartbeats are not
+    logged: they are implied by the robots being alive, and this rule says which arrive."""
+    sent = k * p.heartbeat_steps
+    if p.loss > 0.0 and hash_uniform(p.heartbeat_key, j * 4294967296 + k, r) < p.loss:
+        return True
+    return blacked_out(p, j, sent) or blacked_out(p, r, sent + p.latency_steps)
+
+
+@jit
+def presumed_dead(p, robots, j, r, step):
+    """True if robot ``r`` has heard no heartbeat from robot ``j`` for ``heartbeat_timeout``."""
+    if j == r or step <= p.heartbeat_timeout_steps:
+        return False
+    last_sent = min(step - p.latency_steps, robots[j].death_step - 1)
+    k = last_sent // p.heartbeat_steps
+    while k >= 0 and step - (k * p.heartbeat_steps + p.latency_steps) <= p.heartbeat_timeout_steps:
+        if not heartbeat_lost(p, j, k, r):
+            return False
+        k -= 1
+    return True
 
 
 @jit
@@ -147,7 +198,9 @@ def target_view(p, messages, targets, t, r, step):
                     state = T_CLAIMED
                     holder = sender
                     holder_step = msg.step
-                elif state == T_CLAIMED and (msg.step < holder_step or (msg.step == holder_step and sender < holder)):
+                elif state == T_CLAIMED and (
+                    msg.step < holder_step or (msg.step == holder_step and sender < holder)
+                ):
                     holder = sender
                     holder_step = msg.step
             elif topic == UNCLAIMED:

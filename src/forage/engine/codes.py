@@ -10,7 +10,8 @@ from __future__ import annotations
 ON_GROUND = 0
 CARRIED = 1
 DELIVERED = 2
-TRUE_STATE_NAMES = ("on_ground", "carried", "delivered")
+GHOST = 3  # a false detection: a target that never existed (never on the ground)
+TRUE_STATE_NAMES = ("on_ground", "carried", "delivered", "ghost")
 
 # Motion commanded to the low-level controller.
 STOP = 0  # stand still
@@ -22,16 +23,29 @@ NO_ACTION = 0
 PICKING = 1
 DROPPING = 2
 
-# Message topics of the bus (the paper's ROS topics). MARK_LOST is private: it records, in the
-# sender's own target table, that it gave up a target; it is never sent to others nor counted.
+# Message topics of the bus (the paper's ROS topics, and two that the failure takeover adds:
+# "searched", a searcher finished its region; "takeover", a robot searches a dead one's region).
+# MARK_LOST is private: it records, in the sender's own target table, that it gave up a target; it
+# is never sent to others nor counted.
 DETECTED = 0
 CLAIMED = 1
 UNCLAIMED = 2
 PICKED_UP = 3
 DROPPED_OFF = 4
-MARK_LOST = 5
-N_TOPICS = 5
-TOPIC_NAMES = ("detected", "claimed", "unclaimed", "picked_up", "dropped_off", "mark_lost")
+SEARCHED = 5
+TAKEOVER = 6
+MARK_LOST = 7
+N_TOPICS = 7
+TOPIC_NAMES = (
+    "detected",
+    "claimed",
+    "unclaimed",
+    "picked_up",
+    "dropped_off",
+    "searched",
+    "takeover",
+    "mark_lost",
+)
 
 # A target as one robot believes it to be (its own target table; paper Fig. 1).
 T_UNKNOWN = 0
@@ -49,7 +63,16 @@ EV_UNCLAIMED = 2
 EV_PICKED_UP = 3
 EV_DELIVERED = 4
 EV_MARKED_LOST = 5  # a collector gave up looking for it
-EVENT_NAMES = ("detected", "claimed", "unclaimed", "picked_up", "delivered", "marked_lost")
+EV_DROPPED = 6  # its carrier died and it fell to the ground
+EVENT_NAMES = (
+    "detected",
+    "claimed",
+    "unclaimed",
+    "picked_up",
+    "delivered",
+    "marked_lost",
+    "dropped",
+)
 
 # Roles (for display and the search/collect time split).
 ROLE_FORAGER = 0  # DDSA: searches and collects
@@ -62,8 +85,9 @@ ACT_SEARCHING = 0
 ACT_COLLECTING = 1
 ACT_WAITING = 2
 ACT_IDLE = 3
-N_ACTIVITIES = 4
-ACTIVITY_NAMES = ("searching", "collecting", "waiting", "idle")
+ACT_DEAD = 4
+N_ACTIVITIES = 5
+ACTIVITY_NAMES = ("searching", "collecting", "waiting", "idle", "dead")
 
 # Status returned by a chunk of the compiled loop.
 RUNNING = 0  # the chunk's last step was reached

@@ -15,6 +15,7 @@ on the chunking.
 
 from __future__ import annotations
 
+import math
 import time
 from collections.abc import Callable
 from dataclasses import dataclass
@@ -22,16 +23,19 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..algorithms import ddsa, mmdf
-from ..algorithms.common import tick_action
+from ..algorithms.common import die, tick_action
 from ..algorithms.registry import get_algorithm
 from .bus import advance_window
-from .codes import EV_DETECTED, FINISHED, NEEDS_SPACE, RUNNING
+from .codes import ACT_DEAD, EV_DETECTED, FINISHED, GHOST, NEEDS_SPACE, RUNNING
+from .geometry import in_trapezoid
 from .jit import jit
-from .physics import command, count_contacts, integrate, odometer, resolve_contacts, update_estimate
+from .physics import command, count_contacts, integrate, localise, resolve_contacts, start_estimates
 from .recording import log_event, sample_trajectories
-from .sensors import build_robot_grid, camera, find_neighbours
+from .rng import uniform
+from .sensors import build_robot_grid, camera, find_neighbours, insert_nearest
 from .state import World, grown
 
+GHOSTS_PER_FRAME = 16  # most false detections one frame can add
 DDSA = get_algorithm("ddsa").code
 MMDF = get_algorithm("mmdf").code
 
@@ -46,6 +50,8 @@ def _mode_activity(p, mode):
 @jit
 def _all_finished(p, robots):
     for r in range(robots.shape[0]):
+        if not robots[r].alive:
+            continue
         if p.algorithm == DDSA:
             if not ddsa.finished(robots[r]):
                 return False
@@ -55,27 +61,121 @@ def _all_finished(p, robots):
 
 
 @jit
+def _false_detections(p, c, w, rob, n_seen):
+    """Add this frame's false detections to what robot ``rob`` sees: a Poisson number (mean
+    ``noise.false_detection_rate``) of ghost targets at random points of its footprint."""
+    chance = math.exp(-p.false_detection_rate)
+    cumulative = chance
+    draw = uniform(rob.noise_rng)
+    count = 0
+    while draw > cumulative and count < GHOSTS_PER_FRAME:
+        count += 1
+        chance *= p.false_detection_rate / count
+        cumulative += chance
+    c_, s_ = math.cos(rob.theta), math.sin(rob.theta)
+    for _ in range(count):
+        g = p.n_real + c.ghosts  # the driver keeps room for 16 a robot per step (see run_steps)
+        while True:  # a uniform point of the trapezoid, by rejection from its bounding box
+            ahead = p.cam_near + (p.cam_far - p.cam_near) * uniform(rob.noise_rng)
+            left = p.cam_far_half * (2.0 * uniform(rob.noise_rng) - 1.0)
+            if in_trapezoid(ahead, left, p.cam_near, p.cam_far, p.cam_near_half, p.cam_far_half):
+                break
+        ghost = w.targets[g]
+        ghost.x = rob.x + c_ * ahead - s_ * left
+        ghost.y = rob.y + s_ * ahead + c_ * left
+        ghost.state = GHOST
+        c.ghosts += 1
+        n_seen = insert_nearest(
+            w.seen, w.seen_d2, n_seen, p.cam_max, g, ahead * ahead + left * left
+        )
+    return n_seen
+
+
+@jit
+def _sense(p, c, w, rob):
+    """What robot ``rob``'s camera reports this frame: targets in its footprint, each seen with
+    probability ``noise.detection_probability``, plus false detections."""
+    n_seen = camera(p, w.targets, w.target_grid, rob.x, rob.y, rob.theta, w.seen, w.seen_d2)
+    if p.detection_probability < 1.0:
+        kept = 0
+        for k in range(n_seen):
+            if uniform(rob.noise_rng) < p.detection_probability:
+                w.seen[kept] = w.seen[k]
+                w.seen_d2[kept] = w.seen_d2[k]
+                kept += 1
+        n_seen = kept
+    if p.false_detection_rate > 0.0:
+        n_seen = _false_detections(p, c, w, rob, n_seen)
+    return n_seen
+
+
+@jit
 def _sense_and_decide(p, c, w, step):
     """Sense and decide, robot after robot, on the state at the start of the step."""
     robots = w.robots
     for r in range(robots.shape[0]):
         rob = robots[r]
+        if rob.alive and step >= rob.death_step:
+            die(p, c, rob, r, w.cargo, w.targets, w.target_grid, w.events, step)
+        if not rob.alive:
+            rob.activity = ACT_DEAD
+            rob.activity_steps[ACT_DEAD] += 1
+            continue
         busy, completed = tick_action(rob)
         if not busy:
-            n_seen = camera(p, w.targets, w.target_grid, rob.x, rob.y, rob.theta, w.seen, w.seen_d2)
+            n_seen = _sense(p, c, w, rob)
             for k in range(n_seen):
                 t = w.seen[k]
                 if w.targets[t].detected_step < 0:
                     w.targets[t].detected_step = step
                     w.targets[t].detected_by = r
-                    log_event(c, w.events, step, t, EV_DETECTED, r)
+                    if t < p.n_real:
+                        log_event(c, w.events, step, t, EV_DETECTED, r)
             if p.algorithm == DDSA:
-                ddsa.decide(p, c, robots, r, w.cargo, w.waypoints, w.targets, w.target_grid, w.events, w.ddsa,
-                            step, w.seen, n_seen, w.near, w.n_near, completed)
+                ddsa.decide(
+                    p,
+                    c,
+                    robots,
+                    r,
+                    w.cargo,
+                    w.waypoints,
+                    w.targets,
+                    w.target_grid,
+                    w.events,
+                    w.ddsa,
+                    step,
+                    w.seen,
+                    n_seen,
+                    w.near,
+                    w.n_near,
+                    completed,
+                )
             else:
-                mmdf.decide(p, c, robots, r, w.cargo, w.waypoints, w.targets, w.target_grid, w.messages,
-                            (w.report_heads, w.report_rings), w.claimers, w.events, w.mmdf, w.sectors, w.locked,
-                            w.arcs, w.best, step, w.seen, n_seen, w.near, w.n_near, completed)
+                mmdf.decide(
+                    p,
+                    c,
+                    robots,
+                    r,
+                    w.cargo,
+                    w.waypoints,
+                    w.targets,
+                    w.target_grid,
+                    w.messages,
+                    (w.report_heads, w.report_rings),
+                    w.claimers,
+                    w.events,
+                    w.mmdf,
+                    w.sectors,
+                    w.locked,
+                    w.arcs,
+                    w.best,
+                    step,
+                    w.seen,
+                    n_seen,
+                    w.near,
+                    w.n_near,
+                    completed,
+                )
             rob.activity = _mode_activity(p, rob.mode)
         rob.activity_steps[rob.activity] += 1
 
@@ -90,8 +190,7 @@ def _move(p, c, w):
         integrate(p, robots[r])
     resolve_contacts(p, robots, w.near, w.n_near, w.shift)
     for r in range(robots.shape[0]):
-        update_estimate(robots[r])
-        odometer(p, robots[r])
+        localise(p, robots[r])
     build_robot_grid(p, robots, w.robot_buckets, w.robot_order)
     find_neighbours(p, robots, w.robot_buckets, w.robot_order, w.near, w.n_near)
     count_contacts(p, robots, w.near, w.n_near, c.contact_tally)
@@ -107,19 +206,26 @@ def move(w):
 def run_steps(w, first, last, message_room, event_room):
     """Run steps ``first`` .. ``last - 1`` of the World ``w``; returns (next step, RUNNING |
     FINISHED | NEEDS_SPACE). Stops early when the message log has fewer than ``message_room`` free
-    rows or the event log fewer than ``event_room`` (the most one step can use)."""
+    rows, the event log fewer than ``event_room`` (the most one step can use), or the target table
+    fewer free rows than one step of false detections can take."""
     p = w.params[0]
     c = w.counters[0]
     robots = w.robots
+    ghost_room = 0 if p.false_detection_rate == 0.0 else GHOSTS_PER_FRAME * robots.shape[0]
     for step in range(first, last):
-        if w.messages.shape[0] - c.messages < message_room or w.events.shape[0] - c.events < event_room:
+        if (
+            w.messages.shape[0] - c.messages < message_room
+            or w.events.shape[0] - c.events < event_room
+        ):
+            return step, NEEDS_SPACE
+        if w.targets.shape[0] - p.n_real - c.ghosts < ghost_room:
             return step, NEEDS_SPACE
         if p.record_every > 0 and step % p.record_every == 0:
             sample_trajectories(c, w.trajectory, robots)
         advance_window(p, c, w.messages, step)
         _sense_and_decide(p, c, w, step)
         _move(p, c, w)
-        all_delivered = c.delivered == w.targets.shape[0] and w.targets.shape[0] > 0
+        all_delivered = c.delivered == p.n_real and p.n_real > 0
         if all_delivered or _all_finished(p, robots):
             return step + 1, FINISHED
     return last, RUNNING
@@ -141,6 +247,7 @@ def prepare(w):
         ddsa.start(p, w.robots, w.waypoints)
     else:
         mmdf.start(p, w.robots, w.waypoints)
+    start_estimates(p, w.robots)
     prepare_hash(w)
 
 
@@ -160,14 +267,24 @@ class Outcome:
     wall_time: float  # s spent in the loop
 
 
-def run(world: World, uses_bus: bool, progress: Callable[[int], None] | None = None, chunk_steps: int = 0) -> Outcome:
+def run(
+    world: World,
+    uses_bus: bool,
+    progress: Callable[[int], None] | None = None,
+    chunk_steps: int = 0,
+    inspect: Callable[[World, int], None] | None = None,
+) -> Outcome:
     """Drive the compiled loop to the end of the run.
 
     Args:
         uses_bus: whether the algorithm publishes messages (if not, the bus never needs room).
         progress: called with the number of steps done after every chunk.
         chunk_steps: steps per chunk when ``progress`` is given (0 = one chunk).
+        inspect: called with the World (as it is now: logs may have been grown) and the step just
+            simulated, after every step (the run then goes one step per chunk: for tests and tools).
     """
+    if inspect is not None:
+        chunk_steps = 1
     p = world.params[0]
     n = len(world.robots)
     n_steps = int(p.n_steps)
@@ -179,16 +296,22 @@ def run(world: World, uses_bus: bool, progress: Callable[[int], None] | None = N
     with np.errstate(over="ignore"):  # uint64 hashing wraps by design (matters without the JIT)
         prepare(world)
         while step < n_steps:
-            stop = n_steps if not (progress and chunk_steps) else min(n_steps, step + chunk_steps)
+            chunked = (progress is not None or inspect is not None) and chunk_steps > 0
+            stop = min(n_steps, step + chunk_steps) if chunked else n_steps
             step, status = run_steps(world, step, stop, message_room, event_room)
             if status == NEEDS_SPACE:
                 world = world._replace(
                     messages=grown(world.messages, 2 * len(world.messages) + message_room),
                     events=grown(world.events, 2 * len(world.events) + event_room),
+                    targets=grown(world.targets, 2 * len(world.targets) + GHOSTS_PER_FRAME * n)
+                    if p.false_detection_rate > 0
+                    else world.targets,
                 )
                 continue
             if progress is not None:
                 progress(step)
+            if inspect is not None:
+                inspect(world, step - 1)
             if status == FINISHED:
                 break
         finish(world)

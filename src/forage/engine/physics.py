@@ -16,6 +16,7 @@ import math
 from .codes import DRIVE, PIVOT, STOP
 from .geometry import clamp, wrap_angle
 from .jit import jit
+from .rng import normal
 from .state import MAX_TOUCHING
 
 _CONTACT_PASSES = 6
@@ -72,23 +73,43 @@ def integrate(p, rob):
 
 
 @jit
-def update_estimate(rob):
-    """Noise-free localisation: the estimate is the true pose."""
-    rob.est_x = rob.x
-    rob.est_y = rob.y
-    rob.est_theta = rob.theta
-
-
-@jit
-def odometer(p, rob):
-    """Add the distance actually driven this step (after contacts) to the robot's total, and count
-    the steps it was commanded to drive but held in place (less than a quarter of its command)."""
+def localise(p, rob):
+    """After the robot has moved: add the distance driven to its odometer, count steps it was held
+    in place while commanded to drive (less than a quarter of its command), and update its pose
+    estimate: the true pose plus its GPS-like error (a first-order Gauss-Markov process, stationary
+    standard deviation ``noise.gps_std``) and its odometry drift (a random walk of standard
+    deviation ``noise.odometry_drift`` per square root of metre driven). With both at zero the
+    estimate is the true pose and no random number is drawn."""
     moved = math.hypot(rob.x - rob.start_x, rob.y - rob.start_y)
     rob.distance += moved
     if rob.v > 0.0 and moved < 0.25 * rob.v * p.dt:
         rob.stalled += 1
     else:
         rob.stalled = 0
+    if p.gps_b > 0.0:
+        rob.gps_x = p.gps_a * rob.gps_x + p.gps_b * normal(rob.noise_rng)
+        rob.gps_y = p.gps_a * rob.gps_y + p.gps_b * normal(rob.noise_rng)
+    if p.odometry_drift > 0.0 and moved > 0.0:
+        spread = p.odometry_drift * math.sqrt(moved)
+        rob.drift_x += spread * normal(rob.noise_rng)
+        rob.drift_y += spread * normal(rob.noise_rng)
+    rob.est_x = rob.x + rob.gps_x + rob.drift_x
+    rob.est_y = rob.y + rob.gps_y + rob.drift_y
+    rob.est_theta = rob.theta
+
+
+@jit
+def start_estimates(p, robots):
+    """Draw each robot's initial GPS-like error from its stationary distribution (if modelled)."""
+    if p.gps_b <= 0.0:
+        return
+    std = p.gps_b / math.sqrt(1.0 - p.gps_a * p.gps_a)
+    for r in range(robots.shape[0]):
+        rob = robots[r]
+        rob.gps_x = std * normal(rob.noise_rng)
+        rob.gps_y = std * normal(rob.noise_rng)
+        rob.est_x = rob.x + rob.gps_x
+        rob.est_y = rob.y + rob.gps_y
 
 
 # ---------------------------------------------------------------------------------------- contacts

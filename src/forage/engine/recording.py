@@ -28,6 +28,8 @@ def sample_trajectories(c, trajectory, robots):
         sample.x = rob.x
         sample.y = rob.y
         sample.theta = rob.theta
+        sample.est_x = rob.est_x
+        sample.est_y = rob.est_y
         sample.mode = rob.mode
         sample.role = rob.role
         sample.carried = rob.n_carried

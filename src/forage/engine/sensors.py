@@ -9,7 +9,13 @@ from __future__ import annotations
 
 import math
 
-from .geometry import in_trapezoid, ray_hits_disc, ray_to_walls, segment_meets_trapezoid, to_robot_frame
+from .geometry import (
+    in_trapezoid,
+    ray_hits_disc,
+    ray_to_walls,
+    segment_meets_trapezoid,
+    to_robot_frame,
+)
 from .jit import jit
 
 SONAR_LEFT = 1
@@ -111,14 +117,21 @@ def camera(p, targets, target_grid, x, y, theta, seen, seen_d2):
             while t != -1:
                 dx = targets[t].x - x
                 dy = targets[t].y - y
-                if in_trapezoid(c * dx + s * dy, c * dy - s * dx, p.cam_near, p.cam_far, p.cam_near_half, p.cam_far_half):
-                    n = _insert_nearest(seen, seen_d2, n, p.cam_max, t, dx * dx + dy * dy)
+                if in_trapezoid(
+                    c * dx + s * dy,
+                    c * dy - s * dx,
+                    p.cam_near,
+                    p.cam_far,
+                    p.cam_near_half,
+                    p.cam_far_half,
+                ):
+                    n = insert_nearest(seen, seen_d2, n, p.cam_max, t, dx * dx + dy * dy)
                 t = targets[t].grid_next
     return n
 
 
 @jit
-def _insert_nearest(ids, d2s, n, capacity, t, d2):
+def insert_nearest(ids, d2s, n, capacity, t, d2):
     """Insert (t, d2) into the sorted prefix ids[:n] (ties by id), keeping at most ``capacity``."""
     if n == capacity and (d2 > d2s[n - 1] or (d2 == d2s[n - 1] and t > ids[n - 1])):
         return n
@@ -147,7 +160,9 @@ def sees_home(p, x, y, theta):
             x0, y0, x1, y1 = -h, h, -h, -h
         a0, l0 = to_robot_frame(x, y, theta, x0, y0)
         a1, l1 = to_robot_frame(x, y, theta, x1, y1)
-        if segment_meets_trapezoid(a0, l0, a1, l1, p.cam_near, p.cam_far, p.cam_near_half, p.cam_far_half):
+        if segment_meets_trapezoid(
+            a0, l0, a1, l1, p.cam_near, p.cam_far, p.cam_near_half, p.cam_far_half
+        ):
             return True
     return False
 

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+
 import numpy as np
 
 from ..algorithms.registry import Plan, get_algorithm
@@ -27,8 +28,10 @@ def start_poses(scenario: Scenario) -> np.ndarray:
         if ring == 0:
             angles = np.radians(_FIRST_RING_ANGLES)
             if 2 * radius * math.sin(math.pi / 8) < 2 * rob.radius:
-                raise ConfigError(f"robots.start_radius must be >= {rob.radius / math.sin(math.pi / 8):.3g} m "
-                                  f"for eight robots of radius {rob.radius:g} m to fit on the first ring")
+                raise ConfigError(
+                    f"robots.start_radius must be >= {rob.radius / math.sin(math.pi / 8):.3g} m "
+                    f"for eight robots of radius {rob.radius:g} m to fit on the first ring"
+                )
         else:
             slots = int(2 * math.pi * radius / rob.start_spacing)
             angles = np.arange(slots) * (2 * math.pi / slots)
@@ -45,14 +48,18 @@ def start_poses(scenario: Scenario) -> np.ndarray:
     return np.asarray(poses, dtype=np.float64).reshape(-1, 3)
 
 
-def make_params(scenario: Scenario, n_targets: int, loss_key: np.uint64) -> np.recarray:
-    """The loop's scalar parameters, in loop units (steps, radians), as a one-row record array."""
+def make_params(scenario: Scenario, n_targets: int, keys: np.ndarray) -> np.recarray:
+    """The loop's scalar parameters, in loop units (steps, radians), as a one-row record array.
+    ``keys`` (3,) uint64 are the run's hash keys: message loss, blackouts, heartbeats."""
     s = scenario
+    n = s.noise
+    gps_a = math.exp(-s.dt / n.gps_correlation_time)
     half = s.arena.size / 2
     grid_size, grid_n = st.target_grid_shape(half, n_targets)
     ring_width, rings = st.report_rings(half)
     return st.records(
-        1, st.PARAMS,
+        1,
+        st.PARAMS,
         dt=s.dt,
         n_steps=s.steps,
         arena_half=half,
@@ -86,7 +93,7 @@ def make_params(scenario: Scenario, n_targets: int, loss_key: np.uint64) -> np.r
         home_search_radius=s.handling.home_search_radius,
         latency_steps=max(1, s.duration_steps(s.comms.latency)),
         loss=s.comms.loss,
-        loss_key=loss_key,
+        loss_key=keys[0],
         record_every=0 if s.recording.rate == 0 else max(1, round(1.0 / (s.recording.rate * s.dt))),
         nest_area_radius=s.recording.nest_area_radius,
         algorithm=get_algorithm(s.algorithm).code,
@@ -94,16 +101,54 @@ def make_params(scenario: Scenario, n_targets: int, loss_key: np.uint64) -> np.r
         grid_n=grid_n,
         # The robot hash must hold every interaction: contacts (2 r, plus a step of motion for each
         # robot) and sonar events (trigger distance plus the other robot's radius).
-        robot_cell=max(2 * s.robots.radius + 2 * s.robots.speed * s.dt, s.sonar.trigger_distance + s.robots.radius),
+        robot_cell=max(
+            2 * s.robots.radius + 2 * s.robots.speed * s.dt,
+            s.sonar.trigger_distance + s.robots.radius,
+        ),
         robot_mask=st.robot_hash_buckets(s.robots.count) - 1,
         ring_width=ring_width,
         n_rings=len(rings) - 1,
+        n_real=n_targets,
+        gps_a=gps_a,
+        gps_b=n.gps_std * math.sqrt(1.0 - gps_a * gps_a),
+        odometry_drift=n.odometry_drift,
+        detection_probability=n.detection_probability,
+        false_detection_rate=n.false_detection_rate,
+        blackout_fraction=n.blackout_fraction,
+        blackout_steps=max(1, s.duration_steps(n.blackout_duration)),
+        blackout_key=keys[1],
+        perfect_comms=s.comms.loss == 0.0 and n.blackout_fraction == 0.0,
+        drop_cargo=s.failures.drop_cargo,
+        takeover=s.failures.takeover and s.algorithm == "mmdf",
+        heartbeat_steps=max(1, s.duration_steps(s.failures.heartbeat_interval)),
+        heartbeat_timeout_steps=max(1, s.duration_steps(s.failures.heartbeat_timeout)),
+        heartbeat_key=keys[2],
         sector_half=math.radians(s.mmdf.sector_angle_deg) / 2,
         search_timeout_steps=s.duration_steps(s.mmdf.search_timeout),
         random_radius=s.mmdf.random_search_radius,
         retry_steps=max(1, s.duration_steps(s.mmdf.claim_retry_interval)),
         wait_radius=s.mmdf.wait_radius,
     )
+
+
+def death_steps(scenario: Scenario, seed: np.random.SeedSequence) -> np.ndarray:
+    """The step at which each robot dies (``state.NEVER`` for none): the earlier of its scheduled
+    death (``failures.schedule``) and an exponential lifetime of rate ``failures.rate`` per hour."""
+    n = scenario.robots.count
+    steps = np.full(n, st.NEVER, dtype=np.int64)
+    if scenario.failures.rate > 0.0:
+        lifetimes = np.random.default_rng(seed).exponential(3600.0 / scenario.failures.rate, size=n)
+        steps = np.minimum(steps, np.ceil(lifetimes / scenario.dt).astype(np.int64))
+    for robot, seconds in scenario.failures.schedule:
+        steps[robot - 1] = min(steps[robot - 1], scenario.duration_steps(seconds))
+    return steps
+
+
+def ghost_capacity(scenario: Scenario) -> int:
+    """Rows for false detections to start with: their expected number over the run (the driver
+    grows the table if more come), or none when the model is off."""
+    mean = scenario.noise.false_detection_rate * scenario.steps * scenario.robots.count
+    return 0 if mean == 0 else int(mean + 16 * scenario.robots.count + 64)
 
 
 def _mmdf_memory(scenario: Scenario, plan: Plan) -> np.recarray:
@@ -116,15 +161,25 @@ def _mmdf_memory(scenario: Scenario, plan: Plan) -> np.recarray:
     return memory
 
 
-def initial_world(scenario: Scenario, positions: np.ndarray, plan: Plan, seeds: np.random.SeedSequence) -> st.World:
+def initial_world(
+    scenario: Scenario, positions: np.ndarray, plan: Plan, seeds: np.random.SeedSequence
+) -> st.World:
     """Every array of a run of ``scenario`` with targets at ``positions`` (M, 2) following ``plan``,
     at step 0; random streams come from ``seeds`` (the run's SeedSequence child for the engine)."""
-    robot_seeds, bus_seed = seeds.spawn(2)
+    robot_seeds, bus_seed, noise_seeds, failure_seed = seeds.spawn(4)
     n, m = scenario.robots.count, len(positions)
-    params = make_params(scenario, m, bus_seed.generate_state(1, dtype=np.uint64)[0])
+    params = make_params(scenario, m, bus_seed.generate_state(3, dtype=np.uint64))
     p = params[0]
-    robots, waypoints = st.allocate_robots(start_poses(scenario), plan.waypoints, seed_streams(robot_seeds, n))
-    targets, target_grid = st.allocate_targets(positions, float(p.arena_half))
+    robots, waypoints = st.allocate_robots(
+        start_poses(scenario),
+        plan.waypoints,
+        seed_streams(robot_seeds, n),
+        seed_streams(noise_seeds, n),
+        death_steps(scenario, failure_seed),
+    )
+    targets, target_grid = st.allocate_targets(
+        positions, float(p.arena_half), ghost_capacity(scenario)
+    )
     rings = st.report_rings(float(p.arena_half))[1]
     samples = 0 if p.record_every == 0 else int(p.n_steps) // int(p.record_every) + 2
     uses_bus = get_algorithm(scenario.algorithm).uses_bus
@@ -149,7 +204,9 @@ def initial_world(scenario: Scenario, positions: np.ndarray, plan: Plan, seeds: 
         mmdf=_mmdf_memory(scenario, plan),
         seen=np.zeros(cam_max, dtype=np.int64),
         seen_d2=np.zeros(cam_max),
-        near=np.zeros((n, min(n, st.neighbour_capacity(float(p.radius), float(p.robot_cell)))), dtype=np.int64),
+        near=np.zeros(
+            (n, min(n, st.neighbour_capacity(float(p.radius), float(p.robot_cell)))), dtype=np.int64
+        ),
         n_near=np.zeros(n, dtype=np.int64),
         shift=np.zeros((n, 2)),
         locked=np.zeros(max(n, 1)),

@@ -26,117 +26,242 @@ from . import codes
 MAX_TOUCHING = 6  # a disc touches at most six equal discs
 f8, i8, i1, b1, u8, f4 = np.float64, np.int64, np.int8, np.bool_, np.uint64, np.float32
 
-PARAMS = np.dtype([
-    ("dt", f8),  # s, time step
-    ("n_steps", i8),  # steps of the full duration
-    ("arena_half", f8),  # m, walls at +-arena_half
-    ("reach", f8),  # m, largest |x| or |y| of a robot centre (arena_half - radius)
-    ("nest_half", f8),  # m
-    ("radius", f8),  # m, robot disc
-    ("speed", f8),  # m/s, cruise speed
-    ("turn_rate", f8),  # rad/s, max |omega|
-    ("heading_tolerance", f8),  # rad
-    ("heading_gain", f8),  # 1/s
-    ("goal_tolerance", f8),  # m
-    ("pivot_tolerance", f8),  # rad
-    ("cam_near", f8), ("cam_far", f8), ("cam_near_half", f8), ("cam_far_half", f8),  # m
-    ("cam_max", i8),  # targets reported per frame
-    ("sonar_side", f8),  # rad, side-ray angle
-    ("sonar_range", f8), ("sonar_trigger", f8),  # m
-    ("sidestep_distance", f8), ("sidestep_angle", f8),  # m, rad
-    ("sidestep_steps", i8), ("give_up_after", i8), ("stall_steps", i8),
-    ("capacity", i8),
-    ("gripper_offset", f8), ("pickup_radius", f8),  # m
-    ("pickup_steps", i8), ("dropoff_steps", i8),
-    ("home_search_radius", f8),  # m
-    ("latency_steps", i8),  # >= 1
-    ("loss", f8),  # probability
-    ("loss_key", u8),  # key of the loss hash
-    ("record_every", i8),  # steps between trajectory samples (0 = none)
-    ("nest_area_radius", f8),  # m
-    ("algorithm", i8),  # registry code
-    ("grid_size", f8), ("grid_n", i8),  # target grid: cell side (m), cells per side
-    ("robot_cell", f8), ("robot_mask", i8),  # robot hash: cell side (m), buckets - 1
-    ("ring_width", f8), ("n_rings", i8),  # polar index of reports (see report_rings)
-    ("sector_half", f8),  # rad, MMDF: half the sector angle
-    ("search_timeout_steps", i8), ("random_radius", f8), ("retry_steps", i8), ("wait_radius", f8),  # MMDF
-], align=True)
+PARAMS = np.dtype(
+    [
+        ("dt", f8),  # s, time step
+        ("n_steps", i8),  # steps of the full duration
+        ("arena_half", f8),  # m, walls at +-arena_half
+        ("reach", f8),  # m, largest |x| or |y| of a robot centre (arena_half - radius)
+        ("nest_half", f8),  # m
+        ("radius", f8),  # m, robot disc
+        ("speed", f8),  # m/s, cruise speed
+        ("turn_rate", f8),  # rad/s, max |omega|
+        ("heading_tolerance", f8),  # rad
+        ("heading_gain", f8),  # 1/s
+        ("goal_tolerance", f8),  # m
+        ("pivot_tolerance", f8),  # rad
+        ("cam_near", f8),
+        ("cam_far", f8),
+        ("cam_near_half", f8),
+        ("cam_far_half", f8),  # m
+        ("cam_max", i8),  # targets reported per frame
+        ("sonar_side", f8),  # rad, side-ray angle
+        ("sonar_range", f8),
+        ("sonar_trigger", f8),  # m
+        ("sidestep_distance", f8),
+        ("sidestep_angle", f8),  # m, rad
+        ("sidestep_steps", i8),
+        ("give_up_after", i8),
+        ("stall_steps", i8),
+        ("capacity", i8),
+        ("gripper_offset", f8),
+        ("pickup_radius", f8),  # m
+        ("pickup_steps", i8),
+        ("dropoff_steps", i8),
+        ("home_search_radius", f8),  # m
+        ("latency_steps", i8),  # >= 1
+        ("loss", f8),  # probability
+        ("loss_key", u8),  # key of the loss hash
+        ("record_every", i8),  # steps between trajectory samples (0 = none)
+        ("nest_area_radius", f8),  # m
+        ("algorithm", i8),  # registry code
+        ("grid_size", f8),
+        ("grid_n", i8),  # target grid: cell side (m), cells per side
+        ("robot_cell", f8),
+        ("robot_mask", i8),  # robot hash: cell side (m), buckets - 1
+        ("ring_width", f8),
+        ("n_rings", i8),  # polar index of reports (see report_rings)
+        (
+            "n_real",
+            i8,
+        ),  # real targets: rows n_real.. of ``targets`` are false detections ("ghosts")
+        ("gps_a", f8),
+        ("gps_b", f8),  # GPS-like error: e' = a e + b N(0, 1) per step and axis
+        ("odometry_drift", f8),  # m per sqrt(m) driven, per axis
+        ("detection_probability", f8),
+        ("false_detection_rate", f8),  # expected per frame
+        ("blackout_fraction", f8),
+        ("blackout_steps", i8),
+        ("blackout_key", u8),
+        ("perfect_comms", b1),  # no loss and no blackouts: every robot receives every message
+        ("drop_cargo", b1),
+        ("takeover", b1),
+        ("heartbeat_steps", i8),
+        ("heartbeat_timeout_steps", i8),
+        ("heartbeat_key", u8),
+        ("sector_half", f8),  # rad, MMDF: half the sector angle
+        ("search_timeout_steps", i8),
+        ("random_radius", f8),
+        ("retry_steps", i8),
+        ("wait_radius", f8),  # MMDF
+    ],
+    align=True,
+)
 
-ROBOT = np.dtype([
-    ("x", f8), ("y", f8), ("theta", f8),  # true pose
-    ("est_x", f8), ("est_y", f8), ("est_theta", f8),  # the robot's own pose estimate (its belief)
-    ("start_x", f8), ("start_y", f8),  # true position at the start of the step
-    ("park_x", f8), ("park_y", f8),  # start position, where it parks when it stops
-    ("cell_x", i8), ("cell_y", i8),  # robot-hash cell, as of the last rebuild
-    ("v", f8), ("w", f8),  # command: m/s, rad/s
-    ("motion", i1),  # STOP, DRIVE or PIVOT
-    ("goal_x", f8), ("goal_y", f8),  # navigation goal
-    ("mode", i1), ("role", i1), ("activity", i1),  # algorithm state, ROLE_*, ACT_*
-    ("wp_next", i8), ("wp_end", i8),  # waypoint stack: rows wp_next .. wp_end-1 of the waypoints
-    ("avoiding", b1),  # side-stepping an obstacle
-    ("resume_x", f8), ("resume_y", f8), ("resume_motion", i1),  # oldest goal of the obstacle stack
-    ("sidestep_left", i8),  # steps before the side step is abandoned
-    ("goal_episodes", i8),  # obstacle episodes since the goal was set
-    ("stalled", i8),  # consecutive steps commanded to drive but held in place by contacts
-    ("action", i1), ("action_left", i8),  # NO_ACTION / PICKING / DROPPING, steps left
-    ("n_carried", i8),  # targets in the cargo row
-    ("approach_target", i8), ("approach_x", f8), ("approach_y", f8),  # target being approached
-    ("touching", i8, (MAX_TOUCHING,)), ("wall_touch", i8),  # contacts at the end of the last step
-    ("touching_now", i8, (MAX_TOUCHING,)),  # scratch: contacts being counted
-    ("last_sector_msg", i8),  # latest claimed/unclaimed/picked_up/dropped_off message sent
-    ("rng", u8, (4,)),  # behaviour random stream (xoshiro256**)
-    ("distance", f8),  # m driven
-    ("robot_contacts", i8), ("wall_contacts", i8), ("nest_contacts", i8),
-    ("obstacle_events", i8), ("nest_obstacle_events", i8),
-    ("pickups", i8), ("deliveries", i8),
-    ("activity_steps", i8, (codes.N_ACTIVITIES,)),
-], align=True)
+ROBOT = np.dtype(
+    [
+        ("x", f8),
+        ("y", f8),
+        ("theta", f8),  # true pose
+        ("est_x", f8),
+        ("est_y", f8),
+        ("est_theta", f8),  # the robot's own pose estimate (its belief)
+        ("gps_x", f8),
+        ("gps_y", f8),  # GPS-like part of the estimate's error
+        ("drift_x", f8),
+        ("drift_y", f8),  # odometry part of the estimate's error
+        ("alive", b1),
+        ("death_step", i8),  # dies at death_step (a huge number: never)
+        ("start_x", f8),
+        ("start_y", f8),  # true position at the start of the step
+        ("park_x", f8),
+        ("park_y", f8),  # start position, where it parks when it stops
+        ("cell_x", i8),
+        ("cell_y", i8),  # robot-hash cell, as of the last rebuild
+        ("v", f8),
+        ("w", f8),  # command: m/s, rad/s
+        ("motion", i1),  # STOP, DRIVE or PIVOT
+        ("goal_x", f8),
+        ("goal_y", f8),  # navigation goal
+        ("mode", i1),
+        ("role", i1),
+        ("activity", i1),  # algorithm state, ROLE_*, ACT_*
+        ("wp_next", i8),
+        ("wp_end", i8),  # waypoint stack: rows wp_next .. wp_end-1 of the waypoints
+        ("wp_begin", i8),
+        ("wp_plan_end", i8),  # its own planned waypoints: rows wp_begin .. wp_plan_end-1
+        ("avoiding", b1),  # side-stepping an obstacle
+        ("resume_x", f8),
+        ("resume_y", f8),
+        ("resume_motion", i1),  # oldest goal of the obstacle stack
+        ("sidestep_left", i8),  # steps before the side step is abandoned
+        ("goal_episodes", i8),  # obstacle episodes since the goal was set
+        ("stalled", i8),  # consecutive steps commanded to drive but held in place by contacts
+        ("action", i1),
+        ("action_left", i8),  # NO_ACTION / PICKING / DROPPING, steps left
+        ("n_carried", i8),  # targets in the cargo row
+        ("approach_target", i8),
+        ("approach_x", f8),
+        ("approach_y", f8),  # target being approached
+        ("touching", i8, (MAX_TOUCHING,)),
+        ("wall_touch", i8),  # contacts at the end of the last step
+        ("touching_now", i8, (MAX_TOUCHING,)),  # scratch: contacts being counted
+        ("last_sector_msg", i8),  # latest claimed/unclaimed/picked_up/dropped_off message sent
+        ("searched_msg", i8),  # its "searched" message: its region is done (-1 = not yet)
+        ("takeover_msg", i8),  # the first "takeover" of its region by another robot (-1 = none)
+        ("covering", i8),  # whose region it is searching in place of a dead robot (-1 = its own)
+        ("rng", u8, (4,)),  # behaviour random stream (xoshiro256**)
+        ("noise_rng", u8, (4,)),  # error-model random stream (drawn from only when a model is on)
+        ("distance", f8),  # m driven
+        ("robot_contacts", i8),
+        ("wall_contacts", i8),
+        ("nest_contacts", i8),
+        ("obstacle_events", i8),
+        ("nest_obstacle_events", i8),
+        ("pickups", i8),
+        ("deliveries", i8),
+        ("activity_steps", i8, (codes.N_ACTIVITIES,)),
+    ],
+    align=True,
+)
 
-TARGET = np.dtype([
-    ("x", f8), ("y", f8),  # true position
-    ("state", i1),  # ON_GROUND, CARRIED, DELIVERED
-    ("holder", i8),  # robot carrying it (-1 = none)
-    ("grid_next", i8), ("grid_prev", i8), ("grid_cell", i8),  # linked list of its ground cell
-    ("first_msg", i8), ("last_msg", i8),  # messages about it (-1 = none)
-    ("detected_step", i8), ("detected_by", i8),  # first seen (-1 = never)
-    ("claimed_step", i8), ("claimed_by", i8), ("n_claims", i8),
-    ("picked_step", i8), ("picked_by", i8),
-    ("delivered_step", i8), ("delivered_by", i8),
-], align=True)
+TARGET = np.dtype(
+    [
+        ("x", f8),
+        ("y", f8),  # true position
+        ("state", i1),  # ON_GROUND, CARRIED, DELIVERED
+        ("holder", i8),  # robot carrying it (-1 = none)
+        ("grid_next", i8),
+        ("grid_prev", i8),
+        ("grid_cell", i8),  # linked list of its ground cell
+        ("first_msg", i8),
+        ("last_msg", i8),  # messages about it (-1 = none)
+        ("detected_step", i8),
+        ("detected_by", i8),  # first seen (-1 = never)
+        ("claimed_step", i8),
+        ("claimed_by", i8),
+        ("n_claims", i8),
+        ("picked_step", i8),
+        ("picked_by", i8),
+        ("delivered_step", i8),
+        ("delivered_by", i8),
+    ],
+    align=True,
+)
 
-MESSAGE = np.dtype([
-    ("topic", i1), ("sender", i8), ("target", i8), ("step", i8),
-    ("x", f8), ("y", f8),  # the target position it carries
-    ("next_same_target", i8),  # next message about the same target
-    ("prev_same_sender", i8),  # previous sector message of the same sender
-    ("report_next", i8),  # next report in the same polar cell
-], align=True)
+MESSAGE = np.dtype(
+    [
+        ("topic", i1),
+        ("sender", i8),
+        ("target", i8),
+        ("step", i8),
+        ("x", f8),
+        ("y", f8),  # the target position it carries
+        ("next_same_target", i8),  # next message about the same target
+        ("prev_same_sender", i8),  # previous sector message of the same sender
+        ("report_next", i8),  # next report in the same polar cell
+    ],
+    align=True,
+)
 
 EVENT = np.dtype([("step", i8), ("target", i8), ("kind", i1), ("robot", i8)], align=True)
 
-SAMPLE = np.dtype([("x", f4), ("y", f4), ("theta", f4), ("mode", i1), ("role", i1), ("carried", i1)])
+SAMPLE = np.dtype(
+    [
+        ("x", f4),
+        ("y", f4),
+        ("theta", f4),
+        ("est_x", f4),
+        ("est_y", f4),
+        ("mode", i1),
+        ("role", i1),
+        ("carried", i1),
+    ]
+)
 
-COUNTERS = np.dtype([
-    ("messages", i8), ("events", i8), ("samples", i8), ("delivered", i8),
-    ("window_lo", i8), ("window_hi", i8),  # messages others receive for the first time this step
-    ("claimers", i8),  # rows used in the claimers array
-    ("sectors_step", i8), ("n_sectors", i8),  # the step and size of the shared sector list
-    ("published", i8, (codes.N_TOPICS,)),
-    ("contact_tally", i8, (4,)),  # robot pairs, of which in the nest area; walls, of which in the nest area
-], align=True)
+COUNTERS = np.dtype(
+    [
+        ("messages", i8),
+        ("events", i8),
+        ("samples", i8),
+        ("delivered", i8),
+        ("window_lo", i8),
+        ("window_hi", i8),  # messages others receive for the first time this step
+        ("claimers", i8),  # rows used in the claimers array
+        ("ghosts", i8),  # false detections made (rows n_real .. n_real + ghosts - 1 of the targets)
+        ("deaths", i8),
+        ("takeovers", i8),
+        ("sectors_step", i8),
+        ("n_sectors", i8),  # the step and size of the shared sector list
+        ("published", i8, (codes.N_TOPICS,)),
+        (
+            "contact_tally",
+            i8,
+            (4,),
+        ),  # robot pairs, of which in the nest area; walls, of which in the nest area
+    ],
+    align=True,
+)
 
 DDSA_ROBOT = np.dtype([("pickup_x", f8), ("pickup_y", f8), ("before_approach", i1)], align=True)
 
-MMDF_ROBOT = np.dtype([
-    ("claimed", i8),  # target claimed or being picked up (-1 = none)
-    ("claim_step", i8),  # publication step of the claim
-    ("claim_x", f8), ("claim_y", f8),  # where the robot believes the target is
-    ("deadline", i8),  # end of the randomized search for it
-    ("retry_at", i8),  # next claim attempt while waiting
-    ("failed_at", i8),  # step of the last claim attempt that found nothing claimable
-    ("wait_distance", f8),  # m from the nest centre: the inner edge of its region (>= wait_radius)
-    ("is_claimer", b1),  # has published sector messages (listed in ``claimers``)
-], align=True)
+MMDF_ROBOT = np.dtype(
+    [
+        ("claimed", i8),  # target claimed or being picked up (-1 = none)
+        ("claim_step", i8),  # publication step of the claim
+        ("claim_x", f8),
+        ("claim_y", f8),  # where the robot believes the target is
+        ("deadline", i8),  # end of the randomized search for it
+        ("retry_at", i8),  # next claim attempt while waiting
+        ("failed_at", i8),  # step of the last claim attempt that found nothing claimable
+        (
+            "wait_distance",
+            f8,
+        ),  # m from the nest centre: the inner edge of its region (>= wait_radius)
+        ("is_claimer", b1),  # has published sector messages (listed in ``claimers``)
+    ],
+    align=True,
+)
 
 
 class World(NamedTuple):
@@ -166,7 +291,7 @@ class World(NamedTuple):
     shift: np.ndarray  # (N, 2) float64 scratch: contact corrections
     locked: np.ndarray  # (N,) float64 scratch: bearings of locked sectors
     sectors: np.ndarray  # (N, 2) float64: locked sectors (owner, bearing) as every robot sees them
-                         # when no message is lost (computed once per step)
+    # when no message is lost (computed once per step)
     arcs: np.ndarray  # (4 N + 4, 2) float64 scratch: locked and free bearing intervals
     best: np.ndarray  # (5,) float64 scratch: result of a nearest-target search
 
@@ -212,21 +337,39 @@ def robot_hash_buckets(n_robots: int) -> int:
     return buckets
 
 
-def allocate_targets(positions: np.ndarray, arena_half: float) -> tuple[np.recarray, np.ndarray]:
-    """Targets on the ground at ``positions`` (M, 2), none seen yet, linked into their grid cells."""
+def allocate_targets(
+    positions: np.ndarray, arena_half: float, ghosts: int = 0
+) -> tuple[np.recarray, np.ndarray]:
+    """Targets on the ground at ``positions`` (M, 2), none seen yet, linked into their grid cells;
+    and ``ghosts`` spare rows for false detections after them."""
     m = len(positions)
     cell, n = target_grid_shape(arena_half, m)
-    targets = records(m, TARGET, holder=-1, grid_next=-1, grid_prev=-1, first_msg=-1, last_msg=-1,
-                      detected_step=-1, detected_by=-1, claimed_step=-1, claimed_by=-1, picked_step=-1,
-                      picked_by=-1, delivered_step=-1, delivered_by=-1)
+    targets = records(
+        m + ghosts,
+        TARGET,
+        holder=-1,
+        grid_next=-1,
+        grid_prev=-1,
+        first_msg=-1,
+        last_msg=-1,
+        detected_step=-1,
+        detected_by=-1,
+        claimed_step=-1,
+        claimed_by=-1,
+        picked_step=-1,
+        picked_by=-1,
+        delivered_step=-1,
+        delivered_by=-1,
+    )
     heads = np.full(n * n, -1, dtype=np.int64)
+    targets.grid_cell[m:] = -1
     if m:
-        targets.x = positions[:, 0]
-        targets.y = positions[:, 1]
+        targets.x[:m] = positions[:, 0]
+        targets.y[:m] = positions[:, 1]
         ix = np.clip(((positions[:, 0] + arena_half) / cell).astype(np.int64), 0, n - 1)
         iy = np.clip(((positions[:, 1] + arena_half) / cell).astype(np.int64), 0, n - 1)
         cells = iy * n + ix
-        targets.grid_cell = cells
+        targets.grid_cell[:m] = cells
         for t in range(m - 1, -1, -1):  # insert at the head: each cell lists its targets by id
             first = heads[cells[t]]
             targets.grid_next[t] = first
@@ -236,10 +379,29 @@ def allocate_targets(positions: np.ndarray, arena_half: float) -> tuple[np.recar
     return targets, heads
 
 
-def allocate_robots(start_poses: np.ndarray, waypoints: list[np.ndarray], rng_state: np.ndarray) -> tuple[np.recarray, np.ndarray]:
-    """Robots at their start poses (N, 3), each with its waypoint stack; and the waypoints (W, 2)."""
+NEVER = 2**62  # a step no run reaches
+
+
+def allocate_robots(
+    start_poses: np.ndarray,
+    waypoints: list[np.ndarray],
+    rng_state: np.ndarray,
+    noise_state: np.ndarray,
+    death_steps: np.ndarray,
+) -> tuple[np.recarray, np.ndarray]:
+    """Robots at their start poses (N, 3), each with its waypoint stack, random streams and step of
+    death (``NEVER`` for none); and the waypoints (W, 2)."""
     n = len(start_poses)
-    robots = records(n, ROBOT, approach_target=-1, last_sector_msg=-1)
+    robots = records(
+        n,
+        ROBOT,
+        approach_target=-1,
+        last_sector_msg=-1,
+        searched_msg=-1,
+        takeover_msg=-1,
+        covering=-1,
+        alive=True,
+    )
     robots.touching = -1
     ends = np.cumsum([len(w) for w in waypoints]).astype(np.int64) if n else np.zeros(0, np.int64)
     if n:
@@ -247,10 +409,16 @@ def allocate_robots(start_poses: np.ndarray, waypoints: list[np.ndarray], rng_st
         robots.est_x, robots.est_y, robots.est_theta = start_poses.T
         robots.start_x = robots.park_x = robots.goal_x = start_poses[:, 0]
         robots.start_y = robots.park_y = robots.goal_y = start_poses[:, 1]
-        robots.wp_end = ends
-        robots.wp_next = ends - [len(w) for w in waypoints]
+        robots.wp_end = robots.wp_plan_end = ends
+        robots.wp_next = robots.wp_begin = ends - [len(w) for w in waypoints]
         robots.rng = rng_state
-    flat = np.concatenate([np.asarray(w, dtype=np.float64).reshape(-1, 2) for w in waypoints]) if n else np.zeros((0, 2))
+        robots.noise_rng = noise_state
+        robots.death_step = death_steps
+    flat = (
+        np.concatenate([np.asarray(w, dtype=np.float64).reshape(-1, 2) for w in waypoints])
+        if n
+        else np.zeros((0, 2))
+    )
     return robots, flat.reshape(-1, 2)
 
 
@@ -263,7 +431,13 @@ def empty_events(capacity: int) -> np.recarray:
 
 
 def grown(array: np.recarray, capacity: int) -> np.recarray:
-    """A copy of the message or event log ``array`` with room for ``capacity`` rows."""
-    out = empty_messages(capacity) if array.dtype == MESSAGE else empty_events(capacity)
+    """A copy of the message log, event log or target table ``array`` with room for ``capacity``
+    rows (new rows blank)."""
+    if array.dtype == MESSAGE:
+        out = empty_messages(capacity)
+    elif array.dtype == TARGET:
+        out = allocate_targets(np.zeros((0, 2)), 1.0, capacity)[0]
+    else:
+        out = empty_events(capacity)
     out[: len(array)] = array
     return out

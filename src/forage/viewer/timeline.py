@@ -25,6 +25,7 @@ _STATE_AFTER = {
     "picked_up": CARRIED,
     "delivered": DELIVERED,
     "marked_lost": DETECTED,  # a collector gave up on it: it lies where it was, known, unclaimed
+    "dropped": DETECTED,  # its carrier died: it is on the ground again (where the robot stood)
 }
 STATE_AFTER_EVENT = np.array([_STATE_AFTER[name] for name in codes.EVENT_NAMES], dtype=np.uint8)
 SECTOR_OPENING_TOPICS = ("claimed", "picked_up")
