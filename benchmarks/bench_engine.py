@@ -205,9 +205,46 @@ def bench_scaling(report: dict, algorithm: str) -> None:
         )
 
 
+NOISE_MODELS = {
+    "GPS-like error 0.45 m": {"noise.gps_std": 0.45},
+    "odometry drift 0.05 m/m^0.5": {"noise.odometry_drift": 0.05},
+    "missed detections (p = 0.8)": {"noise.detection_probability": 0.8},
+    "false detections (0.001/frame)": {"noise.false_detection_rate": 0.001},
+    "message loss 0.2 + blackouts 0.1": {"comms.loss": 0.2, "noise.blackout_fraction": 0.1},
+    "failures 0.5/h + takeover": {"failures.rate": 0.5, "failures.takeover": True},
+}
+
+
+def bench_noise(report: dict, repeats: int) -> None:
+    """The cost of each error model, and of all together, on the paper scenario's run time."""
+    every = {k: v for model in NOISE_MODELS.values() for k, v in model.items()}
+    rows = {}
+    for algorithm in ("ddsa", "mmdf"):
+        base = forage.Scenario().replace({**PAPER, "algorithm": algorithm})
+        plain, _ = _median_runs(base, repeats)
+        cases = {**NOISE_MODELS, "all of them together": every}
+        rows[algorithm] = {"none_s": plain}
+        for name, model in cases.items():
+            median, _ = _median_runs(base.replace(model), repeats)
+            rows[algorithm][name] = {
+                "median_s": median,
+                "cost_percent": 100.0 * (median / plain - 1.0),
+            }
+    report["noise_cost"] = rows
+    print("\nCost of the error models on the paper scenario (goal: under 20% for all together)")
+    print(f"{'model':<36}{'DDSA s':>9}{'cost':>8}{'MMDF s':>9}{'cost':>8}")
+    print(f"{'none':<36}{rows['ddsa']['none_s']:>9.4f}{'':>8}{rows['mmdf']['none_s']:>9.4f}")
+    for name in [*NOISE_MODELS, "all of them together"]:
+        d, m = rows["ddsa"][name], rows["mmdf"][name]
+        print(
+            f"{name:<36}{d['median_s']:>9.4f}{d['cost_percent']:>+7.0f}%{m['median_s']:>9.4f}{m['cost_percent']:>+7.0f}%"
+        )
+
+
 SECTIONS = {
     "paper": lambda report, args: bench_paper(report, args.repeats),
     "plain": lambda report, args: bench_plain_python(report),
+    "noise": lambda report, args: bench_noise(report, args.repeats),
     "startup": lambda report, args: bench_startup(report),
     "scale-ddsa": lambda report, args: bench_swarm(report, "ddsa"),
     "scale-mmdf": lambda report, args: bench_swarm(report, "mmdf"),

@@ -53,7 +53,7 @@ def test_localisation_error_shows_in_the_reported_positions_and_collectors_still
     assert (
         0.35 < errors.std() < 0.55
     )  # the modelled 0.45 m (reports share a robot's slowly varying error)
-    assert abs(errors.mean()) < 0.15
+    assert abs(errors.mean()) < 0.25  # loose: reports share a robot's error for ~30 s at a time
     assert result.metrics["delivered"] > 100
     traj = result.trajectory
     estimate_error = np.hypot(traj.est_x - traj.x, traj.est_y - traj.y)

@@ -375,3 +375,57 @@ def paper_figures(
         ax.figure.savefig(path, dpi=dpi)
         written.append(path)
     return written
+
+
+VARIANT_STYLES = {
+    "MMDF": {"color": ALGORITHM_COLOURS["mmdf"], "linestyle": "-"},
+    "DDSA": {"color": ALGORITHM_COLOURS["ddsa"], "linestyle": "-"},
+    "MMDF + takeover": {"color": ALGORITHM_COLOURS["mmdf"], "linestyle": "--"},
+}
+
+
+def plot_robustness(summary, axes_spec) -> Figure:
+    """Percent collected by the end of the run against each error level (one panel per error model), one line
+    per algorithm with its 95% confidence band. ``summary`` is ``robustness.summarize_robustness``'s
+    table, ``axes_spec`` the ``robustness.AXES``."""
+    columns = 3
+    rows = -(-len(axes_spec) // columns)
+    figure = Figure(figsize=(4.2 * columns, 3.6 * rows), layout="constrained")
+    panels = figure.subplots(rows, columns, squeeze=False).ravel()
+    for panel, axis in zip(panels, axes_spec, strict=False):
+        data = summary[summary["axis"] == axis.key]
+        for variant, group in data.groupby("variant", sort=False):
+            group = group.sort_values("level")
+            style = VARIANT_STYLES.get(variant, {"color": "#555555", "linestyle": ":"})
+            band = group["half_width"].fillna(0)
+            panel.plot(
+                group["level"],
+                group["mean"],
+                marker="o",
+                markersize=3.5,
+                linewidth=1.5,
+                label=variant,
+                **style,
+            )
+            panel.fill_between(
+                group["level"],
+                group["mean"] - band,
+                group["mean"] + band,
+                color=style["color"],
+                alpha=0.18,
+                linewidth=0,
+            )
+        panel.set_xlabel(axis.title)
+        panel.set_ylabel("collected by the end (%)")
+        panel.set_ylim(0, 100)
+        panel.grid(color="#e5e5e5", linewidth=0.6)
+        panel.legend(fontsize=8, frameon=False, loc="lower left")
+    for panel in panels[len(axes_spec) :]:
+        panel.set_visible(False)
+    runs = int(summary["runs"].max()) if len(summary) else 0
+    figure.suptitle(
+        f"Robustness: percent of the targets collected by the end of the run as error grows "
+        f"(mean of {runs} runs, 95% bands)",
+        fontsize=11,
+    )
+    return figure

@@ -145,7 +145,9 @@ class ArenaParams(Section):
     """The walled square arena, centred on the origin, and the home nest at its centre."""
 
     name: ClassVar[str] = "arena"
-    size: float = param(15.0, "m", "side of the square arena (walls on all four sides)", gt=0)
+    size: float = param(
+        15.0, "m", "side of the square arena (walls on all four sides)", gt=0, le=100_000
+    )
     nest_size: float = param(1.016, "m", "side of the square home nest centred at (0, 0)", gt=0)
 
 
@@ -175,7 +177,7 @@ class RobotParams(Section):
     """The rovers: rigid discs with unicycle kinematics (paper eq. 1)."""
 
     name: ClassVar[str] = "robots"
-    count: int = param(3, "", "number of robots N", ge=1)
+    count: int = param(3, "", "number of robots N", ge=1, le=100_000)
     radius: float = param(0.17, "m", "collision disc radius", gt=0)
     start_radius: float = param(
         1.308, "m", "distance of the first ring of start poses from (0, 0)", gt=0
@@ -496,6 +498,14 @@ class Scenario:
                 f"dt must be <= {max_dt:.4g} s for robots.speed = {self.robots.speed:g} m/s and "
                 f"robots.turn_rate = {self.robots.turn_rate:g} rad/s (contact handling needs small "
                 f"steps), got {self.dt:g}"
+            )
+        samples = 0 if self.recording.rate == 0 else self.duration * self.recording.rate + 2
+        trajectory_bytes = 20 * samples * self.robots.count
+        if trajectory_bytes > 4e9:
+            raise ConfigError(
+                f"recording.rate = {self.recording.rate:g} Hz would record {trajectory_bytes / 1e9:.0f} GB of "
+                f"trajectory for {self.robots.count} robots over {self.duration:g} s: lower recording.rate "
+                "(0 records none)"
             )
         if self.controller.goal_tolerance <= self.robots.speed * self.dt / 2:
             raise ConfigError(

@@ -62,6 +62,64 @@ def register(commands: argparse._SubParsersAction) -> None:
     )
     calibrate.add_argument("--quiet", action="store_true", help="no progress")
     calibrate.set_defaults(handler=cmd_calibrate)
+    _add_robustness(commands)
+
+
+def _add_robustness(commands: argparse._SubParsersAction) -> None:
+    robustness = commands.add_parser(
+        "robustness",
+        help="how MMDF and DDSA degrade with localisation, detection, message and failure errors",
+        description="Run MMDF and DDSA on the paper's scenario at increasing levels of each error model "
+        "(localisation, missed and false detections, message loss, blackouts, robot failures), write "
+        "robustness.csv, robustness.md and robustness.png (percent collected at 60 min vs error level). "
+        "Finished runs are kept in OUT/store: running again resumes.",
+    )
+    robustness.add_argument(
+        "--runs", type=int, default=10, metavar="N", help="runs per level (default 10)"
+    )
+    robustness.add_argument(
+        "--out", default="robustness", metavar="DIR", help="output folder (default ./robustness)"
+    )
+    robustness.add_argument(
+        "--workers", type=int, metavar="N", help="worker processes (default: every CPU)"
+    )
+    robustness.add_argument(
+        "--executor", default="local", choices=("local", "dask"), help="local processes or Dask"
+    )
+    robustness.add_argument(
+        "--scheduler", metavar="ADDRESS", help="an existing Dask scheduler (with --executor dask)"
+    )
+    robustness.add_argument(
+        "--config", metavar="FILE.toml", help="the base scenario (default: the calibrated platform)"
+    )
+    robustness.add_argument("--quiet", action="store_true", help="no progress bar")
+    robustness.set_defaults(handler=cmd_robustness)
+
+
+def cmd_robustness(args: argparse.Namespace) -> int:
+    from ..errors import ConfigError
+    from ..robustness import robustness, robustness_markdown
+    from ..scenario import Scenario
+
+    if args.runs < 2:
+        raise ConfigError(f"--runs must be >= 2, got {args.runs}")
+    base = Scenario.load(args.config) if args.config else None
+    started = time.perf_counter()
+    done = robustness(
+        args.out,
+        args.runs,
+        base=base,
+        executor=args.executor,
+        workers=args.workers,
+        scheduler=args.scheduler,
+        progress=not args.quiet,
+    )
+    print(robustness_markdown(done.summary))
+    print(
+        f"{len(done.runs)} runs; wrote {', '.join(Path(f).name for f in done.files)} to {args.out} "
+        f"in {time.perf_counter() - started:.1f} s"
+    )
+    return 0
 
 
 def cmd_reproduce(args: argparse.Namespace) -> int:

@@ -181,7 +181,7 @@ def _sense_and_decide(p, c, w, step):
 
 
 @jit
-def _move(p, c, w):
+def _move(p, c, w, step):
     """Motion for all robots: controllers, kinematics, contacts, estimates, then the robot hash and
     neighbour lists for the next step, and the contacts that began."""
     robots = w.robots
@@ -190,7 +190,7 @@ def _move(p, c, w):
         integrate(p, robots[r])
     resolve_contacts(p, robots, w.near, w.n_near, w.shift)
     for r in range(robots.shape[0]):
-        localise(p, robots[r])
+        localise(p, robots[r], step)
     build_robot_grid(p, robots, w.robot_buckets, w.robot_order)
     find_neighbours(p, robots, w.robot_buckets, w.robot_order, w.near, w.n_near)
     count_contacts(p, robots, w.near, w.n_near, c.contact_tally)
@@ -199,7 +199,7 @@ def _move(p, c, w):
 @jit
 def move(w):
     """One step of motion alone (no sensing, no decisions): for tests and tools."""
-    _move(w.params[0], w.counters[0], w)
+    _move(w.params[0], w.counters[0], w, 0)
 
 
 @jit
@@ -224,7 +224,7 @@ def run_steps(w, first, last, message_room, event_room):
             sample_trajectories(c, w.trajectory, robots)
         advance_window(p, c, w.messages, step)
         _sense_and_decide(p, c, w, step)
-        _move(p, c, w)
+        _move(p, c, w, step)
         all_delivered = c.delivered == p.n_real and p.n_real > 0
         if all_delivered or _all_finished(p, robots):
             return step + 1, FINISHED

@@ -16,7 +16,7 @@ import math
 from .codes import DRIVE, PIVOT, STOP
 from .geometry import clamp, wrap_angle
 from .jit import jit
-from .rng import normal
+from .rng import normal_pair
 from .state import MAX_TOUCHING
 
 _CONTACT_PASSES = 6
@@ -73,26 +73,32 @@ def integrate(p, rob):
 
 
 @jit
-def localise(p, rob):
+def localise(p, rob, step):
     """After the robot has moved: add the distance driven to its odometer, count steps it was held
     in place while commanded to drive (less than a quarter of its command), and update its pose
     estimate: the true pose plus its GPS-like error (a first-order Gauss-Markov process, stationary
     standard deviation ``noise.gps_std``) and its odometry drift (a random walk of standard
-    deviation ``noise.odometry_drift`` per square root of metre driven). With both at zero the
-    estimate is the true pose and no random number is drawn."""
+    deviation ``noise.odometry_drift`` per square root of metre driven). The errors change once a
+    second (``fix_steps``), as GPS fixes arrive; the drift then adds the whole distance driven since.
+    With both at zero the estimate is the true pose and no random number is drawn."""
     moved = math.hypot(rob.x - rob.start_x, rob.y - rob.start_y)
     rob.distance += moved
     if rob.v > 0.0 and moved < 0.25 * rob.v * p.dt:
         rob.stalled += 1
     else:
         rob.stalled = 0
-    if p.gps_b > 0.0:
-        rob.gps_x = p.gps_a * rob.gps_x + p.gps_b * normal(rob.noise_rng)
-        rob.gps_y = p.gps_a * rob.gps_y + p.gps_b * normal(rob.noise_rng)
-    if p.odometry_drift > 0.0 and moved > 0.0:
-        spread = p.odometry_drift * math.sqrt(moved)
-        rob.drift_x += spread * normal(rob.noise_rng)
-        rob.drift_y += spread * normal(rob.noise_rng)
+    rob.unfixed += moved
+    if step % p.fix_steps == 0:
+        if p.gps_b > 0.0:
+            kick_x, kick_y = normal_pair(rob.noise_rng)
+            rob.gps_x = p.gps_a * rob.gps_x + p.gps_b * kick_x
+            rob.gps_y = p.gps_a * rob.gps_y + p.gps_b * kick_y
+        if p.odometry_drift > 0.0 and rob.unfixed > 0.0:
+            spread = p.odometry_drift * math.sqrt(rob.unfixed)
+            kick_x, kick_y = normal_pair(rob.noise_rng)
+            rob.drift_x += spread * kick_x
+            rob.drift_y += spread * kick_y
+        rob.unfixed = 0.0
     rob.est_x = rob.x + rob.gps_x + rob.drift_x
     rob.est_y = rob.y + rob.gps_y + rob.drift_y
     rob.est_theta = rob.theta
@@ -106,8 +112,9 @@ def start_estimates(p, robots):
     std = p.gps_b / math.sqrt(1.0 - p.gps_a * p.gps_a)
     for r in range(robots.shape[0]):
         rob = robots[r]
-        rob.gps_x = std * normal(rob.noise_rng)
-        rob.gps_y = std * normal(rob.noise_rng)
+        kick_x, kick_y = normal_pair(rob.noise_rng)
+        rob.gps_x = std * kick_x
+        rob.gps_y = std * kick_y
         rob.est_x = rob.x + rob.gps_x
         rob.est_y = rob.y + rob.gps_y
 

@@ -69,11 +69,11 @@ def uniform(s):
 
 
 @jit
-def normal(s):
-    """A standard normal draw from the stream ``s`` (Box-Muller, one value per call)."""
-    u1 = 1.0 - uniform(s)  # (0, 1]
-    u2 = uniform(s)
-    return math.sqrt(-2.0 * math.log(u1)) * math.cos(2.0 * math.pi * u2)
+def normal_pair(s):
+    """Two independent standard normal draws from the stream ``s`` (Box-Muller)."""
+    radius = math.sqrt(-2.0 * math.log(1.0 - uniform(s)))  # 1 - u is in (0, 1]
+    angle = 2.0 * math.pi * uniform(s)
+    return radius * math.cos(angle), radius * math.sin(angle)
 
 
 @jit

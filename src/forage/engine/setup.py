@@ -12,6 +12,9 @@ from ..scenario import Scenario
 from . import state as st
 from .rng import seed_streams
 
+GPS_FIX_INTERVAL_S = (
+    1.0  # the localisation error models are updated once a second, as GPS fixes come
+)
 # SPEC section 1: the first ring holds the cardinal axes, then the diagonals.
 _FIRST_RING_ANGLES = (0.0, 90.0, 180.0, 270.0, 45.0, 135.0, 225.0, 315.0)
 
@@ -53,7 +56,8 @@ def make_params(scenario: Scenario, n_targets: int, keys: np.ndarray) -> np.reca
     ``keys`` (3,) uint64 are the run's hash keys: message loss, blackouts, heartbeats."""
     s = scenario
     n = s.noise
-    gps_a = math.exp(-s.dt / n.gps_correlation_time)
+    fix_steps = max(1, round(GPS_FIX_INTERVAL_S / s.dt))
+    gps_a = math.exp(-fix_steps * s.dt / n.gps_correlation_time)
     half = s.arena.size / 2
     grid_size, grid_n = st.target_grid_shape(half, n_targets)
     ring_width, rings = st.report_rings(half)
@@ -109,6 +113,7 @@ def make_params(scenario: Scenario, n_targets: int, keys: np.ndarray) -> np.reca
         ring_width=ring_width,
         n_rings=len(rings) - 1,
         n_real=n_targets,
+        fix_steps=fix_steps,
         gps_a=gps_a,
         gps_b=n.gps_std * math.sqrt(1.0 - gps_a * gps_a),
         odometry_drift=n.odometry_drift,

@@ -71,12 +71,11 @@ PARAMS = np.dtype(
         ("robot_mask", i8),  # robot hash: cell side (m), buckets - 1
         ("ring_width", f8),
         ("n_rings", i8),  # polar index of reports (see report_rings)
-        (
-            "n_real",
-            i8,
-        ),  # real targets: rows n_real.. of ``targets`` are false detections ("ghosts")
+        # real targets: rows n_real.. of ``targets`` are false detections ("ghosts")
+        ("n_real", i8),
+        ("fix_steps", i8),  # steps between updates of the error models (a GPS fix a second)
         ("gps_a", f8),
-        ("gps_b", f8),  # GPS-like error: e' = a e + b N(0, 1) per step and axis
+        ("gps_b", f8),  # GPS-like error: e' = a e + b N(0, 1) per update and axis
         ("odometry_drift", f8),  # m per sqrt(m) driven, per axis
         ("detection_probability", f8),
         ("false_detection_rate", f8),  # expected per frame
@@ -110,6 +109,7 @@ ROBOT = np.dtype(
         ("gps_y", f8),  # GPS-like part of the estimate's error
         ("drift_x", f8),
         ("drift_y", f8),  # odometry part of the estimate's error
+        ("unfixed", f8),  # m driven since the last update of the error models
         ("alive", b1),
         ("death_step", i8),  # dies at death_step (a huge number: never)
         ("start_x", f8),
@@ -234,11 +234,8 @@ COUNTERS = np.dtype(
         ("sectors_step", i8),
         ("n_sectors", i8),  # the step and size of the shared sector list
         ("published", i8, (codes.N_TOPICS,)),
-        (
-            "contact_tally",
-            i8,
-            (4,),
-        ),  # robot pairs, of which in the nest area; walls, of which in the nest area
+        # robot pairs, of which in the nest area; walls, of which in the nest area
+        ("contact_tally", i8, (4,)),
     ],
     align=True,
 )
@@ -254,10 +251,8 @@ MMDF_ROBOT = np.dtype(
         ("deadline", i8),  # end of the randomized search for it
         ("retry_at", i8),  # next claim attempt while waiting
         ("failed_at", i8),  # step of the last claim attempt that found nothing claimable
-        (
-            "wait_distance",
-            f8,
-        ),  # m from the nest centre: the inner edge of its region (>= wait_radius)
+        # m from the nest centre: the inner edge of its region (>= wait_radius)
+        ("wait_distance", f8),
         ("is_claimer", b1),  # has published sector messages (listed in ``claimers``)
     ],
     align=True,
