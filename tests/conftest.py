@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 import forage
-from forage.engine import loop
+from forage.engine import bus, loop
 from forage.engine.setup import initial_world
 from forage.simulation import layout_for, plan_for, resolve
 
@@ -64,6 +64,26 @@ def placed_world(poses, *, targets=None, **overrides):
     rob.motion = 0
     loop.prepare_hash(world)
     return world
+
+
+def publish(world, topic, sender, target, step, x=0.0, y=0.0):
+    """Publish a message on ``world``'s bus as robot ``sender`` at ``step``; returns its index."""
+    p, c = world.params[0], world.counters[0]
+    reports = (world.report_heads, world.report_rings)
+    return bus.publish(
+        p,
+        c,
+        world.messages,
+        world.targets,
+        world.robots,
+        reports,
+        topic,
+        sender,
+        target,
+        x,
+        y,
+        step,
+    )
 
 
 def drive_to(world, r, x, y):

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 from scipy import stats
 
-from conftest import world_of
+from conftest import publish, world_of
 from forage import Scenario
 from forage.engine import bus, codes
 from forage.engine.state import empty_messages
@@ -21,21 +21,7 @@ def _bus_world(**overrides):
 
 
 def _publish(world, topic, sender, target, step, x=1.0, y=2.0):
-    p, c = world.params[0], world.counters[0]
-    return bus.publish(
-        p,
-        c,
-        world.messages,
-        world.targets,
-        world.robots,
-        (world.report_heads, world.report_rings),
-        topic,
-        sender,
-        target,
-        x,
-        y,
-        step,
-    )
+    return publish(world, topic, sender, target, step, x, y)
 
 
 @pytest.mark.parametrize(("latency", "steps"), [(0.0, 1), (0.1, 1), (0.25, 3), (1.0, 10)])

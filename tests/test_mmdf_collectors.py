@@ -8,7 +8,7 @@ import math
 import numpy as np
 import pytest
 
-from conftest import placed_world
+from conftest import placed_world, publish
 from forage import Scenario, simulate
 from forage.algorithms import mmdf
 from forage.engine import bus, codes, loop
@@ -30,10 +30,10 @@ def collector_world(poses, targets, reported=(), claims=(), **overrides):
     rob.mode = mmdf.NEED_TARGET
     rob.wp_next = rob.wp_end
     for target, x, y in reported:
-        _publish(world, codes.DETECTED, 0, target, -5, x, y)
+        publish(world, codes.DETECTED, 0, target, -5, x, y)
     for robot, target in claims:
         x, y = world.targets.x[target], world.targets.y[target]
-        _publish(world, codes.CLAIMED, robot, target, -5, x, y)
+        publish(world, codes.CLAIMED, robot, target, -5, x, y)
         mem = world.mmdf[robot]
         mem.claimed, mem.claim_step, mem.claim_x, mem.claim_y = target, -5, x, y
         mem.is_claimer = True
@@ -42,23 +42,6 @@ def collector_world(poses, targets, reported=(), claims=(), **overrides):
         rob.mode[robot] = mmdf.GO_TO_TARGET
         rob.goal_x[robot], rob.goal_y[robot], rob.motion[robot] = x, y, 1
     return world
-
-
-def _publish(world, topic, sender, target, step, x=0.0, y=0.0):
-    return bus.publish(
-        world.params[0],
-        world.counters[0],
-        world.messages,
-        world.targets,
-        world.robots,
-        (world.report_heads, world.report_rings),
-        topic,
-        sender,
-        target,
-        x,
-        y,
-        step,
-    )
 
 
 def advance(world, first, last):
@@ -111,7 +94,7 @@ def test_waits_outside_the_nest_while_every_target_is_in_a_claimed_sector_then_c
     advance(world, 0, 30)
     assert world.robots.mode[1] == mmdf.WAIT and world.mmdf.claimed[1] == -1
     assert math.hypot(world.robots.x[1], world.robots.y[1]) >= 1.5 - 0.16  # out of the nest
-    _publish(world, codes.DROPPED_OFF, 0, 0, 29)  # robot 0's drop-off releases its sector
+    publish(world, codes.DROPPED_OFF, 0, 0, 29)  # robot 0's drop-off releases its sector
     advance(world, 30, 45)
     assert world.mmdf.claimed[1] == 1  # claimed at its next try
 
@@ -196,7 +179,7 @@ def test_a_detected_report_wakes_an_idle_collector():
     world = collector_world([(2.0, 0.0, 0.0), (-2.0, 0.0, math.pi)], [(-3.0, -3.0)])
     advance(world, 0, 300)
     assert list(world.robots.mode) == [mmdf.IDLE, mmdf.IDLE]
-    _publish(world, codes.DETECTED, 1, 0, 299, -3.0, -3.0)  # robot 1 reports a target
+    publish(world, codes.DETECTED, 1, 0, 299, -3.0, -3.0)  # robot 1 reports a target
     advance(world, 300, 301)
     assert world.mmdf.claimed[0] == 0  # robot 0 hears of it and claims it
 

@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 from scipy import stats
 
-from conftest import placed_world
+from conftest import placed_world, publish
 from forage import Scenario, simulate
 from forage.conformance import check_algorithm, default_check_scenario
 from forage.engine import bus, codes, loop
@@ -146,34 +146,28 @@ def test_blackouts_take_robots_out_of_contact_for_their_share_of_time():
 def test_a_robot_out_of_contact_neither_sends_nor_receives():
     world = placed_world(
         [(0.0, 3.0, 0.0), (0.0, -3.0, 0.0)],
+        targets=[(1.0, 1.0)],
         **{"algorithm": "mmdf", "noise.blackout_fraction": 0.5, "noise.blackout_duration": 1.0},
     )
     p = world.params[0]
-    steps = [
-        s for s in range(1, 2000) if bus.blacked_out(p, 0, s) and not bus.blacked_out(p, 1, s + 1)
-    ]
-    for step in steps[:20]:
-        m = (
-            bus.publish(
-                p,
-                world.counters[0],
-                world.messages,
-                world.targets,
-                world.robots,
-                (world.report_heads, world.report_rings),
-                codes.DETECTED,
-                0,
-                0,
-                1.0,
-                1.0,
-                step,
-            )
-            if len(world.targets)
-            else None
-        )
-        if m is None:
-            break
-        assert not bus.visible(p, world.messages, m, 1, step + 5)
+    due = p.latency_steps
+
+    def reaches_robot_1(step):
+        m = publish(world, codes.DETECTED, 0, 0, step, 1.0, 1.0)
+        return bus.visible(p, world.messages, m, 1, step + due + 5)
+
+    cases = {"sender out": [], "receiver out": [], "both in": []}
+    for step in range(1, 3000, 7):
+        if bus.blacked_out(p, 0, step):
+            cases["sender out"].append(step)
+        elif bus.blacked_out(p, 1, step + due):
+            cases["receiver out"].append(step)
+        else:
+            cases["both in"].append(step)
+    assert all(len(steps) >= 10 for steps in cases.values())
+    assert not any(reaches_robot_1(s) for s in cases["sender out"][:10])
+    assert not any(reaches_robot_1(s) for s in cases["receiver out"][:10])
+    assert all(reaches_robot_1(s) for s in cases["both in"][:10])
 
 
 @pytest.mark.parametrize("algorithm", ["ddsa", "mmdf"])

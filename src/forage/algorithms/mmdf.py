@@ -34,6 +34,7 @@ real and resolved only as fast as messages arrive.
 from __future__ import annotations
 
 import math
+from typing import NamedTuple
 
 import numpy as np
 
@@ -108,6 +109,33 @@ MODE_ACTIVITY = np.array(
 )
 
 
+class Board(NamedTuple):
+    """What MMDF's collectors share, and the scratch space of their nearest-target search: the
+    World's arrays, passed down the decision's call tree as one argument."""
+
+    messages: np.recarray  # (K,) MESSAGE: the bus log
+    reports: tuple  # (report_heads, report_rings): the polar index of reports (see engine.bus)
+    claimers: np.ndarray  # (N,) int64: robots that have published sector messages
+    sectors: np.ndarray  # (N, 2) float64: locked sectors (owner, bearing) shared within a step
+    locked: np.ndarray  # (N,) float64 scratch: bearings of the sectors locked for one robot
+    arcs: np.ndarray  # (4 N + 4, 2) float64 scratch: locked and free bearing intervals
+    best: np.ndarray  # (5,) float64 scratch: [d2, target, x, y, exists] of a search
+
+
+@jit
+def board_of(world):
+    """The Board of a World (``engine.state.World``)."""
+    return Board(
+        world.messages,
+        (world.report_heads, world.report_rings),
+        world.claimers,
+        world.sectors,
+        world.locked,
+        world.arcs,
+        world.best,
+    )
+
+
 # --------------------------------------------------------------------------------------- planning
 def partition_sides(arena_size: float, n_robots: int) -> np.ndarray:
     """Sides l(0..N) of the nested equal-area squares: l(k) = S sqrt(k / N), (N + 1,) metres."""
@@ -173,11 +201,17 @@ def plan(scenario: Scenario) -> Plan:
 
 # ------------------------------------------------------------------------ the nearest-target search
 @jit
-def _locked_sectors(p, c, messages, robots, claimers, sectors, locked, r, step):
+def _locked_sectors(p, c, board, robots, r, step):
     """Bearings of the sectors robot ``r`` knows to be claimed by others, in ``locked``; returns how
     many. With perfect communication (no loss, no blackouts) every robot sees another's sector
     alike (only latency matters), so the list is built once per step in ``sectors`` (owner,
     bearing) and shared. With the failure takeover on, the sectors of robots presumed dead are free."""
+    messages, claimers, sectors, locked = (
+        board.messages,
+        board.claimers,
+        board.sectors,
+        board.locked,
+    )
     n = 0
     if not p.perfect_comms or p.takeover:
         for k in range(c.claimers):
@@ -283,15 +317,14 @@ def _claimable_view(p, messages, targets, robots, t, r, step):
 
 
 @jit
-def _scan_cell(
-    p, messages, targets, robots, heads, r, step, cell, px, py, locked, n_locked, best, only_exists
-):
+def _scan_cell(p, board, targets, robots, r, step, cell, px, py, n_locked, only_exists):
     """Examine the reports in one polar cell. ``best`` = [d2, target, x, y, exists] is updated with
     the nearest claimable target and whether any DETECTED target was met (claimable or not).
 
     With perfect communication, a report whose target was picked up more than a latency ago can
     never be DETECTED in any table again (the pick-up has reached everyone): it is unlinked from
     the cell on the way, so stale reports cost one visit."""
+    messages, heads, best = board.messages, board.reports[0], board.best
     previous = -1
     m = heads[cell]
     while m != -1:
@@ -315,7 +348,7 @@ def _scan_cell(
                 best[4] = 1.0
                 if only_exists:
                     return
-                if not _is_locked(locked, n_locked, p.sector_half, math.atan2(by, bx)):
+                if not _is_locked(board.locked, n_locked, p.sector_half, math.atan2(by, bx)):
                     d2 = (bx - px) ** 2 + (by - py) ** 2
                     if d2 < best[0] or (d2 == best[0] and t < best[1]):
                         best[0] = d2
@@ -326,26 +359,9 @@ def _scan_cell(
 
 
 @jit
-def _scan_arc(
-    p,
-    messages,
-    targets,
-    robots,
-    reports,
-    r,
-    step,
-    ring,
-    lo,
-    hi,
-    px,
-    py,
-    locked,
-    n_locked,
-    best,
-    only_exists,
-):
+def _scan_arc(p, board, targets, robots, r, step, ring, lo, hi, px, py, n_locked, only_exists):
     """Scan the cells of one ring whose bearings meet [lo, hi] (within [-pi, pi])."""
-    heads, rings = reports
+    heads, rings = board.reports
     first = rings[ring]
     buckets = rings[ring + 1] - first
     width = 2.0 * math.pi / buckets
@@ -353,23 +369,8 @@ def _scan_arc(
     b_hi = min(max(int((hi + math.pi) / width), 0), buckets - 1)
     for b in range(b_lo, b_hi + 1):
         if heads[first + b] != -1:
-            _scan_cell(
-                p,
-                messages,
-                targets,
-                robots,
-                heads,
-                r,
-                step,
-                first + b,
-                px,
-                py,
-                locked,
-                n_locked,
-                best,
-                only_exists,
-            )
-            if only_exists and best[4] > 0.0:
+            _scan_cell(p, board, targets, robots, r, step, first + b, px, py, n_locked, only_exists)
+            if only_exists and board.best[4] > 0.0:
                 return
 
 
@@ -411,9 +412,7 @@ def _first_arc_ending_after(arcs, split, n_free, angle):
 
 
 @jit
-def nearest_claimable(
-    p, c, messages, targets, robots, reports, claimers, sectors, locked, arcs, best, r, step, px, py
-):
+def nearest_claimable(p, c, board, targets, robots, r, step, px, py):
     """The DETECTED target of robot ``r``'s table nearest to (px, py) outside every sector claimed
     by another robot. Fills ``best`` = [d2, target (-1 if none), x, y, exists], where exists tells
     whether any DETECTED target is left at all (claimable or in a locked sector).
@@ -423,11 +422,12 @@ def nearest_claimable(
     the free arcs within the angle that distance allows (:func:`_ring_window`) are scanned. Without
     a claimable target, the locked arcs are scanned for any target at all, stopping at the first.
     """
+    best, arcs = board.best, board.arcs
     best[0] = math.inf
     best[1] = -1.0
     best[4] = 0.0
-    n_locked = _locked_sectors(p, c, messages, robots, claimers, sectors, locked, r, step)
-    n_merged, n_free = _arcs(locked, n_locked, p.sector_half, arcs)
+    n_locked = _locked_sectors(p, c, board, robots, r, step)
+    n_merged, n_free = _arcs(board.locked, n_locked, p.sector_half, arcs)
     split = arcs.shape[0] // 2
     rho = math.hypot(px, py)
     phi = math.atan2(py, px)
@@ -447,23 +447,9 @@ def nearest_claimable(
                 continue
             if window >= math.pi:
                 for k in range(n_free):
+                    lo, hi = arcs[split + k, 0], arcs[split + k, 1]
                     _scan_arc(
-                        p,
-                        messages,
-                        targets,
-                        robots,
-                        reports,
-                        r,
-                        step,
-                        ring,
-                        arcs[split + k, 0],
-                        arcs[split + k, 1],
-                        px,
-                        py,
-                        locked,
-                        n_locked,
-                        best,
-                        False,
+                        p, board, targets, robots, r, step, ring, lo, hi, px, py, n_locked, False
                     )
             else:
                 for turn in range(-1, 2):  # the window, unwrapped into [-pi, pi]
@@ -473,22 +459,20 @@ def nearest_claimable(
                         continue
                     k = _first_arc_ending_after(arcs, split, n_free, a)
                     while k < n_free and arcs[split + k, 0] <= b:
+                        lo, hi = max(a, arcs[split + k, 0]), min(b, arcs[split + k, 1])
                         _scan_arc(
                             p,
-                            messages,
+                            board,
                             targets,
                             robots,
-                            reports,
                             r,
                             step,
                             ring,
-                            max(a, arcs[split + k, 0]),
-                            min(b, arcs[split + k, 1]),
+                            lo,
+                            hi,
                             px,
                             py,
-                            locked,
                             n_locked,
-                            best,
                             False,
                         )
                         k += 1
@@ -496,24 +480,8 @@ def nearest_claimable(
     if best[1] < 0 and best[4] == 0.0:
         for ring in range(p.n_rings):
             for k in range(n_merged):
-                _scan_arc(
-                    p,
-                    messages,
-                    targets,
-                    robots,
-                    reports,
-                    r,
-                    step,
-                    ring,
-                    arcs[k, 0],
-                    arcs[k, 1],
-                    px,
-                    py,
-                    locked,
-                    n_locked,
-                    best,
-                    True,
-                )
+                lo, hi = arcs[k, 0], arcs[k, 1]
+                _scan_arc(p, board, targets, robots, r, step, ring, lo, hi, px, py, n_locked, True)
                 if best[4] > 0.0:
                     return
 
@@ -537,6 +505,12 @@ def _believed_position(rob, tgt):
 
 
 @jit
+def _broadcast(p, c, board, targets, robots, topic, r, t, x, y, step):
+    """Publish a message on the bus (``engine.bus.publish``)."""
+    publish(p, c, board.messages, targets, robots, board.reports, topic, r, t, x, y, step)
+
+
+@jit
 def _register_claimer(c, claimers, mem, r):
     if not mem.is_claimer:
         mem.is_claimer = True
@@ -545,30 +519,15 @@ def _register_claimer(c, claimers, mem, r):
 
 
 @jit
-def _release(p, c, messages, targets, robots, reports, events, mem, r, step, lost):
+def _release(p, c, board, targets, robots, events, mem, r, step, lost):
     """Release robot ``r``'s claim (``unclaimed``), optionally noting the target lost in its table."""
     t = mem.claimed
     if t < 0:
         return
-    publish(
-        p, c, messages, targets, robots, reports, UNCLAIMED, r, t, mem.claim_x, mem.claim_y, step
-    )
+    _broadcast(p, c, board, targets, robots, UNCLAIMED, r, t, mem.claim_x, mem.claim_y, step)
     log_event(c, events, step, t, EV_UNCLAIMED, r)
     if lost:
-        publish(
-            p,
-            c,
-            messages,
-            targets,
-            robots,
-            reports,
-            MARK_LOST,
-            r,
-            t,
-            mem.claim_x,
-            mem.claim_y,
-            step,
-        )
+        _broadcast(p, c, board, targets, robots, MARK_LOST, r, t, mem.claim_x, mem.claim_y, step)
         log_event(c, events, step, t, EV_MARKED_LOST, r)
     mem.claimed = -1
 
@@ -593,17 +552,17 @@ def _go_wait(p, rob, mem, step):
 
 
 @jit
-def _claim(p, c, robots, r, targets, messages, reports, claimers, events, mem, t, x, y, step):
+def _claim(p, c, robots, r, targets, board, events, mem, t, x, y, step):
     """Claim target ``t``, believed at (x, y): broadcast it and head there."""
     rob = robots[r]
-    publish(p, c, messages, targets, robots, reports, CLAIMED, r, t, x, y, step)
+    _broadcast(p, c, board, targets, robots, CLAIMED, r, t, x, y, step)
     log_event(c, events, step, t, EV_CLAIMED, r)
     tgt = targets[t]
     if tgt.claimed_step < 0:
         tgt.claimed_step = step
         tgt.claimed_by = r
     tgt.n_claims += 1
-    _register_claimer(c, claimers, mem, r)
+    _register_claimer(c, board.claimers, mem, r)
     mem.claimed = t
     mem.claim_step = step
     mem.claim_x = x
@@ -613,60 +572,14 @@ def _claim(p, c, robots, r, targets, messages, reports, claimers, events, mem, t
 
 
 @jit
-def _claim_next(
-    p,
-    c,
-    robots,
-    r,
-    targets,
-    messages,
-    reports,
-    claimers,
-    events,
-    mem,
-    sectors,
-    locked,
-    arcs,
-    best,
-    step,
-):
+def _claim_next(p, c, robots, r, targets, board, events, mem, step):
     """Needing a target: claim the nearest claimable one, else go home with cargo, wait, or park."""
     rob = robots[r]
-    nearest_claimable(
-        p,
-        c,
-        messages,
-        targets,
-        robots,
-        reports,
-        claimers,
-        sectors,
-        locked,
-        arcs,
-        best,
-        r,
-        step,
-        rob.est_x,
-        rob.est_y,
-    )
+    best = board.best
+    nearest_claimable(p, c, board, targets, robots, r, step, rob.est_x, rob.est_y)
     t = int(best[1])
     if t >= 0:
-        _claim(
-            p,
-            c,
-            robots,
-            r,
-            targets,
-            messages,
-            reports,
-            claimers,
-            events,
-            mem,
-            t,
-            best[2],
-            best[3],
-            step,
-        )
+        _claim(p, c, robots, r, targets, board, events, mem, t, best[2], best[3], step)
     elif rob.n_carried > 0:
         rob.mode = GO_TO_HOME
         common.set_goal(p, rob, 0.0, 0.0, DRIVE)
@@ -705,29 +618,14 @@ def _unlocks(p, messages, m, r, step):
 
 
 @jit
-def _retry_claim(
-    p,
-    c,
-    robots,
-    r,
-    targets,
-    messages,
-    reports,
-    claimers,
-    events,
-    mem,
-    sectors,
-    locked,
-    arcs,
-    best,
-    step,
-):
+def _retry_claim(p, c, robots, r, targets, board, events, mem, step):
     """A waiting collector's next attempt. Its last attempt found nothing claimable, and its table
     changes only with what it sees and what reaches it, so it looks at the messages it got since
     (others' published after failed_at - latency, its own reports after failed_at): a sector message
     (a claim, a release, a pick-up, a drop-off) may have freed any target, so it searches again in
     full; new reports alone can only have made those targets claimable, so it considers just them.
     Same outcome as a full search every time, at a fraction of the cost when hundreds wait."""
+    messages, best = board.messages, board.best
     first = _first_published_after(c, messages, mem.failed_at - p.latency_steps)
     fresh = False
     for m in range(first, c.messages):
@@ -737,23 +635,7 @@ def _retry_claim(
         if msg.topic == DETECTED:
             fresh = True
         elif msg.topic != MARK_LOST and msg.sender != r and _unlocks(p, messages, m, r, step):
-            _claim_next(
-                p,
-                c,
-                robots,
-                r,
-                targets,
-                messages,
-                reports,
-                claimers,
-                events,
-                mem,
-                sectors,
-                locked,
-                arcs,
-                best,
-                step,
-            )
+            _claim_next(p, c, robots, r, targets, board, events, mem, step)
             return
     if fresh:  # the nearest claimable among the new reports
         rob = robots[r]
@@ -770,10 +652,8 @@ def _retry_claim(
             if not claimable or report != m:
                 continue
             if n_locked < 0:
-                n_locked = _locked_sectors(
-                    p, c, messages, robots, claimers, sectors, locked, r, step
-                )
-            if not _is_locked(locked, n_locked, p.sector_half, math.atan2(by, bx)):
+                n_locked = _locked_sectors(p, c, board, robots, r, step)
+            if not _is_locked(board.locked, n_locked, p.sector_half, math.atan2(by, bx)):
                 d2 = (bx - rob.est_x) ** 2 + (by - rob.est_y) ** 2
                 if d2 < best[0] or (d2 == best[0] and msg.target < best[1]):
                     best[0] = d2
@@ -782,20 +662,7 @@ def _retry_claim(
                     best[3] = by
         if best[1] >= 0:
             _claim(
-                p,
-                c,
-                robots,
-                r,
-                targets,
-                messages,
-                reports,
-                claimers,
-                events,
-                mem,
-                int(best[1]),
-                best[2],
-                best[3],
-                step,
+                p, c, robots, r, targets, board, events, mem, int(best[1]), best[2], best[3], step
             )
             return
     mem.failed_at = step
@@ -870,10 +737,10 @@ def _orphan(p, messages, robots, r, step):
 
 
 @jit
-def _take_over(p, c, messages, targets, robots, reports, waypoints, r, j, step):
+def _take_over(p, c, board, targets, robots, waypoints, r, j, step):
     """Robot ``r`` searches dead robot ``j``'s region, all of it (where j stopped is not known)."""
     rob = robots[r]
-    publish(p, c, messages, targets, robots, reports, TAKEOVER, r, j, 0.0, 0.0, step)
+    _broadcast(p, c, board, targets, robots, TAKEOVER, r, j, 0.0, 0.0, step)
     c.takeovers += 1
     rob.covering = j
     rob.role = ROLE_SEARCHER
@@ -884,13 +751,13 @@ def _take_over(p, c, messages, targets, robots, reports, waypoints, r, j, step):
 
 
 @jit
-def _finish_search(p, c, messages, targets, robots, reports, r, step):
+def _finish_search(p, c, board, targets, robots, r, step):
     """The waypoint stack is empty: the searcher becomes a collector (and, with the failure takeover
     on, tells the others the region it searched is done)."""
     rob = robots[r]
     if p.takeover:
         done = r if rob.covering < 0 else rob.covering
-        publish(p, c, messages, targets, robots, reports, SEARCHED, r, done, 0.0, 0.0, step)
+        _broadcast(p, c, board, targets, robots, SEARCHED, r, done, 0.0, 0.0, step)
         rob.covering = -1
     rob.role = ROLE_COLLECTOR
 
@@ -905,15 +772,9 @@ def decide(
     waypoints,
     targets,
     target_grid,
-    messages,
-    reports,
-    claimers,
+    board,
     events,
     memory,
-    sectors,
-    locked,
-    arcs,
-    best,
     step,
     seen,
     n_seen,
@@ -922,9 +783,10 @@ def decide(
     completed,
 ):
     """One MMDF decision of robot ``r`` at ``step`` (see the module docstring). ``memory`` holds
-    MMDF's per-robot fields (``state.MMDF_ROBOT``)."""
+    MMDF's per-robot fields (``state.MMDF_ROBOT``); ``board`` is the shared state (:class:`Board`)."""
     rob = robots[r]
     mem = memory[r]
+    messages = board.messages
     if completed == PICKING:
         mem.claimed = -1
         if rob.n_carried < p.capacity:
@@ -934,20 +796,7 @@ def decide(
             common.set_goal(p, rob, 0.0, 0.0, DRIVE)
     elif completed == DROPPING:
         for k in range(rob.n_carried):
-            publish(
-                p,
-                c,
-                messages,
-                targets,
-                robots,
-                reports,
-                DROPPED_OFF,
-                r,
-                cargo[r, k],
-                0.0,
-                0.0,
-                step,
-            )
+            _broadcast(p, c, board, targets, robots, DROPPED_OFF, r, cargo[r, k], 0.0, 0.0, step)
         common.deliver_cargo(c, rob, r, cargo, targets, events, step)
         rob.mode = NEED_TARGET
 
@@ -956,7 +805,7 @@ def decide(
         t = seen[k]
         if target_view(p, messages, targets, t, r, step)[0] == T_UNKNOWN:
             x, y = _believed_position(rob, targets[t])
-            publish(p, c, messages, targets, robots, reports, DETECTED, r, t, x, y, step)
+            _broadcast(p, c, board, targets, robots, DETECTED, r, t, x, y, step)
 
     mode = rob.mode
     if (
@@ -976,7 +825,7 @@ def decide(
         common.pop_waypoint(rob)
         if common.head_for_waypoint(p, rob, waypoints, PIVOT):
             return
-        _finish_search(p, c, messages, targets, robots, reports, r, step)
+        _finish_search(p, c, board, targets, robots, r, step)
         mode = NEED_TARGET
     if (
         p.takeover
@@ -988,20 +837,20 @@ def decide(
     ):
         orphan = _orphan(p, messages, robots, r, step)
         if orphan >= 0:
-            _take_over(p, c, messages, targets, robots, reports, waypoints, r, orphan, step)
+            _take_over(p, c, board, targets, robots, waypoints, r, orphan, step)
             return
 
     # ---- collector
     travelling = mode == GO_TO_TARGET or mode == SEARCH_TARGET
     if travelling and not _claim_still_stands(p, c, messages, mem, r, step):
-        _release(p, c, messages, targets, robots, reports, events, mem, r, step, False)
+        _release(p, c, board, targets, robots, events, mem, r, step, False)
         mode = NEED_TARGET
         travelling = False
     if travelling and rob.n_carried < p.capacity:
         t = _alternative_in_view(p, messages, targets, mem, r, step, seen, n_seen)
         if t >= 0:
             if t != mem.claimed:
-                _release(p, c, messages, targets, robots, reports, events, mem, r, step, False)
+                _release(p, c, board, targets, robots, events, mem, r, step, False)
             x, y = _believed_position(rob, targets[t])
             common.begin_approach(p, rob, t, x, y)
             mode = APPROACH
@@ -1014,31 +863,15 @@ def decide(
             rob.mode = APPROACH  # until the pick-up completes
             mem.claimed = t
             x, y = _believed_position(rob, targets[t])
-            publish(p, c, messages, targets, robots, reports, PICKED_UP, r, t, x, y, step)
-            _register_claimer(c, claimers, mem, r)
+            _broadcast(p, c, board, targets, robots, PICKED_UP, r, t, x, y, step)
+            _register_claimer(c, board.claimers, mem, r)
             return
         if outcome == common.NOT_THERE:  # it was taken from under its nose
-            _release(p, c, messages, targets, robots, reports, events, mem, r, step, False)
+            _release(p, c, board, targets, robots, events, mem, r, step, False)
             mode = NEED_TARGET
     rob.mode = mode
     if mode == NEED_TARGET:
-        _claim_next(
-            p,
-            c,
-            robots,
-            r,
-            targets,
-            messages,
-            reports,
-            claimers,
-            events,
-            mem,
-            sectors,
-            locked,
-            arcs,
-            best,
-            step,
-        )
+        _claim_next(p, c, robots, r, targets, board, events, mem, step)
         mode = rob.mode
     if common.handle_obstacles(p, robots, r, near, n_near):
         return
@@ -1050,68 +883,20 @@ def decide(
             common.random_goal_near(p, rob, mem.claim_x, mem.claim_y, p.random_radius)
     elif mode == SEARCH_TARGET:
         if step >= mem.deadline:
-            _release(p, c, messages, targets, robots, reports, events, mem, r, step, True)
-            _claim_next(
-                p,
-                c,
-                robots,
-                r,
-                targets,
-                messages,
-                reports,
-                claimers,
-                events,
-                mem,
-                sectors,
-                locked,
-                arcs,
-                best,
-                step,
-            )
+            _release(p, c, board, targets, robots, events, mem, r, step, True)
+            _claim_next(p, c, robots, r, targets, board, events, mem, step)
         elif done:
             common.random_goal_near(p, rob, mem.claim_x, mem.claim_y, p.random_radius)
     elif mode == GO_TO_HOME:
         common.head_home(p, rob)
     elif mode == WAIT:
         if step >= mem.retry_at:
-            _retry_claim(
-                p,
-                c,
-                robots,
-                r,
-                targets,
-                messages,
-                reports,
-                claimers,
-                events,
-                mem,
-                sectors,
-                locked,
-                arcs,
-                best,
-                step,
-            )
+            _retry_claim(p, c, robots, r, targets, board, events, mem, step)
         elif done:
             common.stand_still(rob)
     elif mode == PARK or mode == IDLE:
         if _news_for_idle(p, c, messages, r, step):
-            _claim_next(
-                p,
-                c,
-                robots,
-                r,
-                targets,
-                messages,
-                reports,
-                claimers,
-                events,
-                mem,
-                sectors,
-                locked,
-                arcs,
-                best,
-                step,
-            )
+            _claim_next(p, c, robots, r, targets, board, events, mem, step)
         elif mode == PARK and done:
             rob.mode = IDLE
             common.stand_still(rob)
