@@ -14,7 +14,7 @@ import multiprocessing
 import os
 import signal
 from collections.abc import Callable, Iterator, Sequence
-from typing import Any, Protocol, TypeVar
+from typing import Any, Protocol, Self, TypeVar
 
 from ..errors import ConfigError
 
@@ -48,14 +48,18 @@ def check_workers(workers: Any) -> int | None:
     return workers
 
 
-class InProcessExecutor:
-    """Runs one item after the other in the calling process (no start-up cost, easy to debug)."""
+class _NothingToOpen:
+    """An executor with nothing to open or close: entering it returns it."""
 
-    def __enter__(self) -> InProcessExecutor:
+    def __enter__(self) -> Self:
         return self
 
     def __exit__(self, *exc_info: object) -> None:
         return None
+
+
+class InProcessExecutor(_NothingToOpen):
+    """Runs one item after the other in the calling process (no start-up cost, easy to debug)."""
 
     def map_unordered(
         self, function: Callable[[Any], Output], items: Sequence[Any]
@@ -69,7 +73,7 @@ def _ignore_interrupts() -> None:
     signal.signal(signal.SIGINT, signal.SIG_IGN)
 
 
-class ProcessExecutor:
+class ProcessExecutor(_NothingToOpen):
     """Runs items in ``workers`` local processes (started fresh, never forked from a busy parent).
 
     Workers come from a fork server that has imported forage and loaded its compiled engine once
@@ -85,12 +89,6 @@ class ProcessExecutor:
         self.context = multiprocessing.get_context(method)
         if method == "forkserver":
             self.context.set_forkserver_preload(["forage.campaign.forkserver"])
-
-    def __enter__(self) -> ProcessExecutor:
-        return self
-
-    def __exit__(self, *exc_info: object) -> None:
-        return None
 
     def map_unordered(
         self, function: Callable[[Any], Output], items: Sequence[Any]

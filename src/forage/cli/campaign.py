@@ -8,11 +8,10 @@ from pathlib import Path
 from typing import TYPE_CHECKING
 
 from ..errors import ConfigError
+from .options import add_execution_options
 
 if TYPE_CHECKING:
     from ..campaign.runner import CampaignResult
-
-EXECUTORS = ("local", "dask")  # as forage.campaign.executors; not imported here, to start quickly
 
 
 def register(commands: argparse._SubParsersAction) -> None:
@@ -32,15 +31,7 @@ def register(commands: argparse._SubParsersAction) -> None:
     campaign.add_argument(
         "--out", metavar="DIR", help="store and tables folder (default: out/NAME)"
     )
-    campaign.add_argument(
-        "--workers", type=int, metavar="N", help="worker processes (default: every CPU)"
-    )
-    campaign.add_argument(
-        "--executor", choices=EXECUTORS, default="local", help="where runs execute (default: local)"
-    )
-    campaign.add_argument(
-        "--scheduler", metavar="ADDRESS", help="an existing Dask scheduler (with --executor dask)"
-    )
+    add_execution_options(campaign)
     campaign.add_argument(
         "--retry-failed", action="store_true", help="run again the runs stored as failed"
     )

@@ -57,6 +57,25 @@ def add_scenario_options(parser: argparse.ArgumentParser, *, with_layout: bool =
     )
 
 
+EXECUTORS = ("local", "dask")  # as forage.campaign.executors; not imported here, to start quickly
+
+
+def add_execution_options(parser: argparse.ArgumentParser) -> None:
+    """--workers, --executor and --scheduler: where a batch of runs executes."""
+    parser.add_argument(
+        "--workers", type=int, metavar="N", help="worker processes (default: every CPU)"
+    )
+    parser.add_argument(
+        "--executor",
+        choices=EXECUTORS,
+        default="local",
+        help="local processes or a Dask cluster (default: local)",
+    )
+    parser.add_argument(
+        "--scheduler", metavar="ADDRESS", help="an existing Dask scheduler (with --executor dask)"
+    )
+
+
 def parse_value(text: str) -> Any:
     """A --set value: a TOML value if it parses as one, else the bare string."""
     try:

@@ -1,4 +1,5 @@
-"""``forage reproduce`` (the paper's Table I and Figures 5-8) and ``forage calibrate``."""
+"""``forage reproduce`` (the paper's Table I and Figures 5-8), ``forage calibrate`` (the platform
+fitted to the paper's DDSA rows) and ``forage robustness`` (both algorithms under error models)."""
 
 from __future__ import annotations
 
@@ -6,6 +7,8 @@ import argparse
 import sys
 import time
 from pathlib import Path
+
+from .options import add_execution_options
 
 
 def register(commands: argparse._SubParsersAction) -> None:
@@ -17,28 +20,7 @@ def register(commands: argparse._SubParsersAction) -> None:
         "beside the paper's, and write table1.csv, table1.md and Figures 5-8 (PNG). Finished runs are "
         "kept in OUT/store: running again resumes.",
     )
-    reproduce.add_argument(
-        "--runs", type=int, default=25, metavar="N", help="runs per distribution (default 25)"
-    )
-    reproduce.add_argument(
-        "--out",
-        default="reproduction",
-        metavar="DIR",
-        help="output folder (default ./reproduction)",
-    )
-    reproduce.add_argument(
-        "--workers", type=int, metavar="N", help="worker processes (default: every CPU)"
-    )
-    reproduce.add_argument(
-        "--executor", default="local", choices=("local", "dask"), help="local processes or Dask"
-    )
-    reproduce.add_argument(
-        "--scheduler", metavar="ADDRESS", help="an existing Dask scheduler (with --executor dask)"
-    )
-    reproduce.add_argument(
-        "--config", metavar="FILE.toml", help="the base scenario (default: the calibrated platform)"
-    )
-    reproduce.add_argument("--quiet", action="store_true", help="no progress bar")
+    _add_study_options(reproduce, runs=25, runs_of="distribution", out="reproduction")
     reproduce.set_defaults(handler=cmd_reproduce)
 
     calibrate = commands.add_parser(
@@ -62,10 +44,7 @@ def register(commands: argparse._SubParsersAction) -> None:
     )
     calibrate.add_argument("--quiet", action="store_true", help="no progress")
     calibrate.set_defaults(handler=cmd_calibrate)
-    _add_robustness(commands)
 
-
-def _add_robustness(commands: argparse._SubParsersAction) -> None:
     robustness = commands.add_parser(
         "robustness",
         help="how MMDF and DDSA degrade with localisation, detection, message and failure errors",
@@ -74,26 +53,25 @@ def _add_robustness(commands: argparse._SubParsersAction) -> None:
         "robustness.csv, robustness.md and robustness.png (percent collected at 60 min vs error level). "
         "Finished runs are kept in OUT/store: running again resumes.",
     )
-    robustness.add_argument(
-        "--runs", type=int, default=10, metavar="N", help="runs per level (default 10)"
+    _add_study_options(robustness, runs=10, runs_of="level", out="robustness")
+    robustness.set_defaults(handler=cmd_robustness)
+
+
+def _add_study_options(
+    parser: argparse.ArgumentParser, *, runs: int, runs_of: str, out: str
+) -> None:
+    """The options of a resumable study: runs, output folder, base scenario, where runs execute."""
+    parser.add_argument(
+        "--runs", type=int, default=runs, metavar="N", help=f"runs per {runs_of} (default {runs})"
     )
-    robustness.add_argument(
-        "--out", default="robustness", metavar="DIR", help="output folder (default ./robustness)"
+    parser.add_argument(
+        "--out", default=out, metavar="DIR", help=f"output folder (default ./{out})"
     )
-    robustness.add_argument(
-        "--workers", type=int, metavar="N", help="worker processes (default: every CPU)"
-    )
-    robustness.add_argument(
-        "--executor", default="local", choices=("local", "dask"), help="local processes or Dask"
-    )
-    robustness.add_argument(
-        "--scheduler", metavar="ADDRESS", help="an existing Dask scheduler (with --executor dask)"
-    )
-    robustness.add_argument(
+    parser.add_argument(
         "--config", metavar="FILE.toml", help="the base scenario (default: the calibrated platform)"
     )
-    robustness.add_argument("--quiet", action="store_true", help="no progress bar")
-    robustness.set_defaults(handler=cmd_robustness)
+    add_execution_options(parser)
+    parser.add_argument("--quiet", action="store_true", help="no progress bar")
 
 
 def cmd_robustness(args: argparse.Namespace) -> int:
@@ -115,10 +93,7 @@ def cmd_robustness(args: argparse.Namespace) -> int:
         progress=not args.quiet,
     )
     print(robustness_markdown(done.summary))
-    print(
-        f"{len(done.runs)} runs; wrote {', '.join(Path(f).name for f in done.files)} to {args.out} "
-        f"in {time.perf_counter() - started:.1f} s"
-    )
+    print(_written(done, args.out, started))
     return 0
 
 
@@ -148,11 +123,14 @@ def cmd_reproduce(args: argparse.Namespace) -> int:
         f"\n{len(outside)} of {len(done.table)} cells differ from the paper by more than the two "
         "confidence intervals (see docs/reproduction.md for why)."
     )
-    print(
-        f"{len(done.runs)} runs; wrote {', '.join(str(Path(f).name) for f in done.files)} to {args.out} "
-        f"in {time.perf_counter() - started:.1f} s"
-    )
+    print(_written(done, args.out, started))
     return 0
+
+
+def _written(done, out: str, started: float) -> str:
+    """The last line of a study: how many runs, which files, where, how long it took."""
+    files = ", ".join(Path(f).name for f in done.files)
+    return f"{len(done.runs)} runs; wrote {files} to {out} in {time.perf_counter() - started:.1f} s"
 
 
 def cmd_calibrate(args: argparse.Namespace) -> int:
