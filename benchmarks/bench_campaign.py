@@ -27,6 +27,7 @@ from forage.campaign import (
     make_executor,
     run_campaign,
 )
+from results_file import save
 
 
 def paper_campaign(runs: int) -> CampaignSpec:
@@ -92,6 +93,20 @@ def main() -> None:
             f"{name:<32} {seconds:8.2f} {len(runs) / seconds:8.1f} {one / seconds:11.2f}x "
             f"{seconds / two:10.2f}x"
         )
+    save(
+        "campaign",
+        {
+            "throughput": {
+                "runs": len(runs),
+                "repeats": args.repeats,
+                "dask_cluster_start_s": cluster_start,
+                "configurations": {
+                    name: {"median_s": seconds, "runs_per_s": len(runs) / seconds}
+                    for name, seconds in medians.items()
+                },
+            }
+        },
+    )
 
 
 if __name__ == "__main__":

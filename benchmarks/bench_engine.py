@@ -12,22 +12,17 @@ medians measured side by side. They are figures to read, not assertions (the sui
 from __future__ import annotations
 
 import argparse
-import json
 import os
-import platform
 import statistics
 import subprocess
 import sys
 import tempfile
 import time
-from pathlib import Path
-
-import numpy as np
 
 import forage
 from forage.simulation import layout_for
+from results_file import save
 
-RESULTS = Path(__file__).resolve().parent / "results"
 PAPER = {"robots.count": 3, "targets.count": 256, "arena.size": 15.0, "duration": 3600.0}
 SWARM = {
     "robots.count": 1000,
@@ -266,23 +261,10 @@ def main() -> None:
     names = args.only or (["paper", "startup"] if args.quick else list(SECTIONS))
     if "plain" in names and "paper" not in names:
         names.insert(0, "paper")
-    report: dict = {
-        "machine": {
-            "python": platform.python_version(),
-            "cpus": os.cpu_count(),
-            "numpy": np.__version__,
-            "forage": forage.__version__,
-            "date": time.strftime("%Y-%m-%d %H:%M"),
-        }
-    }
+    report: dict = {}
     for name in names:
         SECTIONS[name](report, args)
-    RESULTS.mkdir(exist_ok=True)
-    path = RESULTS / "engine.json"
-    previous = json.loads(path.read_text()) if path.exists() else {}
-    previous.update(report)
-    path.write_text(json.dumps(previous, indent=2) + "\n")
-    print(f"\nwritten to {path}")
+    save("engine", report)
 
 
 if __name__ == "__main__":

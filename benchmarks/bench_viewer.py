@@ -21,6 +21,7 @@ from pathlib import Path
 import forage
 from forage.video import animate
 from forage.viewer import write_replay
+from results_file import save
 
 CHROMIUM_ARGS = [
     "--headless=new",
@@ -109,6 +110,19 @@ def main() -> int:
                 f"{name:30} {simulated:10.1f} {result_bytes / 1e6:10.2f} {html_bytes / 1e6:8.2f} "
                 f"{written:8.2f} {load:7.2f} {rate:9.1f}"
             )
+        report: dict = {
+            "replay": {
+                name: {
+                    "simulate_s": simulated,
+                    "result_mb": result_bytes / 1e6,
+                    "html_mb": html_bytes / 1e6,
+                    "write_s": written,
+                    "load_s": load,
+                    "play_fps": rate,
+                }
+                for name, simulated, result_bytes, html_bytes, written, load, rate in rows
+            }
+        }
 
         if not args.skip_video:
             result = forage.simulate(algorithm="mmdf", seed=1)
@@ -123,6 +137,12 @@ def main() -> int:
                 f"(runs: {', '.join(f'{t:.1f}' for t in times)}), "
                 f"{path.stat().st_size / 1e6:.1f} MB"
             )
+            report["video_paper_30x"] = {
+                "median_s": statistics.median(times),
+                "runs_s": times,
+                "mp4_mb": path.stat().st_size / 1e6,
+            }
+    save("viewer", report)
     return 0
 
 
