@@ -81,6 +81,25 @@ def test_claims_the_nearest_target_outside_the_sectors_claimed_by_others(sector_
     assert world.robots.mode[1] == mmdf.GO_TO_TARGET
 
 
+@pytest.mark.parametrize("n_sectors", [0, 1, 3, 40])
+def test_the_merged_locked_arcs_lock_exactly_the_bearings_within_a_sector(n_sectors):
+    """The binary search over merged arcs agrees with 'within half a sector of some claim',
+    including sectors that wrap around +-pi and overlapping ones."""
+    rng = np.random.default_rng(n_sectors)
+    half = math.radians(15.0)
+    centres = rng.uniform(-math.pi, math.pi, n_sectors)
+    if n_sectors:
+        centres[0] = math.pi - 0.1  # wraps past +pi
+    arcs = np.zeros((4 * n_sectors + 4, 2))
+    n_merged, _ = mmdf._arcs(centres, n_sectors, half, arcs)
+    bearings = np.concatenate([rng.uniform(-math.pi, math.pi, 2000), [-math.pi, math.pi, 0.0]])
+    for bearing in bearings:
+        expected = any(
+            abs(math.remainder(bearing - centre, 2 * math.pi)) < half for centre in centres
+        )
+        assert mmdf._in_locked_arc(arcs, n_merged, bearing) == expected
+
+
 def test_waits_outside_the_nest_while_every_target_is_in_a_claimed_sector_then_claims_on_release():
     world = collector_world(
         [(2.0, -0.5, 0.0), (0.0, -1.0, 0.0)],

@@ -240,11 +240,23 @@ def _locked_sectors(p, c, board, robots, r, step):
 
 
 @jit
-def _is_locked(locked, n_locked, half, bearing):
-    for k in range(n_locked):  # noqa: SIM110 (compiled: no generators)
-        if angle_between(bearing, locked[k]) < half:
-            return True
-    return False
+def _in_locked_arc(arcs, n_merged, bearing):
+    """Whether ``bearing`` (rad, in [-pi, pi]) lies strictly inside one of the merged locked
+    intervals ``arcs[:n_merged]`` written by :func:`_arcs` (sorted, disjoint): a binary search
+    for the first interval ending at or after it. The ends +-pi are interior points of a sector
+    that wraps around them."""
+    lo = 0
+    hi = n_merged
+    while lo < hi:
+        mid = (lo + hi) // 2
+        if arcs[mid, 1] < bearing:
+            lo = mid + 1
+        else:
+            hi = mid
+    if lo == n_merged:
+        return False
+    a, b = arcs[lo, 0], arcs[lo, 1]
+    return (a < bearing or a == -math.pi) and (bearing < b or b == math.pi)
 
 
 @jit
@@ -317,7 +329,7 @@ def _claimable_view(p, messages, targets, robots, t, r, step):
 
 
 @jit
-def _scan_cell(p, board, targets, robots, r, step, cell, px, py, n_locked, only_exists):
+def _scan_cell(p, board, targets, robots, r, step, cell, px, py, n_merged, only_exists):
     """Examine the reports in one polar cell. ``best`` = [d2, target, x, y, exists] is updated with
     the nearest claimable target and whether any DETECTED target was met (claimable or not).
 
@@ -348,7 +360,7 @@ def _scan_cell(p, board, targets, robots, r, step, cell, px, py, n_locked, only_
                 best[4] = 1.0
                 if only_exists:
                     return
-                if not _is_locked(board.locked, n_locked, p.sector_half, math.atan2(by, bx)):
+                if not _in_locked_arc(board.arcs, n_merged, math.atan2(by, bx)):
                     d2 = (bx - px) ** 2 + (by - py) ** 2
                     if d2 < best[0] or (d2 == best[0] and t < best[1]):
                         best[0] = d2
@@ -359,7 +371,7 @@ def _scan_cell(p, board, targets, robots, r, step, cell, px, py, n_locked, only_
 
 
 @jit
-def _scan_arc(p, board, targets, robots, r, step, ring, lo, hi, px, py, n_locked, only_exists):
+def _scan_arc(p, board, targets, robots, r, step, ring, lo, hi, px, py, n_merged, only_exists):
     """Scan the cells of one ring whose bearings meet [lo, hi] (within [-pi, pi])."""
     heads, rings = board.reports
     first = rings[ring]
@@ -369,7 +381,7 @@ def _scan_arc(p, board, targets, robots, r, step, ring, lo, hi, px, py, n_locked
     b_hi = min(max(int((hi + math.pi) / width), 0), buckets - 1)
     for b in range(b_lo, b_hi + 1):
         if heads[first + b] != -1:
-            _scan_cell(p, board, targets, robots, r, step, first + b, px, py, n_locked, only_exists)
+            _scan_cell(p, board, targets, robots, r, step, first + b, px, py, n_merged, only_exists)
             if only_exists and board.best[4] > 0.0:
                 return
 
@@ -449,7 +461,7 @@ def nearest_claimable(p, c, board, targets, robots, r, step, px, py):
                 for k in range(n_free):
                     lo, hi = arcs[split + k, 0], arcs[split + k, 1]
                     _scan_arc(
-                        p, board, targets, robots, r, step, ring, lo, hi, px, py, n_locked, False
+                        p, board, targets, robots, r, step, ring, lo, hi, px, py, n_merged, False
                     )
             else:
                 for turn in range(-1, 2):  # the window, unwrapped into [-pi, pi]
@@ -472,7 +484,7 @@ def nearest_claimable(p, c, board, targets, robots, r, step, px, py):
                             hi,
                             px,
                             py,
-                            n_locked,
+                            n_merged,
                             False,
                         )
                         k += 1
@@ -481,7 +493,7 @@ def nearest_claimable(p, c, board, targets, robots, r, step, px, py):
         for ring in range(p.n_rings):
             for k in range(n_merged):
                 lo, hi = arcs[k, 0], arcs[k, 1]
-                _scan_arc(p, board, targets, robots, r, step, ring, lo, hi, px, py, n_locked, True)
+                _scan_arc(p, board, targets, robots, r, step, ring, lo, hi, px, py, n_merged, True)
                 if best[4] > 0.0:
                     return
 
@@ -639,7 +651,7 @@ def _retry_claim(p, c, robots, r, targets, board, events, mem, step):
             return
     if fresh:  # the nearest claimable among the new reports
         rob = robots[r]
-        n_locked = -1  # computed once a new report passes the table check
+        n_merged = -1  # the locked arcs, computed once a new report passes the table check
         best[0] = math.inf
         best[1] = -1.0
         for m in range(first, c.messages):
@@ -651,9 +663,10 @@ def _retry_claim(p, c, robots, r, targets, board, events, mem, step):
             )
             if not claimable or report != m:
                 continue
-            if n_locked < 0:
+            if n_merged < 0:
                 n_locked = _locked_sectors(p, c, board, robots, r, step)
-            if not _is_locked(board.locked, n_locked, p.sector_half, math.atan2(by, bx)):
+                n_merged, _ = _arcs(board.locked, n_locked, p.sector_half, board.arcs)
+            if not _in_locked_arc(board.arcs, n_merged, math.atan2(by, bx)):
                 d2 = (bx - rob.est_x) ** 2 + (by - rob.est_y) ** 2
                 if d2 < best[0] or (d2 == best[0] and msg.target < best[1]):
                     best[0] = d2
