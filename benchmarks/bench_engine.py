@@ -111,6 +111,11 @@ def bench_plain_python(report: dict) -> None:
 def bench_startup(report: dict) -> None:
     """Cold compile (empty cache) and warm start of `forage run` (whole command)."""
     with tempfile.TemporaryDirectory() as cache:
+        cold_ddsa = _python(
+            "import forage; forage.simulate(duration=1.0, algorithm='ddsa')",
+            {"NUMBA_CACHE_DIR": cache},
+        )
+    with tempfile.TemporaryDirectory() as cache:
         env = {"NUMBA_CACHE_DIR": cache}
         cold = _python(
             "import forage; forage.simulate(duration=1.0, algorithm='ddsa'); "
@@ -128,11 +133,13 @@ def bench_startup(report: dict) -> None:
         warm_run = time.perf_counter() - started
     report["startup"] = {
         "cold_compile_s": cold,
+        "cold_compile_ddsa_only_s": cold_ddsa,
         "warm_import_and_short_run_s": warm_import,
         "warm_forage_run_s": warm_run,
     }
     print("\nStart-up (goals: cold compile at most 20 s; warm `forage run` at most 2 s in all)")
     print(f"cold compile, both algorithms, in a fresh process : {cold:6.1f} s")
+    print(f"cold compile, DDSA only (`forage run`'s default)  : {cold_ddsa:6.1f} s")
     print(f"warm: import + a 1 s run, fresh process           : {warm_import:6.2f} s")
     print(f"warm: `forage run` (paper scenario, DDSA), whole  : {warm_run:6.2f} s")
 
