@@ -54,3 +54,26 @@ def test_compiled_and_plain_python_agree_exactly(algorithm, tmp_path):
             getattr(plain, table), getattr(compiled, table), check_exact=True
         )
     assert _same(plain, compiled)
+
+
+def test_a_run_calls_only_the_driver_entry_points_from_python():
+    """Compiled helpers carry no CPython wrapper (engine/jit.py); Python reaching one falls back to
+    an uncached twin, which would recompile in every process. A run with every model on must not."""
+    code = (
+        "import forage\n"
+        "from forage.engine import jit\n"
+        "everything = {'noise.gps_std': 0.45, 'noise.odometry_drift': 0.05,"
+        " 'noise.detection_probability': 0.8, 'noise.false_detection_rate': 0.001,"
+        " 'comms.loss': 0.2, 'noise.blackout_fraction': 0.1, 'failures.rate': 0.5,"
+        " 'failures.takeover': True, 'duration': 600.0}\n"
+        "for algorithm in ('ddsa', 'mmdf'):\n"
+        "    forage.simulate(forage.Scenario().replace({**everything, 'algorithm': algorithm}))\n"
+        "from forage.engine.geometry import angle_between\n"
+        "before = sorted(jit.called_from_python)\n"
+        "angle_between(0.0, 1.0)\n"
+        "print(before, sorted(jit.called_from_python))\n"
+    )
+    done = subprocess.run(
+        [sys.executable, "-c", code], check=True, capture_output=True, text=True, timeout=600
+    )
+    assert done.stdout.split() == ["[]", "['forage.engine.geometry.angle_between']"]

@@ -1,4 +1,4 @@
-"""The ``jit`` decorator every compiled function of forage uses.
+"""The ``jit`` decorator every compiled function of forage uses (``entry`` for those Python calls).
 
 It is ``numba.njit(cache=True)`` with one difference: the on-disk cache lives in a folder named after a
 fingerprint of forage's compiled sources (``engine/`` and ``algorithms/``) and of the Numba version.
@@ -57,14 +57,57 @@ def cache_dir() -> str:
     return str(base / "forage" / f"numba-{source_fingerprint()}")
 
 
-def jit(func: F) -> F:
-    """Compile ``func`` in nopython mode, without the runtime, cached in forage's cache folder."""
+def _njit(func: F, *, python_callable: bool) -> F:
     previous = numba.config.CACHE_DIR
     numba.config.CACHE_DIR = cache_dir()
     try:
-        return numba.njit(cache=True, nogil=True, _nrt=False)(func)  # type: ignore[no-any-return]
+        return numba.njit(  # type: ignore[no-any-return]
+            cache=True, nogil=True, _nrt=False, no_cpython_wrapper=not python_callable
+        )(func)
     finally:
         numba.config.CACHE_DIR = previous
+
+
+def entry(func: F) -> F:
+    """Compile ``func`` like :func:`jit`, with the wrapper that lets Python call it: for the few
+    functions the Python driver calls (``engine/loop.py``)."""
+    return _njit(func, python_callable=True)
+
+
+#: Names of the compiled functions that Python code has called through :func:`jit`'s fallback
+#: (tests do; a simulation must not, see tests/test_determinism.py).
+called_from_python: set[str] = set()
+
+
+def jit(func: F) -> F:
+    """Compile ``func`` in nopython mode, without the runtime, cached in forage's cache folder,
+    for calls from compiled code only.
+
+    Numba builds a CPython wrapper for every compiled function unless told not to; skipping the
+    wrappers of the ~110 functions only compiled code calls cuts the cold compile by a quarter
+    (docs/benchmarks.md). Called from Python anyway (a test probing a helper), the function runs
+    through a second, wrapped compilation of the same source, held in memory only (a wrapper-less
+    machine-code entry called from Python would crash the interpreter); the disk cache only ever
+    holds the wrapper-less one.
+    """
+    dispatcher = _njit(func, python_callable=False)
+    if not isinstance(dispatcher, numba.core.dispatcher.Dispatcher):  # NUMBA_DISABLE_JIT=1
+        return dispatcher
+    wrapped: list = []
+
+    def wrapped_twin(*args: object, **kwargs: object) -> Callable[..., object]:
+        if not wrapped:
+            called_from_python.add(f"{func.__module__}.{func.__qualname__}")
+            wrapped.append(numba.njit(nogil=True, _nrt=False)(func))
+        return wrapped[0]
+
+    # A Python call reaches Numba's C dispatcher, which looks up its table of wrapped entry points
+    # and otherwise calls ``_compile_for_args`` for one and calls that: keeping the table empty
+    # sends every Python call to the twin. (Both are private Numba methods, stable for years;
+    # tests/test_determinism.py fails if they change.) Compiled callers use ``overloads`` instead.
+    dispatcher._insert = lambda *args, **kwargs: None
+    dispatcher._compile_for_args = wrapped_twin
+    return dispatcher  # type: ignore[return-value]
 
 
 def jit_disabled() -> bool:

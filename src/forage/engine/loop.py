@@ -28,7 +28,7 @@ from ..algorithms.registry import get_algorithm
 from .bus import advance_window
 from .codes import ACT_DEAD, EV_DETECTED, FINISHED, GHOST, NEEDS_SPACE, RUNNING
 from .geometry import in_trapezoid
-from .jit import jit
+from .jit import entry, jit
 from .physics import command, count_contacts, integrate, localise, resolve_contacts, start_estimates
 from .recording import log_event, sample_trajectories
 from .rng import uniform
@@ -190,13 +190,13 @@ def _move(p, c, w, step):
     count_contacts(p, robots, w.near, w.n_near, c.contact_tally)
 
 
-@jit
+@entry
 def move(w):
     """One step of motion alone (no sensing, no decisions): for tests and tools."""
     _move(w.params[0], w.counters[0], w, 0)
 
 
-@jit
+@entry
 def run_steps(w, first, last, message_room, event_room):
     """Run steps ``first`` .. ``last - 1`` of the World ``w``; returns (next step, RUNNING |
     FINISHED | NEEDS_SPACE). Stops early when the message log has fewer than ``message_room`` free
@@ -233,7 +233,7 @@ def prepare_hash(w):
     find_neighbours(p, w.robots, w.robot_buckets, w.robot_order, w.near, w.n_near)
 
 
-@jit
+@entry
 def prepare(w):
     """Initial modes and goals, and the first robot hash."""
     p = w.params[0]
@@ -245,7 +245,7 @@ def prepare(w):
     prepare_hash(w)
 
 
-@jit
+@entry
 def finish(w):
     """Record the final state as the last trajectory sample."""
     sample_trajectories(w.counters[0], w.trajectory, w.robots)
