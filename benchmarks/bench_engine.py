@@ -218,16 +218,23 @@ NOISE_MODELS = {
 
 
 def bench_noise(report: dict, repeats: int) -> None:
-    """The cost of each error model, and of all together, on the paper scenario's run time."""
+    """The cost of each error model, and of all together, on the paper scenario's run time. The
+    cases take turns seed by seed, so a slow spell of the machine falls on all of them alike."""
     every = {k: v for model in NOISE_MODELS.values() for k, v in model.items()}
+    cases = {"none": {}, **NOISE_MODELS, "all of them together": every}
     rows = {}
     for algorithm in ("ddsa", "mmdf"):
         base = forage.Scenario().replace({**PAPER, "algorithm": algorithm})
-        plain, _ = _median_runs(base, repeats)
-        cases = {**NOISE_MODELS, "all of them together": every}
+        forage.simulate(base.replace({"duration": 10.0}))  # load the compiled code first
+        times: dict[str, list[float]] = {name: [] for name in cases}
+        for seed in range(repeats):
+            for name, model in cases.items():
+                scenario = base.replace({**model, "seed": seed})
+                times[name].append(_engine_seconds(scenario)[0])
+        plain = statistics.median(times["none"])
         rows[algorithm] = {"none_s": plain}
-        for name, model in cases.items():
-            median, _ = _median_runs(base.replace(model), repeats)
+        for name in list(cases)[1:]:
+            median = statistics.median(times[name])
             rows[algorithm][name] = {
                 "median_s": median,
                 "cost_percent": 100.0 * (median / plain - 1.0),
