@@ -93,7 +93,7 @@ def jit(func: F) -> F:
     dispatcher = _njit(func, python_callable=False)
     if not isinstance(dispatcher, numba.core.dispatcher.Dispatcher):  # NUMBA_DISABLE_JIT=1
         return dispatcher
-    wrapped: list = []
+    wrapped: list[Callable[..., object]] = []
 
     def wrapped_twin(*args: object, **kwargs: object) -> Callable[..., object]:
         if not wrapped:
