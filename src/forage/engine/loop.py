@@ -113,6 +113,7 @@ def _sense(p, c, w, rob):
 def _sense_and_decide(p, c, w, step):
     """Sense and decide, robot after robot, on the state at the start of the step."""
     robots = w.robots
+    board = mmdf.board_of(w)
     for r in range(robots.shape[0]):
         rob = robots[r]
         if rob.alive and step >= rob.death_step:
@@ -160,7 +161,7 @@ def _sense_and_decide(p, c, w, step):
                     w.waypoints,
                     w.targets,
                     w.target_grid,
-                    mmdf.board_of(w),
+                    board,
                     w.events,
                     w.mmdf,
                     step,
