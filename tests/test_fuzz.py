@@ -251,7 +251,9 @@ EXTRA = [
 def test_random_command_lines_of_every_command_fail_cleanly(command, data):
     bad = data.draw(st.sampled_from(BAD_PAIRS[command]))
     extra = data.draw(st.lists(st.sampled_from(EXTRA), max_size=3))
-    code, err = _cli([command, *bad, *extra])
+    # The bad pair comes last: argparse keeps an option's last value, so an extra "--workers 2"
+    # after a bad "--workers 0" would make the command line valid.
+    code, err = _cli([command, *extra, *bad])
     assert code == 2 and "Traceback" not in err, err
     assert err.strip().splitlines()[-1].startswith("error:")
 
