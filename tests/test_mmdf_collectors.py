@@ -34,7 +34,7 @@ def collector_world(poses, targets, reported=(), claims=(), **overrides):
     for robot, target in claims:
         x, y = world.targets.x[target], world.targets.y[target]
         publish(world, codes.CLAIMED, robot, target, -5, x, y)
-        mem = world.mmdf[robot]
+        mem = world.memory[robot]
         mem.claimed, mem.claim_step, mem.claim_x, mem.claim_y = target, -5, x, y
         mem.is_claimer = True
         world.claimers[world.counters[0].claimers] = robot
@@ -77,7 +77,7 @@ def test_claims_the_nearest_target_outside_the_sectors_claimed_by_others(sector_
         **{"mmdf.sector_angle_deg": sector_deg},
     )
     advance(world, 0, 1)
-    assert world.mmdf.claimed[1] == expected
+    assert world.memory.claimed[1] == expected
     assert world.robots.mode[1] == mmdf.GO_TO_TARGET
 
 
@@ -111,11 +111,11 @@ def test_waits_outside_the_nest_while_every_target_is_in_a_claimed_sector_then_c
     world.robots.motion[0] = 0  # robot 0 stays put holding its claim
     world.robots.mode[0] = mmdf.IDLE
     advance(world, 0, 30)
-    assert world.robots.mode[1] == mmdf.WAIT and world.mmdf.claimed[1] == -1
+    assert world.robots.mode[1] == mmdf.WAIT and world.memory.claimed[1] == -1
     assert math.hypot(world.robots.x[1], world.robots.y[1]) >= 1.5 - 0.16  # out of the nest
     publish(world, codes.DROPPED_OFF, 0, 0, 29)  # robot 0's drop-off releases its sector
     advance(world, 30, 45)
-    assert world.mmdf.claimed[1] == 1  # claimed at its next try
+    assert world.memory.claimed[1] == 1  # claimed at its next try
 
 
 def test_two_robots_claiming_one_target_resolve_it_by_claim_order():
@@ -131,7 +131,7 @@ def test_two_robots_claiming_one_target_resolve_it_by_claim_order():
     ]  # the later (higher id) yields
     # With the only target claimed by robot 0, none is DETECTED for robot 1: it goes home to idle
     # (an unclaimed, should robot 0 release it, would wake it up).
-    assert world.mmdf.claimed[0] == 0 and world.robots.mode[1] == mmdf.PARK
+    assert world.memory.claimed[0] == 0 and world.robots.mode[1] == mmdf.PARK
 
 
 @pytest.mark.parametrize("known", [True, False])
@@ -200,7 +200,7 @@ def test_a_detected_report_wakes_an_idle_collector():
     assert list(world.robots.mode) == [mmdf.IDLE, mmdf.IDLE]
     publish(world, codes.DETECTED, 1, 0, 299, -3.0, -3.0)  # robot 1 reports a target
     advance(world, 300, 301)
-    assert world.mmdf.claimed[0] == 0  # robot 0 hears of it and claims it
+    assert world.memory.claimed[0] == 0  # robot 0 hears of it and claims it
 
 
 # ------------------------------------------------------------------------- latency and loss at scale

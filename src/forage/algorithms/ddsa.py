@@ -33,6 +33,7 @@ from ..engine.codes import (
 )
 from ..engine.geometry import inside_square
 from ..engine.jit import jit
+from ..engine.state import DDSA_ROBOT, records
 from ..scenario import Scenario
 from . import common
 from .registry import Plan
@@ -58,6 +59,7 @@ MODE_ACTIVITY = np.array(
     ],
     dtype=np.int8,
 )
+MEMORY = DDSA_ROBOT  # per-robot record: pick-up point, and the mode an approach interrupted
 
 
 # --------------------------------------------------------------------------------------- planning
@@ -99,7 +101,18 @@ def plan(scenario: Scenario) -> Plan:
     return Plan([spiral_waypoints(i + 1, n, scenario.ddsa.gap, limit) for i in range(n)])
 
 
+def memory(scenario: Scenario, plan: Plan) -> np.recarray:
+    """Every robot's DDSA record, (N,) ``MEMORY``."""
+    return records(scenario.robots.count, MEMORY)
+
+
 # -------------------------------------------------------------------------------------- decisions
+@jit
+def board_of(world):
+    """DDSA robots share nothing: no board."""
+    return None
+
+
 @jit
 def start(p, robots, waypoints):
     for r in range(robots.shape[0]):
@@ -144,6 +157,7 @@ def decide(
     waypoints,
     targets,
     target_grid,
+    board,
     events,
     memory,
     step,
@@ -154,7 +168,7 @@ def decide(
     completed,
 ):
     """One DDSA decision of robot ``r`` at ``step`` (see the module docstring). ``memory`` holds
-    DDSA's per-robot fields (``state.DDSA_ROBOT``)."""
+    DDSA's per-robot records (``MEMORY``); ``board`` is None (see :func:`board_of`)."""
     rob = robots[r]
     mem = memory[r]
     if completed == PICKING:

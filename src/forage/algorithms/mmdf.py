@@ -68,6 +68,7 @@ from ..engine.codes import (
 from ..engine.geometry import angle_between
 from ..engine.jit import jit
 from ..engine.recording import log_event
+from ..engine.state import MMDF_ROBOT, records
 from ..scenario import Scenario
 from . import common
 from .registry import Plan
@@ -107,6 +108,7 @@ MODE_ACTIVITY = np.array(
     ],
     dtype=np.int8,
 )
+MEMORY = MMDF_ROBOT  # per-robot record: its claim, its search deadline, its retries
 
 
 class Board(NamedTuple):
@@ -124,7 +126,7 @@ class Board(NamedTuple):
 
 @jit
 def board_of(world):
-    """The Board of a World (``engine.state.World``)."""
+    """The Board of a World (``engine.state.World``): built once per step."""
     return Board(
         world.messages,
         (world.report_heads, world.report_rings),
@@ -197,6 +199,15 @@ def plan(scenario: Scenario) -> Plan:
         waypoints.append(spiral_through(passes))
         regions.append((float(outer), float(inner)))
     return Plan(waypoints, regions)
+
+
+def memory(scenario: Scenario, plan: Plan) -> np.recarray:
+    """Every robot's MMDF record, (N,) ``MEMORY``: no claim yet; a waiting collector withdraws to
+    the inner edge of its region (``plan.regions``), at least ``mmdf.wait_radius`` out."""
+    memory = records(scenario.robots.count, MEMORY, claimed=-1, claim_step=-1)
+    inner = np.array([region[1] for region in plan.regions or []], dtype=np.float64)
+    memory.wait_distance = np.maximum(inner, scenario.mmdf.wait_radius)
+    return memory
 
 
 # ------------------------------------------------------------------------ the nearest-target search
@@ -796,7 +807,7 @@ def decide(
     completed,
 ):
     """One MMDF decision of robot ``r`` at ``step`` (see the module docstring). ``memory`` holds
-    MMDF's per-robot fields (``state.MMDF_ROBOT``); ``board`` is the shared state (:class:`Board`)."""
+    MMDF's per-robot records (``MEMORY``); ``board`` is the shared state (:class:`Board`)."""
     rob = robots[r]
     mem = memory[r]
     messages = board.messages

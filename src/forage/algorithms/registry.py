@@ -3,10 +3,14 @@
 Algorithms are looked up by name. Each one is a module of ``forage.algorithms`` that provides
 
 * ``plan(scenario) -> Plan``: the search waypoints of every robot (plain Python, before the loop);
-* ``State`` and ``allocate(scenario, plan) -> State``: its own per-robot arrays;
-* ``start(p, robots, state)``: compiled, sets the initial modes and goals;
-* ``decide(...)``: compiled, one robot's decision for one step (see ``engine/loop.py``);
-* ``MODE_NAMES``: the names of its state-machine states, and ``MODE_ACTIVITY``.
+* ``MEMORY``, the NumPy record type of its per-robot memory (one no other algorithm uses: the
+  compiled loop knows which algorithm runs from it, see ``engine.loop.algorithm_of``), and
+  ``memory(scenario, plan)``, those records at the start of a run;
+* compiled: ``start(p, robots, waypoints)`` sets the initial modes and goals; ``board_of(world)``
+  gathers, once per step, what the robots share (or None); ``decide(...)`` is one robot's decision
+  for one step (its arguments: see ``engine/loop.py``); ``finished(robot)``: it will never act
+  again;
+* ``MODE_NAMES``: the names of its state-machine states, and ``MODE_ACTIVITY`` (their activity).
 
 Its parameters are the scenario section named after it (``Scenario.<name>``). Importing this module
 is cheap: it does not import the compiled code.
@@ -26,10 +30,9 @@ from ..errors import ConfigError
 
 @dataclass(frozen=True)
 class AlgorithmInfo:
-    """A registered algorithm: its name, the code the compiled loop dispatches on, its module."""
+    """A registered algorithm: its name and its module."""
 
     name: str
-    code: int
     module: str
     summary: str
     uses_bus: bool  # False: it never publishes, and its runs need no message log
@@ -41,7 +44,6 @@ class AlgorithmInfo:
 _REGISTRY: dict[str, AlgorithmInfo] = {
     "ddsa": AlgorithmInfo(
         "ddsa",
-        1,
         "forage.algorithms.ddsa",
         "Distributed Deterministic Spiral Search (Fricke et al. 2016): interleaved square spirals, "
         "collect on sight, return to the pick-up point",
@@ -49,7 +51,6 @@ _REGISTRY: dict[str, AlgorithmInfo] = {
     ),
     "mmdf": AlgorithmInfo(
         "mmdf",
-        2,
         "forage.algorithms.mmdf",
         "Multimodal Distributed Foraging (Dolan-Stern et al.): searchers cover equal-area partitions, "
         "then collectors claim targets in locked sectors",

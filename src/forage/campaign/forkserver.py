@@ -1,8 +1,8 @@
 """Imported by the fork server that starts local worker processes (see ``ProcessExecutor``).
 
 Importing this module loads the compiled engine of every registered algorithm (from the disk
-cache, or compiling it once), by simulating one tiny run of each. Every worker forked from the
-server then starts with that code in memory, ready for its first run, instead of loading it
+cache, or compiling them, side by side: :mod:`forage.campaign.warmup`). Every worker forked from
+the server then starts with that code in memory, ready for its first run, instead of loading it
 (about half a second) itself.
 """
 
@@ -11,11 +11,9 @@ from __future__ import annotations
 import contextlib
 
 from ..algorithms.registry import algorithm_names
-from ..scenario import Scenario
-from ..simulation import simulate
 from . import runner  # noqa: F401  (the workers' entry point, imported once here)
+from .warmup import warm_up_all
 
 # A failure here would stop the server; left to the runs, it is reported as each run's error.
 with contextlib.suppress(Exception):
-    for _algorithm in algorithm_names():
-        simulate(Scenario().replace({"algorithm": _algorithm, "duration": 1.0, "targets.count": 4}))
+    warm_up_all(algorithm_names())

@@ -20,11 +20,13 @@ import time
 from collections.abc import Callable
 from dataclasses import dataclass
 
+import numba
 import numpy as np
+from numba.core import types
+from numba.extending import overload
 
-from ..algorithms import ddsa, mmdf
 from ..algorithms.common import die, tick_action
-from ..algorithms.registry import get_algorithm
+from ..algorithms.registry import algorithm_names, get_algorithm
 from .bus import advance_window
 from .codes import ACT_DEAD, EV_DETECTED, FINISHED, GHOST, NEEDS_SPACE, RUNNING
 from .geometry import in_trapezoid
@@ -36,26 +38,43 @@ from .sensors import build_robot_grid, camera, find_neighbours, insert_nearest
 from .state import World, grown
 
 GHOSTS_PER_FRAME = 16  # most false detections one frame can add
-DDSA = get_algorithm("ddsa").code
-MMDF = get_algorithm("mmdf").code
+ALGORITHMS = tuple(get_algorithm(name).load() for name in algorithm_names())
+
+
+def algorithm_of(w):
+    """The module of the algorithm World ``w`` runs, known from the record type of ``w.memory``
+    (each algorithm's ``MEMORY``).
+
+    Compiled code resolves it while compiling (see the overload below): a loop compiled for one
+    algorithm holds none of the others' code, so a DDSA run never waits for MMDF to compile. Plain
+    Python (``NUMBA_DISABLE_JIT=1``) looks it up at each call.
+    """
+    for module in ALGORITHMS:
+        if w.memory.dtype == module.MEMORY:
+            return module
+    raise TypeError(f"no algorithm keeps its memory in records of {w.memory.dtype}")
+
+
+@overload(algorithm_of)
+def _algorithm_of_compiled(w):
+    if not isinstance(w, types.BaseNamedTuple) or "memory" not in w.fields:
+        return None
+    record = w.types[w.fields.index("memory")].dtype
+    chosen = [module for module in ALGORITHMS if numba.from_dtype(module.MEMORY) == record]
+    if not chosen:
+        return None
+    module = chosen[0]
+    return lambda w: module  # a compile-time constant: calls through it are direct calls
 
 
 @jit
-def _mode_activity(p, mode):
-    if p.algorithm == DDSA:
-        return ddsa.MODE_ACTIVITY[mode]
-    return mmdf.MODE_ACTIVITY[mode]
-
-
-@jit
-def _all_finished(p, robots):
+def _all_finished(w):
+    algorithm = algorithm_of(w)
+    robots = w.robots
     for r in range(robots.shape[0]):
         if not robots[r].alive:
             continue
-        if p.algorithm == DDSA:
-            if not ddsa.finished(robots[r]):
-                return False
-        elif not mmdf.finished(robots[r]):
+        if not algorithm.finished(robots[r]):
             return False
     return True
 
@@ -113,7 +132,8 @@ def _sense(p, c, w, rob):
 def _sense_and_decide(p, c, w, step):
     """Sense and decide, robot after robot, on the state at the start of the step."""
     robots = w.robots
-    board = mmdf.board_of(w)
+    algorithm = algorithm_of(w)
+    board = algorithm.board_of(w)  # what its robots share through messages, for this step
     for r in range(robots.shape[0]):
         rob = robots[r]
         if rob.alive and step >= rob.death_step:
@@ -132,46 +152,26 @@ def _sense_and_decide(p, c, w, step):
                     w.targets[t].detected_by = r
                     if t < p.n_real:
                         log_event(c, w.events, step, t, EV_DETECTED, r)
-            if p.algorithm == DDSA:
-                ddsa.decide(
-                    p,
-                    c,
-                    robots,
-                    r,
-                    w.cargo,
-                    w.waypoints,
-                    w.targets,
-                    w.target_grid,
-                    w.events,
-                    w.ddsa,
-                    step,
-                    w.seen,
-                    n_seen,
-                    w.near,
-                    w.n_near,
-                    completed,
-                )
-            else:
-                mmdf.decide(
-                    p,
-                    c,
-                    robots,
-                    r,
-                    w.cargo,
-                    w.waypoints,
-                    w.targets,
-                    w.target_grid,
-                    board,
-                    w.events,
-                    w.mmdf,
-                    step,
-                    w.seen,
-                    n_seen,
-                    w.near,
-                    w.n_near,
-                    completed,
-                )
-            rob.activity = _mode_activity(p, rob.mode)
+            algorithm.decide(
+                p,
+                c,
+                robots,
+                r,
+                w.cargo,
+                w.waypoints,
+                w.targets,
+                w.target_grid,
+                board,
+                w.events,
+                w.memory,
+                step,
+                w.seen,
+                n_seen,
+                w.near,
+                w.n_near,
+                completed,
+            )
+            rob.activity = algorithm.MODE_ACTIVITY[rob.mode]
         rob.activity_steps[rob.activity] += 1
 
 
@@ -221,7 +221,7 @@ def run_steps(w, first, last, message_room, event_room):
         _sense_and_decide(p, c, w, step)
         _move(p, c, w, step)
         all_delivered = c.delivered == p.n_real and p.n_real > 0
-        if all_delivered or _all_finished(p, robots):
+        if all_delivered or _all_finished(w):
             return step + 1, FINISHED
     return last, RUNNING
 
@@ -238,10 +238,7 @@ def prepare_hash(w):
 def prepare(w):
     """Initial modes and goals, and the first robot hash."""
     p = w.params[0]
-    if p.algorithm == DDSA:
-        ddsa.start(p, w.robots, w.waypoints)
-    else:
-        mmdf.start(p, w.robots, w.waypoints)
+    algorithm_of(w).start(p, w.robots, w.waypoints)
     start_estimates(p, w.robots)
     prepare_hash(w)
 

@@ -100,7 +100,6 @@ def make_params(scenario: Scenario, n_targets: int, keys: np.ndarray) -> np.reca
         loss_key=keys[0],
         record_every=0 if s.recording.rate == 0 else max(1, round(1.0 / (s.recording.rate * s.dt))),
         nest_area_radius=s.recording.nest_area_radius,
-        algorithm=get_algorithm(s.algorithm).code,
         grid_size=grid_size,
         grid_n=grid_n,
         # The robot hash must hold every interaction: contacts (2 r, plus a step of motion for each
@@ -156,16 +155,6 @@ def ghost_capacity(scenario: Scenario) -> int:
     return 0 if mean == 0 else int(mean + 16 * scenario.robots.count + 64)
 
 
-def _mmdf_memory(scenario: Scenario, plan: Plan) -> np.recarray:
-    """MMDF's per-robot memory; a waiting collector withdraws to the inner edge of its region."""
-    if scenario.algorithm != "mmdf":
-        return st.records(0, st.MMDF_ROBOT)
-    memory = st.records(scenario.robots.count, st.MMDF_ROBOT, claimed=-1, claim_step=-1)
-    inner = np.array([region[1] for region in plan.regions or []], dtype=np.float64)
-    memory.wait_distance = np.maximum(inner, scenario.mmdf.wait_radius)
-    return memory
-
-
 def initial_world(
     scenario: Scenario, positions: np.ndarray, plan: Plan, seeds: np.random.SeedSequence
 ) -> st.World:
@@ -205,8 +194,7 @@ def initial_world(
         claimers=np.zeros(n, dtype=np.int64),
         events=st.empty_events(4 * m + 64),
         trajectory=np.zeros((samples, n), dtype=st.SAMPLE).view(np.recarray),
-        ddsa=st.records(n if scenario.algorithm == "ddsa" else 0, st.DDSA_ROBOT),
-        mmdf=_mmdf_memory(scenario, plan),
+        memory=get_algorithm(scenario.algorithm).load().memory(scenario, plan),
         seen=np.zeros(cam_max, dtype=np.int64),
         seen_d2=np.zeros(cam_max),
         near=np.zeros(

@@ -64,7 +64,6 @@ PARAMS = np.dtype(
         ("loss_key", u8),  # key of the loss hash
         ("record_every", i8),  # steps between trajectory samples (0 = none)
         ("nest_area_radius", f8),  # m
-        ("algorithm", i8),  # registry code
         ("grid_size", f8),
         ("grid_n", i8),  # target grid: cell side (m), cells per side
         ("robot_cell", f8),
@@ -277,8 +276,7 @@ class World(NamedTuple):
     claimers: np.ndarray  # (N,) int64: robots that have published sector messages
     events: np.recarray  # (E,) EVENT
     trajectory: np.recarray  # (S, N) SAMPLE
-    ddsa: np.recarray  # (N,) DDSA_ROBOT, or (0,) when another algorithm runs
-    mmdf: np.recarray  # (N,) MMDF_ROBOT, or (0,)
+    memory: np.recarray  # (N,) the algorithm's per-robot records (its MEMORY: DDSA_ROBOT, ...)
     seen: np.ndarray  # (cam_max,) int64 scratch: targets in view, nearest first
     seen_d2: np.ndarray  # (cam_max,) float64 scratch: their squared distances
     near: np.ndarray  # (N, K) int64: each robot's neighbours (see sensors.find_neighbours)

@@ -1,0 +1,49 @@
+"""Load the compiled engine of several algorithms, compiling those not in the disk cache side by side.
+
+Each algorithm has its own compiled loop (``engine.loop.algorithm_of``), so their compilations are
+independent: with more than one CPU, all but the first are compiled in their own processes
+(``python -m forage.campaign.warmup NAME``), which write them to the disk cache while this process
+compiles the first, and this process then loads them from it. A cold ``forage reproduce`` waits for
+the slowest compilation instead of the sum (docs/benchmarks.md). With the cache warm, the helper
+processes only load what is there and exit.
+"""
+
+from __future__ import annotations
+
+import subprocess
+import sys
+from collections.abc import Sequence
+
+from ..scenario import Scenario
+from ..simulation import simulate
+from .executors import available_cpus
+
+
+def warm_up(algorithm: str) -> None:
+    """Load (or compile) the engine of ``algorithm`` by simulating one tiny run of it."""
+    simulate(Scenario().replace({"algorithm": algorithm, "duration": 1.0, "targets.count": 4}))
+
+
+def warm_up_all(algorithms: Sequence[str]) -> None:
+    """:func:`warm_up` every one of ``algorithms``, the compilations in parallel (one process each,
+    at most one per CPU). A helper that fails changes nothing: this process compiles what it left."""
+    helpers = [
+        subprocess.Popen(
+            [sys.executable, "-m", __name__, algorithm],
+            stdout=subprocess.DEVNULL,
+            stderr=subprocess.DEVNULL,
+        )
+        for algorithm in algorithms[1 : available_cpus()]
+    ]
+    try:
+        if algorithms:
+            warm_up(algorithms[0])
+    finally:
+        for helper in helpers:
+            helper.wait()
+    for algorithm in algorithms[1:]:
+        warm_up(algorithm)
+
+
+if __name__ == "__main__":
+    warm_up(sys.argv[1])
