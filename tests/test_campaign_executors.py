@@ -14,6 +14,7 @@ import pandas as pd
 import pytest
 
 from forage.campaign import NONDETERMINISTIC_COLUMNS, CampaignSpec, DaskExecutor, run_campaign
+from forage.campaign.executors import available_cpus
 from forage.cli import main
 
 SWEEP = """
@@ -153,3 +154,31 @@ def test_killed_campaign_resumes_to_the_same_tables(resumable, tmp_path, stop):
         f"{run_id}.parquet" for run_id in clean.runs["run_id"]
     )
     assert Path(store / "runs.parquet").exists()
+
+
+WARM_UP = (
+    "from forage.campaign.warmup import warm_up_all; from forage.engine import loop; "
+    "warm_up_all(['ddsa', 'mmdf']); "
+    "print(len(loop.run_steps.stats.cache_misses), len(loop.run_steps.stats.cache_hits))"
+)
+
+
+@pytest.mark.skipif(available_cpus() < 2, reason="the helper process needs a second CPU")
+def test_warm_up_compiles_side_by_side_and_loads_the_helpers_work(tmp_path):
+    """Cold, MMDF is compiled by a helper process while this one compiles DDSA, then loaded from
+    the disk cache, not compiled twice; warm, both loops come from the cache."""
+
+    def compiled_and_loaded() -> tuple[int, int]:
+        done = subprocess.run(
+            [sys.executable, "-c", WARM_UP],
+            env={**os.environ, "NUMBA_CACHE_DIR": str(tmp_path)},
+            capture_output=True,
+            text=True,
+            check=True,
+            timeout=600,
+        )
+        misses, hits = done.stdout.split()
+        return int(misses), int(hits)
+
+    assert compiled_and_loaded() == (1, 1)
+    assert compiled_and_loaded() == (0, 2)

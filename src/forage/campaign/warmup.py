@@ -4,8 +4,9 @@ Each algorithm has its own compiled loop (``engine.loop.algorithm_of``), so thei
 independent: with more than one CPU, all but the first are compiled in their own processes
 (``python -m forage.campaign.warmup NAME``), which write them to the disk cache while this process
 compiles the first, and this process then loads them from it. A cold ``forage reproduce`` waits for
-the slowest compilation instead of the sum (docs/benchmarks.md). With the cache warm, the helper
-processes only load what is there and exit.
+the slowest compilation instead of the sum (docs/benchmarks.md). When the first algorithm's loop
+comes from the disk cache, the others very likely do too: the helpers are stopped (their start-up
+would cost more than loading everything here) and this process loads the rest itself.
 """
 
 from __future__ import annotations
@@ -14,6 +15,8 @@ import subprocess
 import sys
 from collections.abc import Sequence
 
+from ..engine import loop
+from ..engine.jit import jit_disabled
 from ..scenario import Scenario
 from ..simulation import simulate
 from .executors import available_cpus
@@ -27,17 +30,21 @@ def warm_up(algorithm: str) -> None:
 def warm_up_all(algorithms: Sequence[str]) -> None:
     """:func:`warm_up` every one of ``algorithms``, the compilations in parallel (one process each,
     at most one per CPU). A helper that fails changes nothing: this process compiles what it left."""
+    parallel = 0 if jit_disabled() else available_cpus()
     helpers = [
         subprocess.Popen(
             [sys.executable, "-m", __name__, algorithm],
             stdout=subprocess.DEVNULL,
             stderr=subprocess.DEVNULL,
         )
-        for algorithm in algorithms[1 : available_cpus()]
+        for algorithm in algorithms[1:parallel]
     ]
     try:
         if algorithms:
             warm_up(algorithms[0])
+        if helpers and not loop.run_steps.stats.cache_misses:  # it came from the cache
+            for helper in helpers:
+                helper.terminate()
     finally:
         for helper in helpers:
             helper.wait()
