@@ -108,20 +108,25 @@ def bench_plain_python(report: dict) -> None:
         )
 
 
+COLD_CASES = {  # what is compiled: the Python that triggers it
+    "ddsa": "import forage; forage.simulate(duration=1.0, algorithm='ddsa')",
+    "mmdf": "import forage; forage.simulate(duration=1.0, algorithm='mmdf')",
+    "both_in_turn": "import forage; forage.simulate(duration=1.0, algorithm='ddsa'); "
+    "forage.simulate(duration=1.0, algorithm='mmdf')",
+    "both_side_by_side": "from forage.campaign.warmup import warm_up_all; "
+    "warm_up_all(['ddsa', 'mmdf'])",
+}
+
+
 def bench_startup(report: dict) -> None:
     """Cold compile (empty cache) and warm start of `forage run` (whole command)."""
-    with tempfile.TemporaryDirectory() as cache:
-        cold_ddsa = _python(
-            "import forage; forage.simulate(duration=1.0, algorithm='ddsa')",
-            {"NUMBA_CACHE_DIR": cache},
-        )
+    cold = {}
+    for case, code in COLD_CASES.items():
+        with tempfile.TemporaryDirectory() as cache:
+            cold[case] = _python(code, {"NUMBA_CACHE_DIR": cache})
     with tempfile.TemporaryDirectory() as cache:
         env = {"NUMBA_CACHE_DIR": cache}
-        cold = _python(
-            "import forage; forage.simulate(duration=1.0, algorithm='ddsa'); "
-            "forage.simulate(duration=1.0, algorithm='mmdf')",
-            env,
-        )
+        _python(COLD_CASES["ddsa"], env)
         warm_import = _python("import forage; forage.simulate(duration=1.0)", env)
         started = time.perf_counter()
         subprocess.run(
@@ -132,16 +137,19 @@ def bench_startup(report: dict) -> None:
         )
         warm_run = time.perf_counter() - started
     report["startup"] = {
-        "cold_compile_s": cold,
-        "cold_compile_ddsa_only_s": cold_ddsa,
+        **{f"cold_compile_{case}_s": seconds for case, seconds in cold.items()},
         "warm_import_and_short_run_s": warm_import,
         "warm_forage_run_s": warm_run,
     }
     print("\nStart-up (goals: cold compile at most 20 s; warm `forage run` at most 2 s in all)")
-    print(f"cold compile, both algorithms, in a fresh process : {cold:6.1f} s")
-    print(f"cold compile, DDSA only (`forage run`'s default)  : {cold_ddsa:6.1f} s")
-    print(f"warm: import + a 1 s run, fresh process           : {warm_import:6.2f} s")
-    print(f"warm: `forage run` (paper scenario, DDSA), whole  : {warm_run:6.2f} s")
+    print(f"cold compile, DDSA (`forage run`'s default)        : {cold['ddsa']:6.1f} s")
+    print(f"cold compile, MMDF                                 : {cold['mmdf']:6.1f} s")
+    print(f"cold compile, both, one after the other            : {cold['both_in_turn']:6.1f} s")
+    print(
+        f"cold compile, both side by side (campaign warm-up) : {cold['both_side_by_side']:6.1f} s"
+    )
+    print(f"warm: import + a 1 s run, fresh process            : {warm_import:6.2f} s")
+    print(f"warm: `forage run` (paper scenario, DDSA), whole   : {warm_run:6.2f} s")
 
 
 def bench_swarm(report: dict, algorithm: str) -> None:
