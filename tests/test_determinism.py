@@ -1,5 +1,5 @@
 """Determinism: a run depends on its scenario and seed only, and compiled code agrees exactly with
-the same code run as plain Python (NUMBA_DISABLE_JIT=1)."""
+the same code run as plain Python (NUMBA_DISABLE_JIT=1); how the compiled loop is put together."""
 
 from __future__ import annotations
 
@@ -7,10 +7,17 @@ import os
 import subprocess
 import sys
 
+import numba
+import numpy as np
 import pandas as pd
 import pytest
 
 from forage import Result, Scenario, simulate
+from forage.algorithms.registry import algorithm_names, get_algorithm
+from forage.engine import loop
+from forage.engine.jit import jit_disabled
+from forage.engine.setup import initial_world
+from forage.simulation import layout_for, plan_for
 
 SHORT = {"arena.size": 6.0, "targets.count": 40, "duration": 400.0, "robots.count": 3}
 TABLES = ("targets", "robots", "trajectory", "events", "messages")
@@ -77,3 +84,24 @@ def test_a_run_calls_only_the_driver_entry_points_from_python():
         [sys.executable, "-c", code], check=True, capture_output=True, text=True, timeout=600
     )
     assert done.stdout.split() == ["[]", "['forage.engine.geometry.angle_between']"]
+
+
+@pytest.mark.parametrize("algorithm", algorithm_names())
+def test_the_loop_knows_the_algorithm_from_the_type_of_its_memory(algorithm):
+    """engine.loop.algorithm_of: each algorithm's World.memory has a record type of its own, which
+    leads to its module; the compiled loop is compiled for that World alone."""
+    module = get_algorithm(algorithm).load()
+    others = [get_algorithm(name).load().MEMORY for name in algorithm_names() if name != algorithm]
+    assert module.MEMORY not in others
+    scenario = Scenario().replace({"algorithm": algorithm, "duration": 1.0})
+    world = initial_world(
+        scenario, layout_for(scenario).positions, plan_for(scenario), np.random.SeedSequence(0)
+    )
+    assert world.memory.dtype == module.MEMORY and len(world.memory) == scenario.robots.count
+    assert loop.algorithm_of(world) is module
+    stranger = world._replace(memory=np.zeros(3, dtype=[("x", "f8")]).view(np.recarray))
+    with pytest.raises(TypeError, match="no algorithm"):
+        loop.algorithm_of(stranger)
+    loop.run(world, uses_bus=get_algorithm(algorithm).uses_bus)
+    if not jit_disabled():
+        assert numba.typeof(world) in [signature[0] for signature in loop.run_steps.signatures]
