@@ -6,16 +6,19 @@ from __future__ import annotations
 import os
 import subprocess
 import sys
+import time
+from pathlib import Path
 
 import numba
 import numpy as np
 import pandas as pd
 import pytest
+from filelock import FileLock
 
 from forage import Result, Scenario, simulate
 from forage.algorithms.registry import algorithm_names, get_algorithm
 from forage.engine import loop
-from forage.engine.jit import jit_disabled
+from forage.engine.jit import jit_disabled, source_fingerprint
 from forage.engine.setup import initial_world
 from forage.simulation import layout_for, plan_for
 
@@ -105,3 +108,35 @@ def test_the_loop_knows_the_algorithm_from_the_type_of_its_memory(algorithm):
     loop.run(world, uses_bus=get_algorithm(algorithm).uses_bus)
     if not jit_disabled():
         assert numba.typeof(world) in [signature[0] for signature in loop.run_steps.signatures]
+
+
+@pytest.mark.skipif(jit_disabled(), reason="nothing is compiled or cached")
+def test_processes_take_turns_to_save_compiled_code(tmp_path):
+    """engine.jit.SerialisedCache: while another process holds the cache folder's save lock, a
+    compilation waits to save, and saves once the lock is released."""
+    (tmp_path / "tiny_kernel.py").write_text(
+        "from forage.engine.jit import entry\n\n@entry\ndef double(x):\n    return 2 * x\n"
+    )
+    cache = tmp_path / "cache"
+    env = {
+        **os.environ,
+        "NUMBA_CACHE_DIR": str(cache),
+        "PYTHONPATH": os.pathsep.join([str(tmp_path), os.environ.get("PYTHONPATH", "")]),
+    }
+    folder = Path(cache) / f"forage-{source_fingerprint()}"
+    folder.mkdir(parents=True)
+    code = "import tiny_kernel; print('ready', flush=True); print(tiny_kernel.double(21))"
+    with FileLock(folder / "save.lock"):
+        compiling = subprocess.Popen(
+            [sys.executable, "-c", code], env=env, stdout=subprocess.PIPE, text=True
+        )
+        assert compiling.stdout is not None
+        assert compiling.stdout.readline().strip() == "ready"
+        time.sleep(2.0)  # ample for compiling `double`: it is now waiting to save
+        assert compiling.poll() is None
+        assert not list(folder.rglob("*.nbi"))
+        released = time.time()
+    out, _ = compiling.communicate(timeout=120)
+    assert out.strip() == "42"
+    (index,) = folder.rglob("*.nbi")
+    assert index.stat().st_mtime >= released - 0.1

@@ -8,7 +8,9 @@ stale machine-code cache can never be mistaken for the current code.
 
 The folder is ``$NUMBA_CACHE_DIR/forage-<fingerprint>`` when the user set ``NUMBA_CACHE_DIR``, else
 ``$XDG_CACHE_HOME/forage/numba-<fingerprint>`` (``~/.cache`` by default). Other libraries' caches are
-left alone: Numba's setting is changed only for the moment our functions are decorated.
+left alone: Numba's setting is changed only for the moment our functions are decorated. Processes
+compiling into the folder at once (the campaign warm-up, test workers, two shells) take turns to
+save (:class:`SerialisedCache`).
 
 Compiled code runs without Numba's reference-counting runtime (``_nrt=False``): the engine never
 allocates inside compiled code (every array is allocated by the Python driver), so there is nothing
@@ -29,6 +31,8 @@ from pathlib import Path
 from typing import TypeVar
 
 import numba
+from filelock import FileLock
+from numba.core.caching import FunctionCache
 
 F = TypeVar("F", bound=Callable[..., object])
 
@@ -57,13 +61,32 @@ def cache_dir() -> str:
     return str(base / "forage" / f"numba-{source_fingerprint()}")
 
 
+class SerialisedCache(FunctionCache):
+    """Numba's on-disk cache of a function, saving under a lock that every process shares.
+
+    To save a new signature Numba reads the function's index, takes the first data-file number
+    the index does not list, and writes both back. Two processes saving different signatures of
+    one function at the same moment (a DDSA and an MMDF loop, compiled side by side) could take the
+    same number, and one signature would then load the other's machine code. Loads need no lock:
+    files are replaced atomically, and an index entry whose data is not written yet reads as a miss.
+    """
+
+    def _save_overload(self, sig: object, data: object) -> None:
+        os.makedirs(cache_dir(), exist_ok=True)
+        with FileLock(os.path.join(cache_dir(), "save.lock")):
+            super()._save_overload(sig, data)
+
+
 def _njit(func: F, *, python_callable: bool) -> F:
     previous = numba.config.CACHE_DIR
     numba.config.CACHE_DIR = cache_dir()
     try:
-        return numba.njit(  # type: ignore[no-any-return]
+        dispatcher = numba.njit(
             cache=True, nogil=True, _nrt=False, no_cpython_wrapper=not python_callable
         )(func)
+        if isinstance(dispatcher, numba.core.dispatcher.Dispatcher):  # not NUMBA_DISABLE_JIT=1
+            dispatcher._cache = SerialisedCache(func)
+        return dispatcher  # type: ignore[no-any-return]
     finally:
         numba.config.CACHE_DIR = previous
 
