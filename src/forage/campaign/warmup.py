@@ -31,14 +31,18 @@ def warm_up_all(algorithms: Sequence[str]) -> None:
     """:func:`warm_up` every one of ``algorithms``, the compilations in parallel (one process each,
     at most one per CPU). A helper that fails changes nothing: this process compiles what it left."""
     parallel = 0 if jit_disabled() else available_cpus()
-    helpers = [
-        subprocess.Popen(
-            [sys.executable, "-m", __name__, algorithm],
-            stdout=subprocess.DEVNULL,
-            stderr=subprocess.DEVNULL,
-        )
-        for algorithm in algorithms[1:parallel]
-    ]
+    helpers = []
+    for algorithm in algorithms[1:parallel]:
+        try:
+            helpers.append(
+                subprocess.Popen(
+                    [sys.executable, "-m", __name__, algorithm],
+                    stdout=subprocess.DEVNULL,
+                    stderr=subprocess.DEVNULL,
+                )
+            )
+        except OSError:  # no interpreter to start (an embedded Python): compile here instead
+            break
     try:
         if algorithms:
             warm_up(algorithms[0])
