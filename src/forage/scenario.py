@@ -24,6 +24,7 @@ from typing import Any, ClassVar
 
 import tomli_w
 
+from .arena import check_arena
 from .errors import ConfigError
 from .layouts import check_capacity
 
@@ -130,6 +131,22 @@ _KINDS = {
 }
 _RANGE_GE1 = {"unit": "", "doc": "", "ge": 1, "gt": None, "le": None, "lt": None, "choices": None}
 _RANGE_GE0 = {"unit": "s", "doc": "", "ge": 0, "gt": None, "le": None, "lt": None, "choices": None}
+_ANY = {"unit": "m", "doc": "", "ge": None, "gt": None, "le": None, "lt": None, "choices": None}
+
+
+def _polygon_value(name: str, value: Any) -> tuple[tuple[float, float], ...]:
+    """A polygon parameter, [[x, y], ...] with at least three vertices, as a tuple of (x, y) pairs
+    (metres). Its shape (simple, inside the arena) is checked by ``forage.arena``."""
+    if not isinstance(value, list | tuple) or len(value) < 3:
+        raise ConfigError(
+            f"{name} must be a polygon [[x, y], ...] of at least 3 vertices, got {value!r}"
+        )
+    vertices = []
+    for vertex in value:
+        if not isinstance(vertex, list | tuple) or len(vertex) != 2:
+            raise ConfigError(f"{name}: a vertex must be [x, y], got {vertex!r}")
+        vertices.append(tuple(_check_value(f"{name} vertex", v, float, _ANY) for v in vertex))
+    return tuple(vertices)
 
 
 @dataclass(frozen=True)
@@ -163,13 +180,57 @@ class Section:
 
 @dataclass(frozen=True)
 class ArenaParams(Section):
-    """The walled square arena, centred on the origin, and the home nest at its centre."""
+    """The walled arena and its nests. By default a square centred on the origin with one home
+    nest at its centre; a polygonal boundary (inside that square), polygonal obstacles and several
+    nests are options (``forage.arena``, docs/future-work.md)."""
 
     name: ClassVar[str] = "arena"
     size: float = param(
-        15.0, "m", "side of the square arena (walls on all four sides)", gt=0, le=100_000
+        15.0,
+        "m",
+        "side of the square arena (walls on all four sides; a boundary lies inside it)",
+        gt=0,
+        le=100_000,
     )
-    nest_size: float = param(1.016, "m", "side of the square home nest centred at (0, 0)", gt=0)
+    nest_size: float = param(
+        1.016, "m", "side of the square home nest (of every nest whose side is not given)", gt=0
+    )
+    nests: tuple = param(
+        (),
+        "m",
+        "nests [[x, y] or [x, y, side], ...]; robot i belongs to nest (i - 1) mod K "
+        "(empty: one nest at (0, 0))",
+    )
+    boundary: tuple = param(
+        (), "m", "arena boundary polygon [[x, y], ...] (empty: the square of side arena.size)"
+    )
+    obstacles: tuple = param((), "m", "obstacle polygons [[[x, y], ...], ...], seen and solid")
+    obstacles_file: str = param(
+        "", "", "Gazebo .world file whose static boxes and cylinders are obstacles as well"
+    )
+
+    def __post_init__(self) -> None:
+        super().__post_init__()
+        nests = []
+        for number, entry in enumerate(self.nests, start=1):
+            if not isinstance(entry, list | tuple) or len(entry) not in (2, 3):
+                raise ConfigError(
+                    f"arena.nests entry {number} must be [x, y] or [x, y, side], got {entry!r}"
+                )
+            values = [_check_value(f"arena.nests entry {number}", v, float, _ANY) for v in entry]
+            if len(values) == 3 and values[2] <= 0:
+                raise ConfigError(
+                    f"arena.nests entry {number}: side must be > 0 m, got {values[2]:g}"
+                )
+            nests.append(tuple(values))
+        object.__setattr__(self, "nests", tuple(nests))
+        boundary = _polygon_value("arena.boundary", self.boundary) if self.boundary else ()
+        object.__setattr__(self, "boundary", boundary)
+        obstacles = tuple(
+            _polygon_value(f"arena.obstacles entry {number}", polygon)
+            for number, polygon in enumerate(self.obstacles, start=1)
+        )
+        object.__setattr__(self, "obstacles", obstacles)
 
 
 @dataclass(frozen=True)
@@ -555,6 +616,7 @@ class Scenario:
                 raise ConfigError(
                     f"failures.schedule names robot {robot}, but robots.count = {self.robots.count}"
                 )
+        check_arena(self)
         check_capacity(self)
         if self.dt > self.duration:
             raise ConfigError(f"dt must be <= duration ({self.duration:g} s), got {self.dt:g}")
@@ -662,6 +724,8 @@ class Scenario:
                 values = dict(data[name]) if isinstance(data[name], Mapping) else data[name]
                 if name == "targets" and isinstance(values, dict) and values.get("layout_file"):
                     values["layout_file"] = _resolve_path(values["layout_file"], base_dir)
+                if name == "arena" and isinstance(values, dict) and values.get("obstacles_file"):
+                    values["obstacles_file"] = _resolve_path(values["obstacles_file"], base_dir)
                 kwargs[name] = section.from_dict(values)
         kwargs["algorithm_sections"] = tuple(
             (name, registered[name].from_dict(data[name]))

@@ -19,6 +19,7 @@ from __future__ import annotations
 
 import math
 
+from ..engine.arena import free_point, nest_at, nest_distance
 from ..engine.codes import (
     BACK,
     BACKING,
@@ -37,7 +38,7 @@ from ..engine.geometry import clamp, distance_to_square, inside_square, to_robot
 from ..engine.jit import jit
 from ..engine.rng import uniform
 from ..engine.rules import gripper_position, start_action, take_target
-from ..engine.sensors import SONAR_CENTRE, SONAR_LEFT, SONAR_RIGHT, sees_home, sonar
+from ..engine.sensors import SONAR_CENTRE, SONAR_LEFT, SONAR_RIGHT, home_in_view, sonar
 
 # Outcomes of one step of approaching a target.
 APPROACHING = 0
@@ -55,10 +56,21 @@ def set_goal(p, rob, x, y, motion):
     limit = p.reach - _GOAL_MARGIN
     rob.goal_x = clamp(x, -limit, limit)
     rob.goal_y = clamp(y, -limit, limit)
+    if p.n_walls > 0:
+        _free_goal(p, rob)
     rob.motion = motion
     rob.cruise = p.speed
     rob.goal_episodes = 0
     rob.avoiding = False
+
+
+@jit
+def _free_goal(p, rob):
+    """Polygonal walls and obstacles: a goal the robot cannot reach (in an obstacle, outside the
+    boundary, or so near a wall that its centre cannot come within the goal tolerance of it) is
+    moved to the nearest place it can reach (``engine.arena.free_point``)."""
+    clearance = max(0.0, p.radius - p.goal_tolerance) + _GOAL_MARGIN
+    rob.goal_x, rob.goal_y = free_point(p, rob.goal_x, rob.goal_y, clearance)
 
 
 @jit
@@ -169,7 +181,7 @@ def handle_obstacles(p, robots, r, near, n_near):
             rob.sidestep_left = p.sidestep_steps
             rob.goal_episodes += 1
             rob.obstacle_events += 1
-            if math.hypot(rob.x, rob.y) <= p.nest_area_radius:
+            if nest_distance(p, rob.x, rob.y) <= p.nest_area_radius:
                 rob.nest_obstacle_events += 1
         # Side-step away from the obstacle: to the right unless only the right ray is blocked.
         turn = -p.sidestep_angle
@@ -179,6 +191,8 @@ def handle_obstacles(p, robots, r, near, n_near):
         limit = p.reach - _GOAL_MARGIN
         rob.goal_x = clamp(rob.est_x + p.sidestep_distance * math.cos(heading), -limit, limit)
         rob.goal_y = clamp(rob.est_y + p.sidestep_distance * math.sin(heading), -limit, limit)
+        if p.n_walls > 0:
+            _free_goal(p, rob)
         rob.motion = DRIVE
     if rob.avoiding:
         rob.sidestep_left -= 1
@@ -194,21 +208,22 @@ def handle_obstacles(p, robots, r, near, n_near):
 
 @jit
 def _nest_ahead(p, rob):
-    """The nest as an obstacle (the Swarmathon base code turns a rover that is not carrying away
+    """A nest as an obstacle (the Swarmathon base code turns a rover that is not carrying away
     from the nest tags it sees): (side bits, distance) as a sonar reading would give them, when the
-    robot's centre is outside the nest, home tags are in its camera's view and its goal lies beyond
-    the nest (a goal inside the nest, or nearer than the nest, is let through); else (0, inf).
-    The side is where the nest centre lies relative to the robot's heading."""
-    if inside_square(rob.x, rob.y, p.nest_half) or inside_square(
-        rob.goal_x, rob.goal_y, p.nest_half
-    ):
+    robot's centre is outside the nests, home tags of a nest are in its camera's view and its goal
+    lies beyond that nest (a goal inside a nest, or nearer than the nest, is let through); else
+    (0, inf). The side is where the nest centre lies relative to the robot's heading."""
+    if nest_at(p, rob.x, rob.y) >= 0 or nest_at(p, rob.goal_x, rob.goal_y) >= 0:
         return 0, math.inf
-    if not sees_home(p, rob.x, rob.y, rob.theta):
+    k = home_in_view(p, rob.x, rob.y, rob.theta)
+    if k < 0:
         return 0, math.inf
-    distance = distance_to_square(rob.x, rob.y, p.nest_half)
+    cx = p.nests[k, 0]
+    cy = p.nests[k, 1]
+    distance = distance_to_square(rob.x - cx, rob.y - cy, p.nests[k, 2])
     if distance >= distance_to_goal(rob):
         return 0, math.inf
-    left = to_robot_frame(rob.x, rob.y, rob.theta, 0.0, 0.0)[1]
+    left = to_robot_frame(rob.x, rob.y, rob.theta, cx, cy)[1]
     return (SONAR_LEFT if left > 0.0 else SONAR_RIGHT), distance
 
 
@@ -273,17 +288,19 @@ def _begin_drop_off(p, rob, moving):
 
 @jit
 def head_home(p, rob):
-    """Start bringing cargo home: drive to the nest centre."""
+    """Start bringing cargo home: drive to the centre of its nest (``rob.nest``)."""
     rob.home_phase = HOME_DRIVE
-    set_goal(p, rob, 0.0, 0.0, DRIVE)
+    rob.home_nest = rob.nest
+    set_goal(p, rob, p.nests[rob.nest, 0], p.nests[rob.nest, 1], DRIVE)
 
 
 @jit
 def bring_home(p, rob, style):
     """One step of bringing cargo home (after :func:`head_home`); True when the drop-off begins.
 
-    Driving to the nest centre, the robot watches for home tags; at the centre without them in
-    view it searches randomly about it. What it does on first sight is its drop-off ``style``:
+    Driving to its nest's centre, the robot watches for home tags (of any nest: the first it sees
+    is where it drops); at the centre without them in view it searches randomly about it. What it
+    does on first sight is its drop-off ``style``:
 
     * DROP_AT_EDGE (MMDF, Algorithm 1 line 8): the shortest way to put its gripper just inside the
       nest edge (``dropoff_inset`` inside it), where it stops and drops;
@@ -298,32 +315,44 @@ def bring_home(p, rob, style):
     The drop-off itself is a DROPPING action until the gripper opens; the algorithm then releases
     the cargo (``engine.rules.release_cargo``) and backs away (:func:`back_away`).
     """
-    sees = sees_home(p, rob.x, rob.y, rob.theta)
+    seen = home_in_view(p, rob.x, rob.y, rob.theta)
+    sees = seen >= 0
     if rob.home_phase == HOME_DRIVE:
         if sees:
+            rob.home_nest = seen  # the tags in view are home: whichever nest they belong to
+            cx = p.nests[seen, 0]
+            cy = p.nests[seen, 1]
+            half = p.nests[seen, 2]
             if style == DROP_ON_SIGHT:
                 _begin_drop_off(p, rob, False)
                 return True
             # The camera shows where the nest is relative to the robot: aim in the robot's own
             # frame of belief (its estimate plus that offset), as it does at targets.
             if style == DROP_AT_EDGE:
-                inner = p.nest_half - p.dropoff_inset
-                aim_x, aim_y = clamp(rob.x, -inner, inner), clamp(rob.y, -inner, inner)
+                inner = half - p.dropoff_inset
+                aim_x = cx + clamp(rob.x - cx, -inner, inner)
+                aim_y = cy + clamp(rob.y - cy, -inner, inner)
                 rob.home_phase = HOME_EDGE
             else:  # aligned on the centre, aiming a nest's width beyond it: it drives on over
-                scale = -2.0 * p.nest_half / max(math.hypot(rob.x, rob.y), 1e-9)
-                aim_x, aim_y = rob.x * scale, rob.y * scale
+                rx = rob.x - cx
+                ry = rob.y - cy
+                scale = -2.0 * half / max(math.hypot(rx, ry), 1e-9)
+                aim_x, aim_y = cx + rx * scale, cy + ry * scale
                 rob.home_phase = HOME_DRIVE_IN
                 rob.tags_unseen = 0
             set_goal(p, rob, rob.est_x + aim_x - rob.x, rob.est_y + aim_y - rob.y, DRIVE)
             if rob.home_phase == HOME_DRIVE_IN:
                 rob.cruise = p.dropoff_drive_speed
         elif goal_reached(p, rob):
-            random_goal_near(p, rob, 0.0, 0.0, p.home_search_radius)
+            k = rob.home_nest
+            random_goal_near(p, rob, p.nests[k, 0], p.nests[k, 1], p.home_search_radius)
         return False
+    cx = p.nests[rob.home_nest, 0]
+    cy = p.nests[rob.home_nest, 1]
+    half = p.nests[rob.home_nest, 2]
     if rob.home_phase == HOME_EDGE:
         gx, gy = gripper_position(p, rob)
-        if inside_square(gx, gy, p.nest_half - p.dropoff_inset):
+        if inside_square(gx - cx, gy - cy, half - p.dropoff_inset):
             _begin_drop_off(p, rob, False)
             return True
         if goal_reached(p, rob):  # pushed off its line (an obstacle): look for the tags again
@@ -334,8 +363,8 @@ def bring_home(p, rob, style):
     else:
         rob.tags_unseen += 1
     gx, gy = gripper_position(p, rob)
-    if inside_square(gx, gy, p.nest_half):
-        over_centre = gx * math.cos(rob.theta) + gy * math.sin(rob.theta) >= 0.0
+    if inside_square(gx - cx, gy - cy, half):
+        over_centre = (gx - cx) * math.cos(rob.theta) + (gy - cy) * math.sin(rob.theta) >= 0.0
         if rob.tags_unseen >= p.dropoff_pass_steps or over_centre:
             _begin_drop_off(p, rob, True)
             return True

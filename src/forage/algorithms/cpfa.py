@@ -369,7 +369,7 @@ def start(p, ap, robots, waypoints, memory, shared):
         rob.role = ROLE_FORAGER
         rob.mode = DEPART
         memory[r].to_nest = True
-        behaviours.set_goal(p, rob, 0.0, 0.0, DRIVE)
+        behaviours.set_goal(p, rob, p.nests[rob.nest, 0], p.nests[rob.nest, 1], DRIVE)
 
 
 @jit

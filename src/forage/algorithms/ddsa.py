@@ -157,7 +157,13 @@ def start(p, ap, robots, waypoints, memory, shared):
     for r in range(robots.shape[0]):
         robots[r].role = ROLE_FORAGER
         robots[r].mode = GO_TO_NEST
-        behaviours.set_goal(p, robots[r], 0.0, 0.0, DRIVE)
+        _go_to_nest(p, robots[r])
+
+
+@jit
+def _go_to_nest(p, rob):
+    """Drive to the centre of its nest, where its spiral starts."""
+    behaviours.set_goal(p, rob, p.nests[rob.nest, 0], p.nests[rob.nest, 1], DRIVE)
 
 
 @jit
@@ -176,7 +182,7 @@ def _resume(p, rob, mem, waypoints, mode):
     """Enter a navigation mode with its goal."""
     rob.mode = mode
     if mode == GO_TO_NEST:
-        behaviours.set_goal(p, rob, 0.0, 0.0, DRIVE)
+        _go_to_nest(p, rob)
     elif mode == SEARCH:
         if not behaviours.head_for_waypoint(p, rob, waypoints, PIVOT):
             _finish(p, rob)
@@ -258,7 +264,11 @@ def decide(
         if (
             done
             or behaviours.gave_up_goal(p, rob)
-            or inside_square(rob.est_x, rob.est_y, p.nest_half)
+            or inside_square(
+                rob.est_x - p.nests[rob.nest, 0],
+                rob.est_y - p.nests[rob.nest, 1],
+                p.nests[rob.nest, 2],
+            )
             or sees_home(p, rob.x, rob.y, rob.theta)
         ):
             _resume(p, rob, mem, waypoints, SEARCH)

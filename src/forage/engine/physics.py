@@ -7,12 +7,17 @@ in proportion to how much each approached). Tangential motion is kept, so a bloc
 slides; nothing is teleported. Walls clamp the same way. If a tangle of several robots still overlaps
 after a few Jacobi passes, the robots involved keep their positions of the step before, which were
 overlap-free: the invariant "no two robots overlap, no robot leaves the arena" holds at every step.
+Polygonal walls and obstacles (``engine.arena``) hold robots the same way: a disc is moved out of a
+segment along the line from its nearest point, and one still caught in a corner after a few passes
+keeps its position of the step before.
 """
 
 from __future__ import annotations
 
 import math
 
+from .arena import clear_walls, touched_polygons
+from .arena import in_nest_area as in_nest_area_of
 from .codes import BACK, DRIVE, PIVOT, STOP
 from .geometry import clamp, wrap_angle
 from .jit import jit
@@ -130,6 +135,17 @@ def start_estimates(p, robots):
 def _clamp_to_walls(p, rob):
     rob.x = clamp(rob.x, -p.reach, p.reach)
     rob.y = clamp(rob.y, -p.reach, p.reach)
+    if p.n_walls > 0:
+        _clear_polygon_walls(p, rob)
+
+
+@jit
+def _clear_polygon_walls(p, rob):
+    """Walls of a polygonal boundary and of obstacles: the robot's disc is moved out of them
+    (``arena.clear_walls``); in a corner it cannot get out of, it stays where it began the step."""
+    if not clear_walls(p, rob, p.radius):
+        rob.x = rob.start_x
+        rob.y = rob.start_y
 
 
 @jit
@@ -233,26 +249,30 @@ def count_contacts(p, robots, near, n_near, tally):
     """Count the contacts that began this step and remember who touches whom for the next step.
 
     A robot-robot contact begins when two robots touch that did not touch at the end of the last
-    step; a wall contact when a robot touches a wall it did not touch. Per robot, every contact it is
+    step; a wall contact when a robot touches a wall it did not touch (each side of the square,
+    bits 0-3 of ``wall_touch``; a polygonal boundary or an obstacle, as a whole, bit 4 + its
+    number). Per robot, every contact it is
     part of counts; ``tally`` (4,) counts each once: [robot pairs, of which within nest_area_radius
     (pair midpoint), walls, of which within nest_area_radius]. The neighbour lists must be current.
     """
     n = robots.shape[0]
     touch2 = (2.0 * p.radius + _TOUCH_SLACK) ** 2
     wall = p.reach - _TOUCH_SLACK
-    nest2 = p.nest_area_radius * p.nest_area_radius
     for r in range(n):
         rob = robots[r]
-        in_nest_area = rob.x * rob.x + rob.y * rob.y <= nest2
+        in_nest_area = in_nest_area_of(p, rob.x, rob.y)
         walls = 0
-        if rob.x <= -wall:
-            walls |= 1
-        if rob.x >= wall:
-            walls |= 2
-        if rob.y <= -wall:
-            walls |= 4
-        if rob.y >= wall:
-            walls |= 8
+        if p.square_walls:
+            if rob.x <= -wall:
+                walls |= 1
+            if rob.x >= wall:
+                walls |= 2
+            if rob.y <= -wall:
+                walls |= 4
+            if rob.y >= wall:
+                walls |= 8
+        if p.n_walls > 0:
+            walls |= touched_polygons(p, rob.x, rob.y, p.radius + _TOUCH_SLACK)
         fresh_walls = walls & ~rob.wall_touch
         while fresh_walls:
             if fresh_walls & 1:
@@ -276,9 +296,7 @@ def count_contacts(p, robots, near, n_near, tally):
                     known = True
             if not known:
                 rob.robot_contacts += 1
-                mx = rob.x + 0.5 * dx
-                my = rob.y + 0.5 * dy
-                pair_in_nest = mx * mx + my * my <= nest2
+                pair_in_nest = in_nest_area_of(p, rob.x + 0.5 * dx, rob.y + 0.5 * dy)
                 if pair_in_nest:
                     rob.nest_contacts += 1
                 if r < j:

@@ -1,7 +1,7 @@
 """The world's rules (compiled): what happens to robots and targets whatever algorithm runs.
 
 A robot takes a target off the ground into its gripper; it opens the gripper and what it carries
-falls under the gripper point, delivered if that point is inside the nest; it dies and stands where
+falls under the gripper point, delivered if that point is inside a nest (any nest); it dies and stands where
 it is, dropping its cargo; its timed actions (the grasp, the drop-off, backing away) run for whole
 steps, during which it neither senses nor decides. Algorithms and their behaviours call these; the
 loop calls :func:`die` and :func:`tick_action`.
@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import math
 
+from .arena import free_point, nest_at
 from .codes import (
     CARRIED,
     DELIVERED,
@@ -24,7 +25,7 @@ from .codes import (
     PICKING,
     STOP,
 )
-from .geometry import clamp, inside_square
+from .geometry import clamp
 from .jit import jit
 from .recording import log_event
 
@@ -81,6 +82,8 @@ def place_on_ground(p, targets, target_grid, t, x, y):
     tgt = targets[t]
     tgt.x = clamp(x, -limit, limit)
     tgt.y = clamp(y, -limit, limit)
+    if p.n_walls > 0:  # not inside an obstacle, nor outside a polygonal boundary
+        tgt.x, tgt.y = free_point(p, tgt.x, tgt.y, 1e-6)
     ix = min(max(int((tgt.x + p.arena_half) / p.grid_size), 0), p.grid_n - 1)
     iy = min(max(int((tgt.y + p.arena_half) / p.grid_size), 0), p.grid_n - 1)
     cell = iy * p.grid_n + ix
@@ -117,11 +120,11 @@ def take_target(p, c, rob, r, cargo, targets, target_grid, events, t, step):
 @jit
 def release_cargo(p, c, rob, r, cargo, targets, target_grid, events, step, counts_anywhere):
     """The gripper of robot ``r`` opens: everything it carries falls under the gripper point. A
-    target landing inside the nest is delivered at ``step``; one landing outside is back on the
+    target landing inside a nest (any of them) is delivered at ``step``; one landing outside is back on the
     ground (unless ``counts_anywhere``: a what-if that counts it where it falls). Returns how many
     were delivered; the cargo row is emptied."""
     gx, gy = gripper_position(p, rob)
-    counts = counts_anywhere or inside_square(gx, gy, p.nest_half)
+    counts = counts_anywhere or nest_at(p, gx, gy) >= 0
     delivered = 0
     for k in range(rob.n_carried):
         t = cargo[r, k]
@@ -140,7 +143,20 @@ def release_cargo(p, c, rob, r, cargo, targets, target_grid, events, step, count
             log_event(c, events, step, t, EV_DROPPED, r)
         cargo[r, k] = -1
     rob.n_carried = 0
+    if delivered > 0:
+        _end_trip(rob, delivered)
     return delivered
+
+
+@jit
+def _end_trip(rob, delivered):
+    """A drop-off delivered ``delivered`` targets: the round trip since the robot's last
+    drop-off (if it had one) is counted, with the distance driven on it."""
+    if rob.trip_start >= 0.0:
+        rob.trips += 1
+        rob.trip_distance += rob.distance - rob.trip_start
+        rob.trip_targets += delivered
+    rob.trip_start = rob.distance
 
 
 @jit

@@ -1,6 +1,6 @@
 """What a robot senses (compiled): the target camera, home tags and the three-ray sonar.
 
-Sensors read the *true* world (positions of targets, robots and walls) relative to the robot's true
+Sensors read the *true* world (positions of targets, robots, walls, obstacles and nests) relative to the robot's true
 pose: they measure geometry, they do not know where the robot thinks it is. The robot spatial hash
 used by the sonar and by contacts also lives here.
 """
@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import math
 
+from .arena import ray_to_segments, wall_within
 from .geometry import (
     in_trapezoid,
     ray_hits_disc,
@@ -146,9 +147,11 @@ def insert_nearest(ids, d2s, n, capacity, t, d2):
 
 
 @jit
-def sees_home(p, x, y, theta):
-    """True if the nest border (the home tags) meets the camera footprint."""
-    h = p.nest_half
+def _sees_nest(p, k, x, y, theta):
+    """True if the border of nest ``k`` (its home tags) meets the camera footprint."""
+    cx = p.nests[k, 0]
+    cy = p.nests[k, 1]
+    h = p.nests[k, 2]
     for edge in range(4):
         if edge == 0:
             x0, y0, x1, y1 = -h, -h, h, -h
@@ -158,13 +161,37 @@ def sees_home(p, x, y, theta):
             x0, y0, x1, y1 = h, h, -h, h
         else:
             x0, y0, x1, y1 = -h, h, -h, -h
-        a0, l0 = to_robot_frame(x, y, theta, x0, y0)
-        a1, l1 = to_robot_frame(x, y, theta, x1, y1)
+        a0, l0 = to_robot_frame(x - cx, y - cy, theta, x0, y0)
+        a1, l1 = to_robot_frame(x - cx, y - cy, theta, x1, y1)
         if segment_meets_trapezoid(
             a0, l0, a1, l1, p.cam_near, p.cam_far, p.cam_near_half, p.cam_far_half
         ):
             return True
     return False
+
+
+@jit
+def home_in_view(p, x, y, theta):
+    """The nest whose border (home tags) meets the camera footprint of a robot at (x, y, theta),
+    the nearest if several; -1 if none. Nests too far for the footprint to reach are skipped."""
+    reach = math.hypot(p.cam_far, max(p.cam_far_half, p.cam_near_half))
+    seen = -1
+    seen_d2 = math.inf
+    for k in range(p.n_nests):
+        d2 = (x - p.nests[k, 0]) ** 2 + (y - p.nests[k, 1]) ** 2
+        limit = reach + 1.4142135623730951 * p.nests[k, 2] + 1e-9
+        if d2 > limit * limit or d2 >= seen_d2:
+            continue
+        if _sees_nest(p, k, x, y, theta):
+            seen = k
+            seen_d2 = d2
+    return seen
+
+
+@jit
+def sees_home(p, x, y, theta):
+    """True if a nest's border (home tags) meets the camera footprint."""
+    return home_in_view(p, x, y, theta) >= 0
 
 
 # ------------------------------------------------------------------------------------------- sonar
@@ -178,7 +205,10 @@ def sonar(p, robots, near, n_near, r):
     theta = robots[r].theta
     count = n_near[r]
     wall_margin = p.arena_half - p.sonar_trigger
-    if count == 0 and abs(x) < wall_margin and abs(y) < wall_margin:
+    walls_far = not p.square_walls or (abs(x) < wall_margin and abs(y) < wall_margin)
+    if p.n_walls > 0 and walls_far:
+        walls_far = not wall_within(p, x, y, p.sonar_trigger)
+    if count == 0 and walls_far:
         return 0, p.sonar_range  # nothing within the trigger distance: no ray can fire
     mask = 0
     nearest = p.sonar_range
@@ -191,7 +221,11 @@ def sonar(p, robots, near, n_near, r):
             angle, bit = theta - p.sonar_side, SONAR_RIGHT
         dx = math.cos(angle)
         dy = math.sin(angle)
-        d = min(p.sonar_range, ray_to_walls(x, y, dx, dy, p.arena_half))
+        d = p.sonar_range
+        if p.square_walls:
+            d = min(d, ray_to_walls(x, y, dx, dy, p.arena_half))
+        if p.n_walls > 0:
+            d = ray_to_segments(p, x, y, dx, dy, d)
         for i in range(count):
             j = near[r, i]
             hit = ray_hits_disc(x, y, dx, dy, robots[j].x, robots[j].y, p.radius)

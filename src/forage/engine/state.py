@@ -24,6 +24,13 @@ import numpy as np
 from . import codes
 
 MAX_TOUCHING = 6  # a disc touches at most six equal discs
+# The arena's nests and walls live in the parameter record, where every compiled function that
+# has ``p`` (an algorithm's decision included) can read them: at most this many of each.
+MAX_NESTS = 16
+MAX_WALLS = 1024  # wall segments: a polygonal boundary's edges and every obstacle's
+MAX_POLYGONS = 128  # polygon 0 is a polygonal boundary, 1.. the obstacles
+MAX_WALL_CELLS = 64  # cells per side of the walls' spatial index
+MAX_WALL_ITEMS = 16384  # (cell, segment) entries of that index
 f8, i8, i1, b1, u8, f4 = np.float64, np.int64, np.int8, np.bool_, np.uint64, np.float32
 
 PARAMS = np.dtype(
@@ -94,6 +101,28 @@ PARAMS = np.dtype(
         ("heartbeat_steps", i8),
         ("heartbeat_timeout_steps", i8),
         ("heartbeat_key", u8),
+        # The nests (forage.arena): x, y (m) of the centre and half the side (m); nest 0 is the
+        # one at nest_half above in the paper's world.
+        ("n_nests", i8),
+        ("nests", f8, (MAX_NESTS, 3)),
+        # The walls: the bounding square's (+-arena_half) unless the arena has a polygonal
+        # boundary; then that boundary's edges, and every obstacle's, as segments (x0, y0, x1, y1)
+        # of polygons (0: the boundary, 1..: obstacles; segments polygon_start[k] ..
+        # polygon_start[k + 1] - 1, counter-clockwise, bounding box polygon_box[k]).
+        ("square_walls", b1),
+        ("n_walls", i8),
+        ("walls", f8, (MAX_WALLS, 4)),
+        ("wall_polygon", i8, (MAX_WALLS,)),
+        ("n_polygons", i8),
+        ("polygon_start", i8, (MAX_POLYGONS + 1,)),
+        ("polygon_box", f8, (MAX_POLYGONS, 4)),
+        # Spatial index of the segments: a grid of wall_grid_n x wall_grid_n cells of side
+        # wall_cell (m) from (-arena_half, -arena_half); cell c lists, in wall_items[wall_heads[c]
+        # .. wall_heads[c + 1] - 1], every segment within sonar range of it.
+        ("wall_cell", f8),
+        ("wall_grid_n", i8),
+        ("wall_heads", i8, (MAX_WALL_CELLS * MAX_WALL_CELLS + 1,)),
+        ("wall_items", i8, (MAX_WALL_ITEMS,)),
     ],
     align=True,
 )
@@ -148,7 +177,7 @@ ROBOT = np.dtype(
         ("approach_x", f8),
         ("approach_y", f8),  # target being approached
         ("touching", i8, (MAX_TOUCHING,)),
-        ("wall_touch", i8),  # contacts at the end of the last step
+        ("wall_touch", i8),  # walls touched at the end of the last step (bits: see count_contacts)
         ("touching_now", i8, (MAX_TOUCHING,)),  # scratch: contacts being counted
         ("last_sector_msg", i8),  # latest claimed/unclaimed/picked_up/dropped_off message sent
         ("rng", u8, (4,)),  # behaviour random stream (xoshiro256**)
@@ -162,6 +191,12 @@ ROBOT = np.dtype(
         ("pickups", i8),
         ("deliveries", i8),
         ("activity_steps", i8, (codes.N_ACTIVITIES,)),
+        ("nest", i8),  # its nest (forage.arena.robot_nests); algorithms may send it elsewhere
+        ("home_nest", i8),  # the nest it is bringing cargo to (behaviours.head_home, bring_home)
+        ("trips", i8),  # drop-offs that delivered, after a drop-off before (a round trip)
+        ("trip_distance", f8),  # m driven on those trips, together
+        ("trip_targets", i8),  # targets they delivered
+        ("trip_start", f8),  # m driven when its last drop-off ended (-1: none yet)
     ],
     align=True,
 )
@@ -388,7 +423,7 @@ def allocate_robots(
     """Robots at their start poses (N, 3), each with its waypoint stack, random streams and step of
     death (``NEVER`` for none); and the waypoints (W, 2)."""
     n = len(start_poses)
-    robots = records(n, ROBOT, approach_target=-1, last_sector_msg=-1, alive=True)
+    robots = records(n, ROBOT, approach_target=-1, last_sector_msg=-1, alive=True, trip_start=-1.0)
     robots.touching = -1
     ends = np.cumsum([len(w) for w in waypoints]).astype(np.int64) if n else np.zeros(0, np.int64)
     if n:
