@@ -1,7 +1,10 @@
 """Target layouts: the generators of SPEC section 1 and importers for CSV and Gazebo ``.world`` files.
 
 Generated layouts keep every target in the *allowed region*: at least ``targets.wall_margin`` from
-the walls and at least ``targets.nest_margin`` from the nest square (Euclidean distance to the square).
+the walls and at least ``targets.nest_margin`` from the nest square (Euclidean distance to the square);
+in an arena with a polygonal boundary, obstacles or several nests (``forage.arena``), at least the
+wall margin from its boundary and from every obstacle, and the nest margin from every nest: no
+target is ever inside an obstacle.
 
 * ``uniform``: i.i.d. uniform in the allowed region, a draw re-drawn if closer than
   ``targets.min_spacing`` to a target already placed;
@@ -12,8 +15,8 @@ the walls and at least ``targets.nest_margin`` from the nest square (Euclidean d
   clusters and the rest single (256 targets: 1 x 64 + 4 x 16 + 16 x 4 + 64 x 1), clusters as above,
   singles uniform and not inside a cluster.
 
-Imported layouts (``distribution = "file"``) are taken as they are; a target outside the arena or
-inside the nest is an error naming the file and the entries.
+Imported layouts (``distribution = "file"``) are taken as they are; a target outside the arena,
+inside a nest or inside an obstacle is an error naming the file and the entries.
 """
 
 from __future__ import annotations
@@ -21,12 +24,13 @@ from __future__ import annotations
 import csv
 import math
 import xml.etree.ElementTree as ET
-from dataclasses import dataclass
+from dataclasses import dataclass, field, replace
 from pathlib import Path
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
+from .arena import inside, shape_of, target_area
 from .errors import ConfigError, LayoutError
 
 if TYPE_CHECKING:  # the scenario validates layouts with check_capacity: no import back at run time
@@ -57,23 +61,36 @@ class Layout:
 # ------------------------------------------------------------------------------------ the region
 @dataclass(frozen=True)
 class Region:
-    """The allowed region: the square |x|, |y| <= outer minus points nearer than ``margin`` to the
-    nest square of half-side ``nest_half``."""
+    """The allowed region. In the paper's arena (the square, one nest at its centre, no
+    obstacles): the square |x|, |y| <= outer minus points nearer than ``margin`` to the nest square
+    of half-side ``nest_half``. In any other (``forage.arena``): ``area``, the geometry of
+    ``forage.arena.target_area`` (the arena at least the wall margin inside its walls and from its
+    obstacles, at least the nest margin from every nest)."""
 
     outer: float
     nest_half: float
     margin: float
+    polygon: Any = field(default=None, compare=False)
 
     @classmethod
     def of(cls, scenario: Scenario) -> Region:
-        return cls(
-            outer=scenario.arena.size / 2 - scenario.targets.wall_margin,
-            nest_half=scenario.arena.nest_size / 2,
-            margin=scenario.targets.nest_margin,
+        shape = shape_of(scenario)
+        outer = scenario.arena.size / 2 - scenario.targets.wall_margin
+        region = cls(
+            outer=outer, nest_half=shape.nests[0].half, margin=scenario.targets.nest_margin
         )
+        if shape.paper:
+            return region
+        from shapely import prepare
+
+        polygon = target_area(scenario)
+        prepare(polygon)
+        return replace(region, polygon=polygon)
 
     def contains(self, points: np.ndarray) -> np.ndarray:
         """(k,) bool: which of ``points`` (k, 2) lie in the region."""
+        if self.polygon is not None:
+            return inside(self.polygon, points)
         ax = np.abs(points[:, 0])
         ay = np.abs(points[:, 1])
         dx = np.maximum(ax - self.nest_half, 0.0)
@@ -81,8 +98,27 @@ class Region:
         return (ax <= self.outer) & (ay <= self.outer) & (np.hypot(dx, dy) >= self.margin)
 
     @property
+    def bounds(self) -> tuple[float, float, float, float]:
+        """(x0, y0, x1, y1) of a box holding the region, metres."""
+        if self.polygon is not None:
+            if self.polygon.is_empty:
+                return 0.0, 0.0, 0.0, 0.0
+            return tuple(float(v) for v in self.polygon.bounds)  # type: ignore[return-value]
+        return -self.outer, -self.outer, self.outer, self.outer
+
+    def draw(self, rng: np.random.Generator, count: int, inset: float = 0.0) -> np.ndarray:
+        """``count`` points (count, 2) uniform in the region's box shrunk by ``inset`` (for
+        rejection sampling), drawn from ``rng``."""
+        if self.polygon is None:
+            return rng.uniform(-(self.outer - inset), self.outer - inset, size=(count, 2))
+        x0, y0, x1, y1 = self.bounds
+        return rng.uniform((x0 + inset, y0 + inset), (x1 - inset, y1 - inset), size=(count, 2))
+
+    @property
     def area(self) -> float:
         """Area (m^2) of the region (the rounded exclusion zone about the nest removed)."""
+        if self.polygon is not None:
+            return float(self.polygon.area)
         inner = (
             (2 * self.nest_half) ** 2
             + 4 * 2 * self.nest_half * self.margin
@@ -141,9 +177,7 @@ def uniform_points(
                 f"cannot place {count} targets {spacing:g} m apart in the allowed region "
                 f"({region.area:.3g} m^2): lower targets.count or targets.min_spacing, or enlarge arena.size"
             )
-        batch = rng.uniform(
-            -region.outer, region.outer, size=(max(64, 2 * (count - placed_count)), 2)
-        )
+        batch = region.draw(rng, max(64, 2 * (count - placed_count)))
         draws += len(batch)
         for x, y in batch[region.contains(batch)]:
             if any(x0 <= x <= x1 and y0 <= y <= y1 for x0, y0, x1, y1 in boxes):
@@ -176,12 +210,13 @@ def place_clusters(
     for index, size in sorted(enumerate(sizes), key=lambda item: -item[1]):
         offsets = _cluster_offsets(size, pitch)
         half = (math.ceil(math.sqrt(size)) - 1) * pitch / 2
-        if region.outer - half <= 0:
+        x0, y0, x1, y1 = region.bounds
+        if min(x1 - x0, y1 - y0) / 2 - half <= 0:
             raise LayoutError(
                 f"a cluster of {size} targets does not fit in the arena: enlarge arena.size"
             )
         for _ in range(_MAX_CLUSTER_TRIES):
-            centre = rng.uniform(-(region.outer - half), region.outer - half, size=2)
+            centre = region.draw(rng, 1, inset=half)[0]
             cluster = centre + offsets
             box = (centre[0] - half, centre[1] - half, centre[0] + half, centre[1] + half)
             if region.contains(cluster).all() and all(
@@ -319,8 +354,12 @@ def read_layout(path: str | Path) -> Layout:
     return read_world(path) if suffix in (".world", ".sdf", ".xml") else read_csv(path)
 
 
-def check_in_arena(layout: Layout, arena_size: float, nest_size: float) -> None:
-    """Raise if a target lies outside the arena or inside the nest, naming the entries."""
+def check_in_arena(
+    layout: Layout, arena_size: float, nest_size: float, scenario: Scenario | None = None
+) -> None:
+    """Raise if a target lies outside the arena, inside the nest or (given the ``scenario`` of an
+    arena other than the paper's) outside its boundary, inside an obstacle or inside any nest,
+    naming the entries."""
     half = arena_size / 2
     nest = nest_size / 2
     p = layout.positions
@@ -330,12 +369,33 @@ def check_in_arena(layout: Layout, arena_size: float, nest_size: float) -> None:
             (np.abs(p[:, 0]) > half) | (np.abs(p[:, 1]) > half),
             f"(|x| or |y| > {half:g} m; arena.size = {arena_size:g} m)",
         ),
-        (
-            "inside the nest",
-            (np.abs(p[:, 0]) < nest) & (np.abs(p[:, 1]) < nest),
-            f"(|x| and |y| < {nest:g} m)",
-        ),
     ]
+    shape = shape_of(scenario) if scenario is not None else None
+    if shape is None or shape.paper:
+        problems.append(
+            (
+                "inside the nest",
+                (np.abs(p[:, 0]) < nest) & (np.abs(p[:, 1]) < nest),
+                f"(|x| and |y| < {nest:g} m)",
+            )
+        )
+    else:
+        from shapely import unary_union
+
+        problems.append(
+            (
+                "outside the arena's boundary",
+                ~inside(shape.boundary_polygon(), p),
+                "(arena.boundary)",
+            )
+        )
+        if shape.obstacles:
+            obstacles = unary_union(shape.obstacle_polygons())
+            problems.append(
+                ("inside an obstacle", inside(obstacles.buffer(-1e-9), p), "(arena.obstacles)")
+            )
+        nests = unary_union(shape.nest_polygons()).buffer(-1e-9)
+        problems.append(("inside a nest", inside(nests, p), "(arena.nests)"))
     for what, bad, rule in problems:
         if bad.any():
             ids = np.flatnonzero(bad)
@@ -383,7 +443,7 @@ def build_layout(scenario: Scenario, rng: np.random.Generator) -> Layout:
     t = scenario.targets
     if t.distribution == "file":
         layout = read_layout(t.layout_file)
-        check_in_arena(layout, scenario.arena.size, scenario.arena.nest_size)
+        check_in_arena(layout, scenario.arena.size, scenario.arena.nest_size, scenario)
         return layout
     region = Region.of(scenario)
     if t.distribution == "uniform":

@@ -83,12 +83,19 @@ class Plan:
 
     Attributes:
         waypoints: per robot, its search waypoints in order, (k, 2) float64 metres.
-        regions: per robot, its search region as (outer_half_width, inner_half_width) in metres, or
-            None for algorithms without regions.
+        regions: per robot, its search region as (outer_half_width, inner_half_width) in metres
+            (square rings about the centre: MMDF in the paper's arena), or None.
+        shapes: per robot, its search region as polygons, each a list of rings (the outer one,
+            then its holes), each a list of [x, y] in metres (MMDF in any other arena), or None.
+        skipped_m: per robot, metres of its planned pattern left out because a robot cannot drive
+            or search there (DDSA's spiral in an arena with obstacles or a polygonal boundary), or
+            None.
     """
 
     waypoints: list[np.ndarray]
     regions: list[tuple[float, float]] | None = field(default=None)
+    shapes: list[list] | None = field(default=None)
+    skipped_m: list[float] | None = field(default=None)
 
     def to_dict(self) -> dict[str, Any]:
         robots = []
@@ -97,6 +104,10 @@ class Plan:
             if self.regions is not None:
                 outer, inner = self.regions[r]
                 entry["region"] = {"outer_half_width": outer, "inner_half_width": inner}
+            if self.shapes is not None:
+                entry["region_shape"] = self.shapes[r]
+            if self.skipped_m is not None:
+                entry["skipped_m"] = self.skipped_m[r]
             robots.append(entry)
         return {"robots": robots}
 
@@ -109,7 +120,29 @@ class Plan:
             regions = [
                 (r["region"]["outer_half_width"], r["region"]["inner_half_width"]) for r in robots
             ]
-        return cls(waypoints, regions)
+        shapes = (
+            [r["region_shape"] for r in robots] if robots and "region_shape" in robots[0] else None
+        )
+        skipped = [r["skipped_m"] for r in robots] if robots and "skipped_m" in robots[0] else None
+        return cls(waypoints, regions, shapes, skipped)
+
+
+def shape_rings(geometry: Any) -> list:
+    """A shapely (Multi)Polygon as :attr:`Plan.shapes` holds one: a list of polygons, each a list
+    of rings (exterior, then holes), each a list of [x, y] rounded to the nanometre."""
+    parts = getattr(geometry, "geoms", [geometry])
+    return [
+        [np.round(np.asarray(ring.coords), 9).tolist() for ring in [part.exterior, *part.interiors]]
+        for part in parts
+        if not part.is_empty
+    ]
+
+
+def shape_geometry(rings: list) -> Any:
+    """The shapely geometry of one entry of :attr:`Plan.shapes`."""
+    from shapely.geometry import MultiPolygon, Polygon
+
+    return MultiPolygon([Polygon(polygon[0], polygon[1:]) for polygon in rings])
 
 
 class Algorithm(Protocol):

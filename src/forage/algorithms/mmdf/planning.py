@@ -1,6 +1,8 @@
 """MMDF's searchers' planning (plain Python, before the run): equal-area regions, and in each an
 inward counter-clockwise square spiral whose passes are the camera's swath apart. See docs/mmdf.md
-for the printed formulas, why they cannot be taken literally, and this reading of them."""
+for the printed formulas, why they cannot be taken literally, and this reading of them. Arenas
+other than the paper's (several nests, a polygonal boundary, obstacles) are divided by
+``forage.territory`` (docs/future-work.md)."""
 
 from __future__ import annotations
 
@@ -8,9 +10,11 @@ import math
 
 import numpy as np
 
+from ...arena import robot_nests, shape_of, target_area
 from ...engine.setup import start_poses
 from ...scenario import CameraParams, Scenario
-from ..contract import Plan
+from ...territory import Router, coverage_path, depth_bands, sharp_target_area, territories
+from ..contract import Plan, shape_rings
 from .state import NAME
 
 
@@ -150,6 +154,14 @@ def spiral_through(half_widths: np.ndarray) -> np.ndarray:
 
 
 def plan(scenario: Scenario) -> Plan:
+    """Each robot's region and search path: the paper's partition and square spirals
+    (:func:`paper_plan`) in the paper's arena, else :func:`general_plan`."""
+    if shape_of(scenario).paper:
+        return paper_plan(scenario)
+    return general_plan(scenario)
+
+
+def paper_plan(scenario: Scenario) -> Plan:
     """Each robot's region and spiral (its corners as :func:`turning_waypoints`). The search band
     excludes ``targets.wall_margin`` next to the walls and ``targets.nest_margin`` around the nest,
     where no target lies."""
@@ -157,7 +169,7 @@ def plan(scenario: Scenario) -> Plan:
     sides = partition_sides(scenario.arena.size, n)
     band_outer = scenario.arena.size / 2 - scenario.targets.wall_margin
     # Targets keep nest_margin from the nest square: nearest (in square half-width) at its corners.
-    band_inner = scenario.arena.nest_size / 2 + scenario.targets.nest_margin / math.sqrt(2)
+    band_inner = shape_of(scenario).nests[0].half + scenario.targets.nest_margin / math.sqrt(2)
     spacing = search_spacing(scenario)
     inner_inset = min(spacing / 2, inner_corner_inset(scenario.camera))
     starts = start_poses(scenario)[:, :2]
@@ -171,3 +183,37 @@ def plan(scenario: Scenario) -> Plan:
         )
         regions.append((float(outer), float(inner)))
     return Plan(waypoints, regions)
+
+
+def general_plan(scenario: Scenario) -> Plan:
+    """Regions and paths in any arena (``forage.territory``): each nest's territory (a power
+    diagram cell, free areas in proportion to its robots) cut by depth into equal-area regions, the
+    j-th robot of a nest searching its j-th region (the deepest first, as robot 1 searches the
+    central square in the paper's arena), where targets may lie in it, on inward offset loops one
+    search spacing apart, joined by collision-free routes."""
+    shape = shape_of(scenario)
+    n = scenario.robots.count
+    nests = robot_nests(n, len(shape.nests))
+    counts = np.bincount(nests, minlength=len(shape.nests))
+    parts = territories(shape, counts)
+    spacing = search_spacing(scenario)
+    first = min(spacing / 2, inner_corner_inset(scenario.camera))
+    searchable = target_area(scenario)
+    looped = sharp_target_area(shape, scenario.targets.wall_margin, scenario.targets.nest_margin)
+    router = Router(shape.free(), scenario.robots.radius)
+    starts = start_poses(scenario)[:, :2]
+    waypoints: list[np.ndarray] = [np.zeros((0, 2))] * n
+    shapes: list[list] = [[]] * n
+    for k, part in enumerate(parts):
+        members = np.flatnonzero(nests == k)
+        if len(members) == 0:
+            continue
+        bands, _ = depth_bands(part.hull, part.free, len(members))
+        for band, r in zip(bands, members, strict=True):
+            area, loops = band.intersection(searchable), band.intersection(looped)
+            corners = coverage_path(
+                area, spacing, first, starts[r], router, scenario.camera, looped=loops
+            )
+            waypoints[r] = turning_waypoints(corners, starts[r], scenario.controller.goal_tolerance)
+            shapes[r] = shape_rings(band)
+    return Plan(waypoints, shapes=shapes)

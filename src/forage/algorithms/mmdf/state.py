@@ -180,7 +180,8 @@ def parameters(scenario: Scenario) -> np.recarray:
 
 def memory(scenario: Scenario, plan: Plan) -> np.recarray:
     """Every robot's MMDF record, (N,) ``MEMORY``: no claim yet; a waiting collector withdraws to
-    the inner edge of its region (``plan.regions``), at least ``mmdf.wait_radius`` out."""
+    the inner edge of its region (``plan.regions``; in other arenas, as far from its nest as its
+    region's nearest point, ``plan.shapes``), at least ``mmdf.wait_radius`` out."""
     memory = records(
         scenario.robots.count,
         MEMORY,
@@ -190,9 +191,33 @@ def memory(scenario: Scenario, plan: Plan) -> np.recarray:
         takeover_msg=-1,
         covering=-1,
     )
-    inner = np.array([region[1] for region in plan.regions or []], dtype=np.float64)
+    if plan.regions is not None:
+        inner = np.array([region[1] for region in plan.regions], dtype=np.float64)
+    else:
+        inner = _region_distances(scenario, plan)
     memory.wait_distance = np.maximum(inner, scenario.section(NAME).wait_radius)
     return memory
+
+
+def _region_distances(scenario: Scenario, plan: Plan) -> np.ndarray:
+    """Distance (m) from each robot's nest centre to its region (``plan.shapes``; 0 without)."""
+    from shapely.geometry import Point
+
+    from ...arena import robot_nests, shape_of
+    from ..contract import shape_geometry
+
+    n = scenario.robots.count
+    if not plan.shapes:
+        return np.zeros(n)
+    nests = shape_of(scenario).nests
+    of = robot_nests(n, len(nests))
+    return np.array(
+        [
+            shape_geometry(rings).distance(Point(nests[of[r]].x, nests[of[r]].y)) if rings else 0.0
+            for r, rings in enumerate(plan.shapes)
+        ],
+        dtype=np.float64,
+    )
 
 
 def shared(scenario: Scenario, plan: Plan) -> Shared:
