@@ -394,67 +394,86 @@ def coverage_loops(area: Any, spacing: float, first: float) -> list[Loop]:
 
 
 _SLIVER = 0.005  # m: ground left unseen in strips thinner than twice this is numerical, not real
-_PIVOT_STEP = 0.04  # rad: headings between footprints drawn for a pivot (as the tests' reference)
-
-
+_PIVOT_STEP = 0.2  # rad: a pivot is drawn as the hulls of footprints this far apart in heading
 _FRAME_STEP = 0.05  # m: the footprint's far edge taken this much nearer (frames are discrete)
 
 
-def _footprint(camera: Any, x: float, y: float, heading: float) -> Any:
-    """The camera's trapezoid on the ground for a robot at (x, y) facing ``heading``, its far edge
-    ``_FRAME_STEP`` nearer (at the widest, ground at the very edge of the trapezoid is in view for
-    less than a frame's travel: counting it seen would overrate what a robot sees frame by
-    frame)."""
-    from shapely.geometry import Polygon
-
+def _footprints(camera: Any, x: np.ndarray, y: np.ndarray, heading: np.ndarray) -> np.ndarray:
+    """The camera's trapezoids (k, 4, 2) on the ground for robots at (x, y) facing ``heading``
+    ((k,) each), their far edges ``_FRAME_STEP`` nearer (at its widest, ground at the very edge
+    of the trapezoid is in view for less than a frame's travel: counting it as seen would overrate
+    what a robot sees frame by frame)."""
     far = camera.far - _FRAME_STEP
     slope = (camera.far_half_width - camera.near_half_width) / (camera.far - camera.near)
     far_half = camera.near_half_width + slope * (far - camera.near)
-    c, s = math.cos(heading), math.sin(heading)
-    corners = [
-        (camera.near, camera.near_half_width),
-        (far, far_half),
-        (far, -far_half),
-        (camera.near, -camera.near_half_width),
-    ]
-    return Polygon([(x + c * a - s * b, y + s * a + c * b) for a, b in corners])
+    local = np.array(
+        [
+            (camera.near, camera.near_half_width),
+            (far, far_half),
+            (far, -far_half),
+            (camera.near, -camera.near_half_width),
+        ]
+    )
+    c, s = np.cos(heading)[:, None], np.sin(heading)[:, None]
+    return np.stack(
+        [
+            x[:, None] + c * local[:, 0] - s * local[:, 1],
+            y[:, None] + s * local[:, 0] + c * local[:, 1],
+        ],
+        axis=-1,
+    )
+
+
+def _hulls(points: np.ndarray) -> Any:
+    """The convex hulls of each row of ``points`` (k, m, 2) as shapely Polygons (one array)."""
+    import shapely
+
+    return shapely.convex_hull(shapely.multipoints(points))
 
 
 def seen_along(path: np.ndarray, camera: Any) -> Any:
     """What a robot's camera sees driving the corners ``path`` (k, 2) and pivoting at each, as the
     coverage reference of the tests models it (shapely geometry): along every leg, the hull of the
     footprint where the leg begins and where it ends (a convex footprint moving straight sweeps
-    exactly that); at every corner, the footprints of the pivot from the arriving heading to the
-    leaving one, every ``_PIVOT_STEP`` radians."""
+    exactly that); at every corner, the pivot from the arriving heading to the leaving one as the
+    hulls of footprints ``_PIVOT_STEP`` apart in heading."""
     from shapely import unary_union
     from shapely.geometry import Point
 
     if len(path) < 2:
         return Point()
     legs = np.diff(path, axis=0)
+    moving = np.any(legs != 0.0, axis=1)
     headings = np.arctan2(legs[:, 1], legs[:, 0])
-    parts = []
-    for k in range(len(legs)):
-        if legs[k] @ legs[k] == 0.0:
-            continue
-        begin = _footprint(camera, path[k, 0], path[k, 1], headings[k])
-        end = _footprint(camera, path[k + 1, 0], path[k + 1, 1], headings[k])
-        parts.append(unary_union([begin, end]).convex_hull)
+    begin = _footprints(camera, path[:-1, 0], path[:-1, 1], headings)
+    end = _footprints(camera, path[1:, 0], path[1:, 1], headings)
+    parts = list(_hulls(np.concatenate([begin, end], axis=1)[moving]))
+    x, y, h0, h1 = [], [], [], []
     for k in range(1, len(path) - 1):
         turn = (headings[k] - headings[k - 1] + math.pi) % (2 * math.pi) - math.pi
         steps = int(abs(turn) / _PIVOT_STEP) + 1
-        for j in range(steps + 1):
-            heading = headings[k - 1] + turn * j / steps
-            parts.append(_footprint(camera, path[k, 0], path[k, 1], heading))
+        for j in range(steps):
+            x.append(path[k, 0])
+            y.append(path[k, 1])
+            h0.append(headings[k - 1] + turn * j / steps)
+            h1.append(headings[k - 1] + turn * (j + 1) / steps)
+    if x:
+        xs, ys = np.asarray(x), np.asarray(y)
+        pairs = np.concatenate(
+            [
+                _footprints(camera, xs, ys, np.asarray(h0)),
+                _footprints(camera, xs, ys, np.asarray(h1)),
+            ],
+            axis=1,
+        )
+        parts += list(_hulls(pairs))
     return unary_union(parts)
 
 
-def uncovered(area: Any, path: np.ndarray, spacing: float, camera: Any) -> Any:
-    """The part of ``area`` the camera does not see along ``path`` (:func:`seen_along`), slivers
-    thinner than 2 cm left out."""
-    if len(path) == 0:
-        return area
-    left = area.difference(seen_along(path, camera))
+def uncovered(area: Any, seen: Any) -> Any:
+    """The part of ``area`` outside ``seen`` (:func:`seen_along`), slivers thinner than a
+    centimetre left out."""
+    left = area.difference(seen)
     return _geometry(left.buffer(-_SLIVER).buffer(_SLIVER)).intersection(area)
 
 
@@ -496,8 +515,9 @@ def coverage_path(
     path = loop_path(
         coverage_loops(area if looped is None else looped, spacing, first), start, router
     )
+    seen = seen_along(path, camera)
     for _ in range(rounds):
-        left = uncovered(area, path, spacing, camera)
+        left = uncovered(area, seen)
         if left.is_empty or left.area <= 0:
             break
         pieces = []
@@ -509,6 +529,7 @@ def coverage_path(
             break
         here = path[-1] if len(path) else np.asarray(start, dtype=float)
         more = _pieces_path(pieces, here, router)
+        seen = seen.union(seen_along(np.vstack([here, more]), camera))
         path = np.vstack([path, more]) if len(path) else more
     return path
 
@@ -574,6 +595,41 @@ def loop_path(loops: list[Loop], start: np.ndarray, router: Router) -> np.ndarra
             ordered.append(path)
             here = path[-1]
     return _chain(np.asarray(start, dtype=float), ordered, router)
+
+
+# ---------------------------------------------------------------------------------- plan memo
+_PLANS: dict = {}
+_PLANS_KEPT = 32
+
+
+def memo(key: Any, build: Any) -> Any:
+    """``build()``, remembered under ``key`` (what a plan depends on: the arena's shape, the robots,
+    the camera, ...): the runs of a campaign share their arena, and planning one is the slow part
+    of a short run. The last ``_PLANS_KEPT`` are kept."""
+    if key in _PLANS:
+        _PLANS[key] = _PLANS.pop(key)
+        return _PLANS[key]
+    value = build()
+    _PLANS[key] = value
+    while len(_PLANS) > _PLANS_KEPT:
+        _PLANS.pop(next(iter(_PLANS)))
+    return value
+
+
+def plan_key(scenario: Any, name: str) -> tuple:
+    """What algorithm ``name``'s plan of ``scenario`` depends on (for :func:`memo`)."""
+    from .arena import shape_of
+
+    return (
+        name,
+        shape_of(scenario),
+        scenario.robots,
+        scenario.camera,
+        scenario.controller.goal_tolerance,
+        scenario.targets.wall_margin,
+        scenario.targets.nest_margin,
+        scenario.section(name),
+    )
 
 
 # ------------------------------------------------------------------------------- clipping a path

@@ -30,6 +30,7 @@ from typing import ClassVar, NamedTuple
 
 import numpy as np
 
+from ..engine.arena import nearest_nest
 from ..engine.bus import publish, visible
 from ..engine.codes import (
     ACT_COLLECTING,
@@ -233,18 +234,45 @@ def _walk(p, rob, heading):
 
 
 @jit
+def _edge_point(p, ap, rob):
+    """A uniform point of the arena's edge, a robot's radius inside: of a side of the square
+    chosen at random (the reference's four walls), or, for a polygonal boundary, a point drawn
+    uniformly along its perimeter."""
+    if p.square_walls:
+        side = min(int(4.0 * uniform(rob.rng)), 3)
+        along = ap.edge * (2.0 * uniform(rob.rng) - 1.0)
+        if side == 0:
+            return along, ap.edge
+        if side == 1:
+            return along, -ap.edge
+        if side == 2:
+            return ap.edge, along
+        return -ap.edge, along
+    perimeter = 0.0
+    for s in range(p.polygon_start[0], p.polygon_start[1]):
+        perimeter += math.hypot(p.walls[s, 2] - p.walls[s, 0], p.walls[s, 3] - p.walls[s, 1])
+    left = perimeter * uniform(rob.rng)
+    s = p.polygon_start[0]
+    for s in range(p.polygon_start[0], p.polygon_start[1]):
+        length = math.hypot(p.walls[s, 2] - p.walls[s, 0], p.walls[s, 3] - p.walls[s, 1])
+        if left <= length or s == p.polygon_start[1] - 1:
+            break
+        left -= length
+    ex = p.walls[s, 2] - p.walls[s, 0]
+    ey = p.walls[s, 3] - p.walls[s, 1]
+    length = max(math.hypot(ex, ey), 1e-12)
+    t = min(left / length, 1.0)
+    # A robot's radius inside, along the edge's left normal (the boundary runs counter-clockwise).
+    return (
+        p.walls[s, 0] + t * ex - p.radius * ey / length,
+        p.walls[s, 1] + t * ey + p.radius * ex / length,
+    )
+
+
+@jit
 def _depart_at_random(p, ap, rob, mem, step):
-    """Uninformed: head for a uniform point on the edge of the arena, a side chosen at random."""
-    side = min(int(4.0 * uniform(rob.rng)), 3)
-    along = ap.edge * (2.0 * uniform(rob.rng) - 1.0)
-    if side == 0:
-        x, y = along, ap.edge
-    elif side == 1:
-        x, y = along, -ap.edge
-    elif side == 2:
-        x, y = ap.edge, along
-    else:
-        x, y = -ap.edge, along
+    """Uninformed: head for a uniform point on the edge of the arena (:func:`_edge_point`)."""
+    x, y = _edge_point(p, ap, rob)
     mem.informed = False
     rob.mode = DEPART
     mem.next_step = step + ap.step_every
@@ -274,6 +302,16 @@ def _pheromone_strength(ap, messages, m, step):
 
 
 @jit
+def _known_here(p, messages, m, rob, r, step):
+    """True if robot ``r`` has received pheromone ``m`` and it belongs to the nest the robot is at:
+    with several nests, pheromones are kept per nest (MPFA: each nest's own list), a pheromone
+    belonging to the nest nearest to its site, the nest its layer brought that find to."""
+    if not visible(p, messages, m, r, step):
+        return False
+    return p.n_nests == 1 or nearest_nest(p, messages[m].x, messages[m].y) == rob.nest
+
+
+@jit
 def _choose_pheromone(p, ap, shared, messages, rob, r, step):
     """A pheromone robot ``r`` has heard of and that is still active, chosen with probability in
     proportion to its strength (the reference's roulette wheel); -1 if it knows none."""
@@ -286,7 +324,7 @@ def _choose_pheromone(p, ap, shared, messages, rob, r, step):
     total = 0.0
     for k in range(tally.first_active, tally.pheromones):
         m = shared.pheromones[k]
-        if visible(p, messages, m, r, step):
+        if _known_here(p, messages, m, rob, r, step):
             total += _pheromone_strength(ap, messages, m, step)
     if total <= 0.0:
         return -1
@@ -294,7 +332,7 @@ def _choose_pheromone(p, ap, shared, messages, rob, r, step):
     chosen = -1
     for k in range(tally.first_active, tally.pheromones):
         m = shared.pheromones[k]
-        if visible(p, messages, m, r, step):
+        if _known_here(p, messages, m, rob, r, step):
             chosen = m
             draw -= _pheromone_strength(ap, messages, m, step)
             if draw < 0.0:
@@ -362,6 +400,15 @@ def _survey(p, rob, mem, shared, r, seen, n_seen):
 
 
 @jit
+def _head_to_nearest_nest(p, rob):
+    """Return to the nest nearest to where the robot believes it is (MPFA's SetClosestNest, at a
+    find or when giving up), which becomes its nest: the one whose pheromones it follows next."""
+    if p.n_nests > 1:
+        rob.nest = nearest_nest(p, rob.est_x, rob.est_y)
+    behaviours.head_home(p, rob)
+
+
+@jit
 def start(p, ap, robots, waypoints, memory, shared):
     """Every robot departs for the nest first (the reference's initial target), then at random."""
     for r in range(robots.shape[0]):
@@ -422,7 +469,7 @@ def decide(
     if mode == SURVEY:
         if _survey(p, rob, mem, shared, r, seen, n_seen):
             rob.mode = RETURN
-            behaviours.head_home(p, rob)
+            _head_to_nearest_nest(p, rob)
         return
     if mode == SEARCH and n_seen > 0 and rob.n_carried < p.capacity:
         t = seen[0]  # the nearest target in view
@@ -466,7 +513,7 @@ def decide(
             mem.has_site = False
             mem.density = 0
             rob.mode = RETURN
-            behaviours.head_home(p, rob)
+            _head_to_nearest_nest(p, rob)
             return
         sigma = ap.uninformed_sigma
         if mem.informed:

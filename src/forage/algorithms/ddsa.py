@@ -28,6 +28,7 @@ from typing import ClassVar
 
 import numpy as np
 
+from ..arena import robot_nests, shape_of
 from ..engine.codes import (
     ACT_COLLECTING,
     ACT_IDLE,
@@ -47,6 +48,7 @@ from ..engine.rules import release_cargo
 from ..engine.sensors import sees_home
 from ..engine.state import records
 from ..scenario import Scenario, Section, param
+from ..territory import Router, clip_path, memo, plan_key, territories
 from . import behaviours
 from .contract import Plan
 
@@ -120,25 +122,81 @@ def spiral_waypoints(robot: int, n_robots: int, gap: float, limit: float) -> np.
     |x|, |y| <= ``limit``. Circuit j sweeps the north, east and south sides of the ring of
     half-width (i + jN) g and circuit j + 1's north leg its west side, so the pattern ends with the
     north leg after the first circuit whose ring reaches the limit: every ring is then complete."""
+    return spiral_about(robot, n_robots, gap, (0.0, 0.0), (-limit, -limit, limit, limit))
+
+
+def spiral_about(
+    robot: int,
+    n_robots: int,
+    gap: float,
+    centre: tuple[float, float],
+    box: tuple[float, float, float, float],
+) -> np.ndarray:
+    """Corner waypoints (k, 2) of robot ``robot``'s spiral about ``centre`` (its nest's), clipped to
+    the ``box`` (x0, y0, x1, y1), its rings growing until they reach the box's farthest edge from
+    the centre (:func:`spiral_waypoints` for the paper's nest and square)."""
+    x0, y0, x1, y1 = box
+    reach = max(centre[0] - x0, x1 - centre[0], centre[1] - y0, y1 - centre[1])
     circuits = 1
-    while (robot + (circuits - 1) * n_robots) * gap < limit:
+    while (robot + (circuits - 1) * n_robots) * gap < reach:
         circuits += 1
-    position = np.zeros(2)
+    position = np.array(centre, dtype=np.float64)
+    low = np.array([x0, y0])
+    high = np.array([x1, y1])
     corners = []
     for direction, length in spiral_legs(robot, n_robots, circuits + 1)[: 4 * circuits + 1]:
         position = position + gap * length * np.asarray(_DIRECTIONS[direction])
-        corner = np.clip(position, -limit, limit)
+        corner = np.clip(position, low, high)
         if not corners or not np.array_equal(corner, corners[-1]):
             corners.append(corner)
     return np.asarray(corners, dtype=np.float64).reshape(-1, 2)
 
 
 def plan(scenario: Scenario) -> Plan:
-    """Every robot's spiral corners; paths keep ``targets.wall_margin`` from the walls."""
+    """Every robot's spiral corners; paths keep ``targets.wall_margin`` from the walls. In an
+    arena other than the paper's, :func:`general_plan`."""
+    if not shape_of(scenario).paper:
+        return general_plan(scenario)
     limit = scenario.arena.size / 2 - scenario.targets.wall_margin
     n = scenario.robots.count
     gap = scenario.section(NAME).gap
     return Plan([spiral_waypoints(i + 1, n, gap, limit) for i in range(n)])
+
+
+def general_plan(scenario: Scenario) -> Plan:
+    """The spirals in any arena: the robots of each nest interleave their spirals about it, as the
+    paper's robots do about their one nest (the j-th robot of a nest of N_k robots is robot j of
+    N_k), within its territory (``forage.territory``: the nests share the arena as MMDF's do),
+    corners clipped to the box about the part of the territory where targets may lie. Whatever
+    of a spiral runs where a robot cannot search (outside the arena's boundary, within the wall
+    margin of an obstacle, or in another nest's territory) is left out, the pieces joined by the
+    shortest route round obstacles, and its length reported (``Plan.skipped_m``). Remembered
+    for the runs that share it (:func:`forage.territory.memo`)."""
+    return memo(plan_key(scenario, NAME), lambda: _general_plan(scenario))
+
+
+def _general_plan(scenario: Scenario) -> Plan:
+    shape = shape_of(scenario)
+    n = scenario.robots.count
+    nests = robot_nests(n, len(shape.nests))
+    counts = np.bincount(nests, minlength=len(shape.nests))
+    gap = scenario.section(NAME).gap
+    margin = scenario.targets.wall_margin
+    band = shape.free().buffer(-margin)
+    router = Router(shape.free(), scenario.robots.radius)
+    waypoints: list[np.ndarray] = [np.zeros((0, 2))] * n
+    skipped = [0.0] * n
+    for k, part in enumerate(territories(shape, counts)):
+        members = np.flatnonzero(nests == k)
+        area = part.free.intersection(band)
+        if area.is_empty:
+            continue
+        box = tuple(float(v) for v in area.bounds)
+        centre = (shape.nests[k].x, shape.nests[k].y)
+        for j, r in enumerate(members):
+            corners = spiral_about(j + 1, len(members), gap, centre, box)
+            waypoints[r], skipped[r] = clip_path(corners, area, router, np.array(centre))
+    return Plan(waypoints, skipped_m=[round(v, 6) for v in skipped])
 
 
 def parameters(scenario: Scenario) -> np.recarray:

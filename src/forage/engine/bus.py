@@ -225,7 +225,8 @@ def target_view(p, messages, targets, t, r, step):
 
 @jit
 def sector_view(p, messages, robots, j, r, step):
-    """Robot ``r``'s knowledge of robot ``j``'s sector at ``step``: (locked, bearing of its centre).
+    """Robot ``r``'s knowledge of robot ``j``'s sector at ``step``: (locked, bearing of its centre
+    from j's nest).
 
     A sector is locked from j's claim (or pick-up) until its drop-off (or release) reaches r.
     """
@@ -234,7 +235,8 @@ def sector_view(p, messages, robots, j, r, step):
         msg = messages[m]
         if visible(p, messages, m, r, step):
             if msg.topic == CLAIMED or msg.topic == PICKED_UP:
-                return True, math.atan2(msg.y, msg.x)
+                home = robots[j].nest  # the sector's apex is the claimer's nest
+                return True, math.atan2(msg.y - p.nests[home, 1], msg.x - p.nests[home, 0])
             return False, 0.0
         m = msg.prev_same_sender
     return False, 0.0

@@ -241,7 +241,7 @@ def decide(
 
     # ---- collector
     travelling = mode == GO_TO_TARGET or mode == SEARCH_TARGET
-    if travelling and not claim_still_stands(p, ap, c, messages, mem, r, step):
+    if travelling and not claim_still_stands(p, ap, c, messages, robots, mem, r, step):
         release(p, c, board, targets, robots, events, mem, r, step, False)
         mode = NEED_TARGET
         travelling = False

@@ -25,6 +25,13 @@ def claimable_view(p, ap, messages, targets, robots, t, r, step):
 
 
 @jit
+def bearing_from_nest(p, rob, x, y):
+    """Bearing (rad) of the point (x, y) from the centre of robot ``rob``'s nest (the apex of the
+    sectors it claims and respects)."""
+    return math.atan2(y - p.nests[rob.nest, 1], x - p.nests[rob.nest, 0])
+
+
+@jit
 def _scan_cell(p, ap, board, targets, robots, r, step, cell, px, py, n_merged, only_exists):
     """Examine the reports in one polar cell. ``best`` = [d2, target, x, y, exists] is updated with
     the nearest claimable target and whether any DETECTED target was met (claimable or not).
@@ -56,7 +63,7 @@ def _scan_cell(p, ap, board, targets, robots, r, step, cell, px, py, n_merged, o
                 best[4] = 1.0
                 if only_exists:
                     return
-                if not in_locked_arc(board.arcs, n_merged, math.atan2(by, bx)):
+                if not in_locked_arc(board.arcs, n_merged, bearing_from_nest(p, robots[r], bx, by)):
                     d2 = (bx - px) ** 2 + (by - py) ** 2
                     if d2 < best[0] or (d2 == best[0] and t < best[1]):
                         best[0] = d2
@@ -140,6 +147,14 @@ def nearest_claimable(p, ap, board, targets, robots, r, step, px, py, respect_se
     n_locked = locked_sectors(p, ap, board, robots, r, step) if respect_sectors else 0
     n_merged, n_free = sector_arcs(board.locked, n_locked, ap.sector_half, arcs)
     split = arcs.shape[0] // 2
+    nest = robots[r].nest
+    centred = p.nests[nest, 0] == 0.0 and p.nests[nest, 1] == 0.0
+    if not centred and n_free > 0:
+        # Sectors about a nest off the origin (the reports' polar index is about the origin): scan
+        # every bearing of the index, each report tested against the locked arcs about the nest.
+        arcs[split, 0] = -math.pi
+        arcs[split, 1] = math.pi
+        n_free = 1
     rho = math.hypot(px, py)
     phi = math.atan2(py, px)
     ring0 = min(int(rho / p.ring_width), p.n_rings - 1)
@@ -204,8 +219,8 @@ def nearest_claimable(p, ap, board, targets, robots, r, step, px, py, respect_se
             ring += 1 - 2 * direction
     if best[1] < 0 and best[4] == 0.0:
         for ring in range(p.n_rings):
-            for k in range(n_merged):
-                lo, hi = arcs[k, 0], arcs[k, 1]
+            for k in range(n_merged if centred else 1):
+                lo, hi = (arcs[k, 0], arcs[k, 1]) if centred else (-math.pi, math.pi)
                 _scan_arc(
                     p, ap, board, targets, robots, r, step, ring, lo, hi, px, py, n_merged, True
                 )

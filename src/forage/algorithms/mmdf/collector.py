@@ -24,7 +24,7 @@ from ...engine.geometry import angle_between
 from ...engine.jit import jit
 from ...engine.recording import log_event
 from .. import behaviours
-from .claims import claimable_view, nearest_claimable
+from .claims import bearing_from_nest, claimable_view, nearest_claimable
 from .sectors import in_locked_arc, locked_sectors, sector_arcs, unlocks
 from .state import GO_TO_HOME, GO_TO_TARGET, PARK, WAIT
 
@@ -72,15 +72,21 @@ def go_wait(p, ap, rob, mem, step):
     equal areas, so waiting robots spread over the arena instead of ringing the nest."""
     rob.mode = WAIT
     mem.retry_at = step + ap.retry_steps
-    rho = math.hypot(rob.est_x, rob.est_y)
+    cx = p.nests[rob.nest, 0]
+    cy = p.nests[rob.nest, 1]
+    rho = math.hypot(rob.est_x - cx, rob.est_y - cy)
     if rho >= mem.wait_distance:
         behaviours.stand_still(rob)
         return
     bearing = rob.est_theta
     if rho > 1e-9:
-        bearing = math.atan2(rob.est_y, rob.est_x)
+        bearing = math.atan2(rob.est_y - cy, rob.est_x - cx)
     behaviours.set_goal(
-        p, rob, mem.wait_distance * math.cos(bearing), mem.wait_distance * math.sin(bearing), DRIVE
+        p,
+        rob,
+        cx + mem.wait_distance * math.cos(bearing),
+        cy + mem.wait_distance * math.sin(bearing),
+        DRIVE,
     )
 
 
@@ -184,7 +190,7 @@ def retry_claim(p, ap, c, robots, r, targets, board, events, mem, step):
             if n_merged < 0:
                 n_locked = locked_sectors(p, ap, board, robots, r, step)
                 n_merged, _ = sector_arcs(board.locked, n_locked, ap.sector_half, board.arcs)
-            if not in_locked_arc(board.arcs, n_merged, math.atan2(by, bx)):
+            if not in_locked_arc(board.arcs, n_merged, bearing_from_nest(p, rob, bx, by)):
                 d2 = (bx - rob.est_x) ** 2 + (by - rob.est_y) ** 2
                 if d2 < best[0] or (d2 == best[0] and msg.target < best[1]):
                     best[0] = d2
@@ -201,15 +207,18 @@ def retry_claim(p, ap, c, robots, r, targets, board, events, mem, step):
 
 
 @jit
-def claim_still_stands(p, ap, c, messages, mem, r, step):
+def claim_still_stands(p, ap, c, messages, robots, mem, r, step):
     """False if a message reaching robot ``r`` now shows its unpicked claim must go: an earlier
     conflicting claim (the same target, or either target inside the other's sector), or the target
     picked up by someone else."""
-    bearing = math.atan2(mem.claim_y, mem.claim_x)
+    rob = robots[r]
+    bearing = bearing_from_nest(p, rob, mem.claim_x, mem.claim_y)
     for m in range(c.window_lo, c.window_hi):
         msg = messages[m]
         if msg.sender == r or not visible(p, messages, m, r, step):
             continue
+        if robots[msg.sender].nest != rob.nest:
+            continue  # claims for another nest lock nothing of its own
         if msg.topic == PICKED_UP and msg.target == mem.claimed:
             return False
         if msg.topic == CLAIMED:
@@ -219,7 +228,8 @@ def claim_still_stands(p, ap, c, messages, mem, r, step):
                 # earlier claim of the same target: the sectors it shares it knew of.
                 if msg.target == mem.claimed or (
                     not mem.in_locked
-                    and angle_between(math.atan2(msg.y, msg.x), bearing) < ap.sector_half
+                    and angle_between(bearing_from_nest(p, rob, msg.x, msg.y), bearing)
+                    < ap.sector_half
                 ):
                     return False
     return True

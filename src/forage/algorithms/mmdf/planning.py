@@ -13,7 +13,15 @@ import numpy as np
 from ...arena import robot_nests, shape_of, target_area
 from ...engine.setup import start_poses
 from ...scenario import CameraParams, Scenario
-from ...territory import Router, coverage_path, depth_bands, sharp_target_area, territories
+from ...territory import (
+    Router,
+    coverage_path,
+    depth_bands,
+    memo,
+    plan_key,
+    sharp_target_area,
+    territories,
+)
 from ..contract import Plan, shape_rings
 from .state import NAME
 
@@ -190,7 +198,12 @@ def general_plan(scenario: Scenario) -> Plan:
     diagram cell, free areas in proportion to its robots) cut by depth into equal-area regions, the
     j-th robot of a nest searching its j-th region (the deepest first, as robot 1 searches the
     central square in the paper's arena), where targets may lie in it, on inward offset loops one
-    search spacing apart, joined by collision-free routes."""
+    search spacing apart, joined by collision-free routes. Remembered for the runs that share
+    it (:func:`forage.territory.memo`)."""
+    return memo(plan_key(scenario, NAME), lambda: _general_plan(scenario))
+
+
+def _general_plan(scenario: Scenario) -> Plan:
     shape = shape_of(scenario)
     n = scenario.robots.count
     nests = robot_nests(n, len(shape.nests))

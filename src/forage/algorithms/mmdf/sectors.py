@@ -14,10 +14,12 @@ from ...engine.jit import jit
 
 @jit
 def locked_sectors(p, ap, board, robots, r, step):
-    """Bearings of the sectors robot ``r`` knows to be claimed by others, in ``locked``; returns how
-    many. With perfect communication (no loss, no blackouts) every robot sees another's sector
-    alike (only latency matters), so the list is built once per step in ``sectors`` (owner,
-    bearing) and shared. With the failure takeover on, the sectors of robots presumed dead are free."""
+    """Bearings (from its nest) of the sectors robot ``r`` knows to be claimed by other robots of
+    its nest, in ``locked``; returns how many. With several nests a claim locks a sector of its
+    claimer's nest only: sector locking keeps collectors' paths to one nest apart. With perfect
+    communication (no loss, no blackouts) every robot sees another's sector alike (only latency
+    matters), so the list is built once per step in ``sectors`` (owner, bearing) and shared. With
+    the failure takeover on, the sectors of robots presumed dead are free."""
     messages, claimers, sectors, locked = (
         board.messages,
         board.claimers,
@@ -26,9 +28,12 @@ def locked_sectors(p, ap, board, robots, r, step):
     )
     tally = board.tally[0]
     n = 0
+    nest = robots[r].nest  # sectors lock paths to a nest: only those of its own nest count
     if not p.perfect_comms or ap.takeover:
         for k in range(tally.claimers):
             j = claimers[k]
+            if robots[j].nest != nest:
+                continue
             if j != r and not (ap.takeover and presumed_dead(p, robots, j, r, step)):
                 is_locked, bearing = sector_view(p, messages, robots, j, r, step)
                 if is_locked:
@@ -46,7 +51,8 @@ def locked_sectors(p, ap, board, robots, r, step):
                 tally.n_sectors += 1
         tally.sectors_step = step
     for k in range(tally.n_sectors):
-        if sectors[k, 0] != r:
+        j = int(sectors[k, 0])
+        if j != r and robots[j].nest == nest:
             locked[n] = sectors[k, 1]
             n += 1
     return n
