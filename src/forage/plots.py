@@ -18,8 +18,11 @@ from matplotlib.axes import Axes
 from matplotlib.collections import LineCollection
 from matplotlib.figure import Figure
 from matplotlib.lines import Line2D
+from matplotlib.patches import Polygon as MplPolygon
 from matplotlib.patches import Rectangle
 
+from .algorithms.contract import Plan
+from .arena import shape_of
 from .errors import ConfigError, ResultError
 from .results import CHECKPOINTS_S, Result
 from .scenario import Scenario
@@ -88,12 +91,20 @@ def _square(half_width: float, **style_keywords: object) -> Rectangle:
     return Rectangle((-half_width, -half_width), 2 * half_width, 2 * half_width, **style_keywords)
 
 
+OBSTACLE_STYLE = {"facecolor": "#7d8590", "edgecolor": "#3b4048", "linewidth": 0.8}
+
+
 def draw_arena(
     ax: Axes, scenario: Scenario, colours: style.ArenaColours = style.FIGURE_ARENA
 ) -> None:
-    """The floor, 1 m grid, walls and home nest of ``scenario`` on ``ax``, with equal aspect and the
-    axes labelled in metres."""
+    """The floor, 1 m grid, walls, obstacles and nests of ``scenario`` on ``ax``, with equal aspect
+    and the axes labelled in metres. A polygonal boundary is drawn as the walls, the bounding
+    square beyond it left blank."""
     half = scenario.arena.size / 2
+    shape = shape_of(scenario)
+    if not shape.square:
+        _draw_polygon_arena(ax, scenario, shape, colours)
+        return
     ax.add_patch(_square(half, facecolor=colours.floor, edgecolor="none", zorder=0))
     grid_step = max(1.0, 10 ** np.floor(np.log10(scenario.arena.size / 5)))
     ticks = np.arange(-np.floor(half / grid_step), np.floor(half / grid_step) + 1) * grid_step
@@ -105,16 +116,71 @@ def draw_arena(
             zorder=0.5,
         )
     )
+    _draw_nests_and_obstacles(ax, shape, colours)
+    ax.add_patch(_square(half, facecolor="none", edgecolor=colours.wall, linewidth=2, zorder=4))
+    _frame(ax, scenario)
+
+
+def _draw_nests_and_obstacles(ax: Axes, shape, colours: style.ArenaColours) -> None:
+    for number, nest in enumerate(shape.nests, start=1):
+        ax.add_patch(
+            Rectangle(
+                (nest.x - nest.half, nest.y - nest.half),
+                2 * nest.half,
+                2 * nest.half,
+                facecolor=colours.nest_fill,
+                edgecolor=colours.nest_edge,
+                linewidth=1.2,
+                zorder=1,
+            )
+        )
+        if len(shape.nests) > 1:
+            ax.annotate(
+                str(number),
+                (nest.x, nest.y),
+                ha="center",
+                va="center",
+                fontsize=7,
+                color=colours.nest_edge,
+                zorder=1.1,
+            )
+    for vertices in shape.obstacles:
+        ax.add_patch(MplPolygon(vertices, closed=True, zorder=4, **OBSTACLE_STYLE))
+
+
+def _draw_polygon_arena(ax: Axes, scenario: Scenario, shape, colours: style.ArenaColours) -> None:
+    """The arena of a polygonal boundary: its floor and 1 m grid clipped to it, its walls."""
+    floor = MplPolygon(
+        shape.boundary, closed=True, facecolor=colours.floor, edgecolor="none", zorder=0
+    )
+    ax.add_patch(floor)
+    half = scenario.arena.size / 2
+    grid_step = max(1.0, 10 ** np.floor(np.log10(scenario.arena.size / 5)))
+    ticks = np.arange(-np.floor(half / grid_step), np.floor(half / grid_step) + 1) * grid_step
+    grid = LineCollection(
+        [[(t, -half), (t, half)] for t in ticks] + [[(-half, t), (half, t)] for t in ticks],
+        colors=colours.grid,
+        linewidths=0.5,
+        zorder=0.5,
+    )
+    ax.add_collection(grid)
+    grid.set_clip_path(floor)
+    _draw_nests_and_obstacles(ax, shape, colours)
     ax.add_patch(
-        _square(
-            scenario.arena.nest_size / 2,
-            facecolor=colours.nest_fill,
-            edgecolor=colours.nest_edge,
-            linewidth=1.2,
-            zorder=1,
+        MplPolygon(
+            shape.boundary,
+            closed=True,
+            facecolor="none",
+            edgecolor=colours.wall,
+            linewidth=2,
+            zorder=4,
         )
     )
-    ax.add_patch(_square(half, facecolor="none", edgecolor=colours.wall, linewidth=2, zorder=4))
+    _frame(ax, scenario)
+
+
+def _frame(ax: Axes, scenario: Scenario) -> None:
+    half = scenario.arena.size / 2
     margin = 0.02 * scenario.arena.size
     ax.set_xlim(-half - margin, half + margin)
     ax.set_ylim(-half - margin, half + margin)
@@ -159,9 +225,7 @@ def plot_trajectories(result: Result, ax: Axes | None = None, until: float | Non
     scenario = result.scenario
     ax = _new_axes() if ax is None else ax
     draw_arena(ax, scenario)
-    if result.plan.regions is not None:
-        for outer, _inner in result.plan.regions:
-            ax.add_patch(_square(outer, zorder=1.5, **REGION_STYLE))
+    draw_regions(ax, result.plan)
 
     states = TargetTimeline.from_result(result).states_at(end)
     xs, ys = result.targets["x"].to_numpy(), result.targets["y"].to_numpy()
@@ -244,8 +308,10 @@ def plot_trajectories(result: Result, ax: Axes | None = None, until: float | Non
             label="home nest",
         ),
     ]
-    if result.plan.regions is not None:
+    if result.plan.regions is not None or result.plan.shapes is not None:
         handles.append(Rectangle((0, 0), 1, 1, label="search region (MMDF)", **REGION_STYLE))
+    if shape_of(scenario).obstacles:
+        handles.append(Rectangle((0, 0), 1, 1, label="obstacle", **OBSTACLE_STYLE))
     ax.legend(
         handles=handles,
         loc="upper left",
@@ -261,6 +327,23 @@ def plot_trajectories(result: Result, ax: Axes | None = None, until: float | Non
         fontsize=10,
     )
     return ax
+
+
+def draw_regions(ax: Axes, plan: Plan, colours: list[str] | None = None) -> None:
+    """The robots' search regions of ``plan`` (MMDF's) outlined on ``ax``: the paper's nested
+    squares, or the region shapes of any other arena (each in its robot's colour if ``colours``)."""
+    if plan.regions is not None:
+        for outer, _inner in plan.regions:
+            ax.add_patch(_square(outer, zorder=1.5, **REGION_STYLE))
+    if plan.shapes is None:
+        return
+    for r, polygons in enumerate(plan.shapes):
+        style_r = dict(REGION_STYLE)
+        if colours is not None:
+            style_r["edgecolor"] = colours[r % len(colours)]
+        for polygon in polygons:
+            for ring in polygon:
+                ax.add_patch(MplPolygon(ring, closed=True, zorder=1.5, **style_r))
 
 
 def thin_paths(paths: list[np.ndarray], max_points: int) -> list[np.ndarray]:

@@ -5,7 +5,8 @@ A :class:`Result` holds pandas tables (robots numbered 1..N, targets 0..M-1, tim
 * ``targets``: one row per target: position, cluster, detection, first claim, pick-up and delivery
   times and robots;
 * ``robots``: one row per robot: distance driven, contacts, obstacle events, pick-ups, deliveries,
-  time per activity, final role and mode;
+  time per activity, final role and mode, its nest, and its round trips (``trips``: drop-offs that
+  delivered after an earlier drop-off; the distance driven on them and the targets they delivered);
 * ``trajectory``: true and believed poses, mode, role, load and timed action (``action``: 0 none,
   1 picking up, 2 dropping off, 3 backing away, plus 4 while side-stepping an obstacle) of every robot, sampled
   at ``recording.rate``;
@@ -216,6 +217,10 @@ def build_result(scenario: Scenario, plan: Plan, layout_groups: np.ndarray, outc
             "died_at_s": _times(np.where(rb.alive, -1, rb.death_step), dt),
             "final_role": [codes.ROLE_NAMES[k] for k in rb.role],
             "final_mode": [module.MODE_NAMES[k] for k in rb.mode],
+            "nest": rb.nest + 1,
+            "trips": rb.trips,
+            "trip_distance_m": rb.trip_distance,
+            "trip_targets": rb.trip_targets,
         }
     )
     n_samples = int(c.samples)
@@ -271,6 +276,17 @@ def build_result(scenario: Scenario, plan: Plan, layout_groups: np.ndarray, outc
     return result
 
 
+def _trips(robots: pd.DataFrame) -> dict[str, Any]:
+    """Round trips (a drop-off that delivered, after an earlier drop-off): how many, their mean
+    length (m driven between the two drop-offs) and mean load (targets delivered), or None."""
+    count = int(robots["trips"].sum())
+    return {
+        "count": count,
+        "mean_length_m": float(robots["trip_distance_m"].sum() / count) if count else None,
+        "mean_targets": float(robots["trip_targets"].sum() / count) if count else None,
+    }
+
+
 def _metrics(result: Result, outcome: Any) -> dict[str, Any]:
     s = result.scenario
     times = result.delivery_times
@@ -318,6 +334,11 @@ def _metrics(result: Result, outcome: Any) -> dict[str, Any]:
         "robot_deaths": int(c.deaths),
         "false_detections": int(c.ghosts),
         "takeovers": int(c.takeovers),
+        "nests": int(outcome.world.params[0].n_nests),
+        "trips": _trips(rb),
+        "plan_skipped_m": None
+        if result.plan.skipped_m is None
+        else float(sum(result.plan.skipped_m)),
         "steps": outcome.steps,
         "finished_early": outcome.finished_early,
         "wall_time_s": outcome.wall_time,

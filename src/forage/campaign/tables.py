@@ -7,6 +7,7 @@ the mean and Student-t confidence interval of each metric of :data:`SUMMARY_METR
 
 from __future__ import annotations
 
+import json
 import math
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
@@ -40,6 +41,10 @@ RUN_METRICS: dict[str, str] = {
     "distance_m": "float64",
     "search_time_mean_s": "float64",
     "search_time_max_s": "float64",
+    "trips": "Int64",
+    "trip_length_mean_m": "float64",
+    "trip_targets_mean": "float64",
+    "plan_skipped_m": "float64",
     "steps": "Int64",
     "finished_early": "boolean",
     "wall_time_s": "float64",
@@ -55,6 +60,7 @@ SUMMARY_METRICS = (
     "obstacle_events_total",
     "messages_total",
     "distance_m",
+    "trip_length_mean_m",
 )
 RUN_COLUMNS = ("run_id", "algorithm", "seed", "status", "error")
 
@@ -82,17 +88,29 @@ def metrics_row(result: Result) -> dict[str, Any]:
         # Time each robot spent searching (for MMDF: when its search ended), mean and latest.
         "search_time_mean_s": float(result.robots["searching_s"].mean()),
         "search_time_max_s": float(result.robots["searching_s"].max()),
+        "trips": m["trips"]["count"],
+        "trip_length_mean_m": m["trips"]["mean_length_m"],
+        "trip_targets_mean": m["trips"]["mean_targets"],
+        "plan_skipped_m": m["plan_skipped_m"],
         "steps": m["steps"],
         "finished_early": m["finished_early"],
         "wall_time_s": m["wall_time_s"],
     }
 
 
+def _label(value: Any) -> Any:
+    """A table cell: lists and tuples (a grid of ``arena.nests``, ``arena.obstacles``) as their
+    JSON text, so that a column holds one kind of value and Parquet stores it."""
+    if isinstance(value, list | tuple):
+        return json.dumps(value)
+    return value
+
+
 def runs_frame(rows: Sequence[Mapping[str, Any]], label_columns: Sequence[str]) -> pd.DataFrame:
     """The runs table: labels, then :data:`RUN_COLUMNS`, then :data:`RUN_METRICS`, in row order."""
     columns = [*label_columns, *RUN_COLUMNS, *RUN_METRICS]
     frame = pd.DataFrame(
-        [{name: row.get(name) for name in columns} for row in rows], columns=columns
+        [{name: _label(row.get(name)) for name in columns} for row in rows], columns=columns
     )
     for name, dtype in RUN_METRICS.items():
         frame[name] = frame[name].astype(dtype)

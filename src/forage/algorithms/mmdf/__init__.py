@@ -35,7 +35,8 @@ real and resolved only as fast as messages arrive.
 
 The package, by concern: ``state`` (its section, parameters, modes, memory, shared state),
 ``planning`` (regions and spirals), ``sectors`` (sector locking), ``claims`` (the claim index),
-``collector`` (the collector protocol), ``searcher`` (the failure takeover); this module holds the
+``collector`` (the collector protocol), ``routes`` (planned routes when carrying more than one
+target), ``searcher`` (the failure takeover); this module holds the
 contract's entry points and the decision that ties them together.
 """
 
@@ -65,7 +66,9 @@ from .collector import (
     broadcast,
     claim_next,
     claim_still_stands,
+    drop_route,
     news_for_idle,
+    passed,
     register_claimer,
     release,
     retry_claim,
@@ -182,12 +185,16 @@ def decide(
         shared.arcs,
         shared.best,
         shared.tally,
+        shared.route,
+        shared.route_xy,
+        shared.route_seen,
     )
     if completed == PICKING:
         mem.claimed = -1
         if rob.n_carried < p.capacity:
             rob.mode = NEED_TARGET
         else:
+            drop_route(p, c, board, targets, robots, events, mem, r, step)  # full: claims left go
             rob.mode = GO_TO_HOME
             behaviours.head_home(p, rob)
     elif completed == DROPPING:
@@ -195,6 +202,8 @@ def decide(
             broadcast(p, c, board, targets, robots, DROPPED_OFF, r, cargo[r, k], 0.0, 0.0, step)
         anywhere = ap.dropoff == DROP_ON_SIGHT
         release_cargo(p, c, rob, r, cargo, targets, target_grid, events, step, anywhere)
+        mem.route_len = 0  # the route, if any, is done
+        mem.route_pos = 0
         if behaviours.back_away(p, rob):
             return  # still GO_TO_HOME until it has backed away
         rob.mode = NEED_TARGET
@@ -261,6 +270,7 @@ def decide(
         if outcome == behaviours.PICKED:
             rob.mode = APPROACH  # until the pick-up completes
             mem.claimed = t
+            passed(board, mem, r, t)
             x, y = believed_position(rob, targets[t])
             broadcast(p, c, board, targets, robots, PICKED_UP, r, t, x, y, step)
             register_claimer(board, mem, r)

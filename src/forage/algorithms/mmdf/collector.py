@@ -16,6 +16,7 @@ from ...engine.codes import (
     EV_UNCLAIMED,
     MARK_LOST,
     PICKED_UP,
+    T_CLAIMED,
     T_DETECTED,
     T_UNKNOWN,
     UNCLAIMED,
@@ -25,6 +26,7 @@ from ...engine.jit import jit
 from ...engine.recording import log_event
 from .. import behaviours
 from .claims import bearing_from_nest, claimable_view, nearest_claimable
+from .routes import improve_route, route_metres
 from .sectors import in_locked_arc, locked_sectors, sector_arcs, unlocks
 from .state import GO_TO_HOME, GO_TO_TARGET, PARK, WAIT
 
@@ -63,6 +65,7 @@ def release(p, c, board, targets, robots, events, mem, r, step, lost):
         broadcast(p, c, board, targets, robots, MARK_LOST, r, t, mem.claim_x, mem.claim_y, step)
         log_event(c, events, step, t, EV_MARKED_LOST, r)
     mem.claimed = -1
+    passed(board, mem, r, t)
 
 
 @jit
@@ -119,7 +122,19 @@ def claim_next(p, ap, c, robots, r, targets, board, events, mem, step):
     ``mmdf.when_all_locked = "wait"``, wait; with none left, park."""
     rob = robots[r]
     best = board.best
-    nearest_claimable(p, ap, board, targets, robots, r, step, rob.est_x, rob.est_y, True)
+    searched = False
+    if ap.routes:  # capacity > 1: along the route, then home; setting out, plan a route
+        if next_in_route(p, c, robots, r, targets, board, events, mem, step):
+            return
+        if rob.n_carried > 0:
+            rob.mode = GO_TO_HOME
+            behaviours.head_home(p, rob)
+            return
+        if plan_route(p, ap, c, robots, r, targets, board, events, mem, step) > 0:
+            return
+        searched = True  # best holds that search: nothing is claimable
+    if not searched:
+        nearest_claimable(p, ap, board, targets, robots, r, step, rob.est_x, rob.est_y, True)
     t = int(best[1])
     if t >= 0:
         claim(p, c, robots, r, targets, board, events, mem, t, best[2], best[3], step)
@@ -131,6 +146,12 @@ def claim_next(p, ap, c, robots, r, targets, board, events, mem, step):
         t = int(best[1])
         claim(p, c, robots, r, targets, board, events, mem, t, best[2], best[3], step)
         mem.in_locked = True
+        if ap.routes:  # a route of one
+            board.route[r, 0] = t
+            board.route_xy[r, 0, 0] = best[2]
+            board.route_xy[r, 0, 1] = best[3]
+            mem.route_len = 1
+            mem.route_pos = 0
     elif best[4] > 0.0:
         mem.failed_at = step
         go_wait(p, ap, rob, mem, step)
@@ -259,3 +280,97 @@ def alternative_in_view(p, messages, targets, mem, r, step, seen, n_seen):
         if view == T_DETECTED or view == T_UNKNOWN:
             return seen[k]
     return -1
+
+
+# ------------------------------------------------------------------------ routes (capacity > 1)
+@jit
+def plan_route(p, ap, c, robots, r, targets, board, events, mem, step):
+    """Claim up to the capacity (nearest neighbour: each claim the nearest claimable target to the
+    one before, the first nearest to the collector), then order them by 2-opt
+    (``routes.improve_route``), and set off for the first. Returns how many targets were claimed (0: none
+    claimable, and ``board.best`` tells whether any DETECTED target is left at all)."""
+    rob = robots[r]
+    best = board.best
+    route = board.route[r]
+    xy = board.route_xy[r]
+    room = p.capacity - rob.n_carried
+    px = rob.est_x
+    py = rob.est_y
+    k = 0
+    while k < room:
+        nearest_claimable(p, ap, board, targets, robots, r, step, px, py, True)
+        t = int(best[1])
+        if t < 0:
+            break
+        claim(p, c, robots, r, targets, board, events, mem, t, best[2], best[3], step)
+        route[k] = t
+        xy[k, 0] = best[2]
+        xy[k, 1] = best[3]
+        px = best[2]
+        py = best[3]
+        k += 1
+    if k == 0:
+        return 0
+    ex = p.nests[rob.nest, 0]
+    ey = p.nests[rob.nest, 1]
+    mem.claim_order_m += route_metres(xy, k, rob.est_x, rob.est_y, ex, ey)
+    improve_route(route, xy, k, rob.est_x, rob.est_y, ex, ey)
+    mem.route_m += route_metres(xy, k, rob.est_x, rob.est_y, ex, ey)
+    mem.routes += 1
+    mem.route_len = k
+    mem.route_pos = 0
+    _set_off(p, rob, mem, route[0], xy[0, 0], xy[0, 1])
+    return k
+
+
+@jit
+def _set_off(p, rob, mem, t, x, y):
+    """Drive to route target ``t``, believed at (x, y)."""
+    mem.claimed = t
+    mem.claim_x = x
+    mem.claim_y = y
+    rob.mode = GO_TO_TARGET
+    behaviours.set_goal(p, rob, x, y, DRIVE)
+
+
+@jit
+def next_in_route(p, c, robots, r, targets, board, events, mem, step):
+    """Set off for the next target of the route that is still the collector's own claim in its
+    table, releasing those that no longer are. False if none is left."""
+    rob = robots[r]
+    while mem.route_pos < mem.route_len:
+        t = board.route[r, mem.route_pos]
+        view = target_view(p, board.messages, targets, t, r, step)
+        x = board.route_xy[r, mem.route_pos, 0]
+        y = board.route_xy[r, mem.route_pos, 1]
+        if view[0] == T_CLAIMED and view[4] == r:
+            _set_off(p, rob, mem, t, x, y)
+            return True
+        mem.claimed = t  # another robot's now: withdraw (release advances the route)
+        mem.claim_x = x
+        mem.claim_y = y
+        release(p, c, board, targets, robots, events, mem, r, step, False)
+    return False
+
+
+@jit
+def passed(board, mem, r, t):
+    """Target ``t`` is done with (picked up or released): if it is the route's current one, the
+    route moves on."""
+    if mem.route_pos < mem.route_len and board.route[r, mem.route_pos] == t:
+        mem.route_pos += 1
+
+
+@jit
+def drop_route(p, c, board, targets, robots, events, mem, r, step):
+    """Release every claim of the route not reached yet (going home full, or with its route cut
+    short)."""
+    for k in range(mem.route_pos, mem.route_len):
+        t = board.route[r, k]
+        if t == mem.claimed:
+            continue
+        x = board.route_xy[r, k, 0]
+        y = board.route_xy[r, k, 1]
+        broadcast(p, c, board, targets, robots, UNCLAIMED, r, t, x, y, step)
+        log_event(c, events, step, t, EV_UNCLAIMED, r)
+    mem.route_pos = mem.route_len

@@ -8,7 +8,7 @@ from __future__ import annotations
 import math
 
 from ...engine.bus import presumed_dead, sector_view, visible
-from ...engine.codes import CLAIMED, PICKED_UP
+from ...engine.codes import CLAIMED, DROPPED_OFF, PICKED_UP
 from ...engine.jit import jit
 
 
@@ -35,6 +35,9 @@ def locked_sectors(p, ap, board, robots, r, step):
             if robots[j].nest != nest:
                 continue
             if j != r and not (ap.takeover and presumed_dead(p, robots, j, r, step)):
+                if ap.routes:
+                    n = route_sectors(p, board, robots, j, r, step, locked, n)
+                    continue
                 is_locked, bearing = sector_view(p, messages, robots, j, r, step)
                 if is_locked:
                     locked[n] = bearing
@@ -44,6 +47,14 @@ def locked_sectors(p, ap, board, robots, r, step):
         tally.n_sectors = 0
         for k in range(tally.claimers):
             j = claimers[k]
+            if ap.routes:  # every standing claim of its route, as any other robot knows it
+                first = tally.n_sectors
+                last = route_sectors(p, board, robots, j, -1, step, board.locked, 0)
+                for q in range(last):
+                    sectors[first + q, 0] = j
+                    sectors[first + q, 1] = board.locked[q]
+                tally.n_sectors += last
+                continue
             is_locked, bearing = sector_view(p, messages, robots, j, -1, step)  # as any other robot
             if is_locked:
                 sectors[tally.n_sectors, 0] = j
@@ -55,6 +66,36 @@ def locked_sectors(p, ap, board, robots, r, step):
         if j != r and robots[j].nest == nest:
             locked[n] = sectors[k, 1]
             n += 1
+    return n
+
+
+@jit
+def route_sectors(p, board, robots, j, r, step, locked, n):
+    """With routes (capacity > 1), robot ``j`` may hold several claims at once, and every one of
+    them locks its sector: append to ``locked`` (from ``n``) the bearings, from j's nest, of the
+    targets whose latest sector message of j that reached robot ``r`` is a claim or a pick-up,
+    reading j's sector messages back to its last drop-off (which settles everything before it);
+    returns the new count (at most the room ``locked`` has: with lost messages a robot may believe
+    more claims stand than can)."""
+    messages, seen = board.messages, board.route_seen
+    n_seen = 0
+    home = robots[j].nest
+    m = robots[j].last_sector_msg
+    while m != -1 and n_seen < seen.shape[0]:
+        msg = messages[m]
+        if visible(p, messages, m, r, step):
+            if msg.topic == DROPPED_OFF:
+                break
+            newer = False  # a later message about the same target decided it already
+            for q in range(n_seen):
+                newer = newer or seen[q] == msg.target
+            if not newer:
+                seen[n_seen] = msg.target
+                n_seen += 1
+                if (msg.topic == CLAIMED or msg.topic == PICKED_UP) and n < locked.shape[0]:
+                    locked[n] = math.atan2(msg.y - p.nests[home, 1], msg.x - p.nests[home, 0])
+                    n += 1
+        m = msg.prev_same_sender
     return n
 
 

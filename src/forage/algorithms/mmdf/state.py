@@ -73,6 +73,7 @@ PARAMS = np.dtype(
         ("claim_in_locked", b1),  # every target left in a locked sector: claim the nearest
         ("takeover", b1),  # failures.takeover: robots search the regions of dead searchers
         ("dropoff", i8),  # drop-off style (engine.codes DROP_*)
+        ("routes", b1),  # handling.capacity > 1: a collector plans a route through its claims
     ],
     align=True,
 )
@@ -93,6 +94,14 @@ MEMORY = np.dtype(
         ("searched_msg", i8),  # the "searched" message about its region (-1 = not yet)
         ("takeover_msg", i8),  # the first "takeover" of its region by another robot (-1 = none)
         ("covering", i8),  # whose region it is searching in place of a dead robot (-1 = its own)
+        # Its route (capacity > 1): targets shared.route[r, :route_len], the one it is after at
+        # route_pos; the route's planned length (m) from where it was to its nest, and summed
+        # over its routes, with the length of the same targets in the order claimed.
+        ("route_len", i8),
+        ("route_pos", i8),
+        ("routes", i8),
+        ("route_m", f8),
+        ("claim_order_m", f8),
     ],
     align=True,
 )
@@ -138,14 +147,17 @@ MODE_ACTIVITY = np.array(
 
 
 class Shared(NamedTuple):
-    """What MMDF's robots share, allocated once per run (``shared``)."""
+    """What MMDF's robots share, allocated once per run (``shared``). C is the capacity."""
 
     claimers: np.ndarray  # (N,) int64: robots that have published sector messages
-    sectors: np.ndarray  # (N, 2) float64: locked sectors (owner, bearing) shared within a step
-    locked: np.ndarray  # (N,) float64 scratch: bearings of the sectors locked for one robot
-    arcs: np.ndarray  # (4 N + 4, 2) float64 scratch: locked and free bearing intervals
+    sectors: np.ndarray  # (N C, 2) float64: locked sectors (owner, bearing) shared within a step
+    locked: np.ndarray  # (N C,) float64 scratch: bearings of the sectors locked for one robot
+    arcs: np.ndarray  # (4 N C + 4, 2) float64 scratch: locked and free bearing intervals
     best: np.ndarray  # (5,) float64 scratch: [d2, target, x, y, exists] of a search
     tally: np.recarray  # (1,) TALLY
+    route: np.ndarray  # (N, C) int64: each collector's route (its claimed targets, in order)
+    route_xy: np.ndarray  # (N, C, 2) float64: where it believes they are
+    route_seen: np.ndarray  # (8 C + 8,) int64 scratch: targets met reading a robot's claims
 
 
 class Board(NamedTuple):
@@ -159,6 +171,9 @@ class Board(NamedTuple):
     arcs: np.ndarray
     best: np.ndarray
     tally: np.recarray  # (1,) TALLY
+    route: np.ndarray
+    route_xy: np.ndarray
+    route_seen: np.ndarray
 
 
 def parameters(scenario: Scenario) -> np.recarray:
@@ -175,6 +190,7 @@ def parameters(scenario: Scenario) -> np.recarray:
         claim_in_locked=s.when_all_locked == "claim_nearest",
         takeover=scenario.failures.takeover,
         dropoff=DROPOFF_NAMES.index(s.dropoff),
+        routes=scenario.handling.capacity > 1,
     )
 
 
@@ -221,13 +237,17 @@ def _region_distances(scenario: Scenario, plan: Plan) -> np.ndarray:
 
 
 def shared(scenario: Scenario, plan: Plan) -> Shared:
-    """The shared state, empty, for ``robots.count`` robots."""
+    """The shared state, empty, for ``robots.count`` robots of ``handling.capacity``."""
     n = max(scenario.robots.count, 1)
+    capacity = scenario.handling.capacity  # a collector with a route holds up to this many claims
     return Shared(
         claimers=np.zeros(n, dtype=np.int64),
-        sectors=np.zeros((n, 2)),
-        locked=np.zeros(n),
-        arcs=np.zeros((4 * scenario.robots.count + 4, 2)),
+        sectors=np.zeros((n * capacity, 2)),
+        locked=np.zeros(n * capacity),
+        arcs=np.zeros((4 * scenario.robots.count * capacity + 4, 2)),
         best=np.zeros(5),
         tally=records(1, TALLY, sectors_step=-1),
+        route=np.full((n, capacity), -1, dtype=np.int64),
+        route_xy=np.zeros((n, capacity, 2)),
+        route_seen=np.zeros(8 * capacity + 8, dtype=np.int64),
     )
