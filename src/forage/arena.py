@@ -187,6 +187,11 @@ def check_arena(scenario: Scenario) -> None:
         return  # the paper's arena: checked by the scenario itself
     if len(a.nests) > MAX_NESTS:
         raise ConfigError(f"arena.nests: at most {MAX_NESTS} nests, got {len(a.nests)}")
+    if len(a.nests) > scenario.robots.count:
+        raise ConfigError(
+            f"arena.nests lists {len(a.nests)} nests for robots.count = {scenario.robots.count} "
+            "robots: every nest needs a robot"
+        )
     try:
         shape = shape_of(scenario)
     except OSError as exc:  # pragma: no cover - read_world_obstacles reports its own errors

@@ -1,0 +1,419 @@
+"""The paper's future work (issue 16): several nests, loads above one with planned routes, arenas
+of any shape with obstacles. Each rule by a small scenario that would come out differently
+without it; the coverage of MMDF's regions by the independent reference of coverage_tools."""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+import numpy as np
+import pytest
+import shapely
+from shapely import unary_union
+
+from conftest import placed_world, world_of
+from coverage_tools import swept
+from forage import Scenario, simulate
+from forage.algorithms import ddsa, mmdf
+from forage.algorithms.contract import shape_geometry
+from forage.algorithms.mmdf.routes import improve_route, route_metres
+from forage.arena import read_world_obstacles, shape_of, target_area
+from forage.cli import main
+from forage.conformance import step_world
+from forage.engine import codes, loop, rules
+from forage.engine.setup import start_poses
+from forage.errors import ConfigError
+from forage.layouts import Region, build_layout
+from forage.territory import territories
+
+SCENARIOS = Path(__file__).resolve().parents[1] / "src" / "forage" / "scenarios"
+TWO_NESTS = [[-3.75, 0.0], [3.75, 0.0]]
+FOUR_NESTS = [[-3.75, -3.75], [3.75, -3.75], [-3.75, 3.75], [3.75, 3.75]]
+L_SHAPE = [[-7.5, -7.5], [7.5, -7.5], [7.5, 0.0], [0.0, 0.0], [0.0, 7.5], [-7.5, 7.5]]
+BOXES = [
+    [[2.0, 2.0], [3.5, 2.0], [3.5, 3.0], [2.0, 3.0]],
+    [[-4.0, -1.0], [-3.0, -1.0], [-3.0, 1.0], [-4.0, 1.0]],
+]
+
+ARENAS = {
+    "two-nests": {"robots.count": 4, "arena.nests": TWO_NESTS},
+    "four-nests": {"robots.count": 8, "arena.nests": FOUR_NESTS},
+    "uneven-nests": {"robots.count": 6, "arena.nests": [[-4.0, -3.0], [4.0, -3.0], [0.0, 4.0]]},
+    "l-shape": {"robots.count": 3, "arena.boundary": L_SHAPE, "arena.nests": [[-3.75, -3.75]]},
+    "boxes": {"robots.count": 3, "arena.obstacles": BOXES},
+    "swarmathon-obstacles": {
+        "robots.count": 3,
+        "arena.obstacles_file": str(SCENARIOS / "swarmathon_obstacles.world"),
+    },
+}
+
+
+def scenario_of(name, **more):
+    return Scenario().replace({"algorithm": "mmdf", **ARENAS[name], **more})
+
+
+# ------------------------------------------------------------------------------------------ nests
+@pytest.mark.parametrize("nest", [0, 1])
+def test_a_target_dropped_in_any_nest_is_delivered_once(nest):
+    world = placed_world(
+        [(0.0, 0.0, 0.0), (0.0, 3.0, 0.0)], targets=[(5.0, 5.0)], **{"arena.nests": TWO_NESTS}
+    )
+    p, c, rob = world.params[0], world.counters[0], world.robots[0]
+    centre = TWO_NESTS[nest]
+    rob.x, rob.y, rob.theta = centre[0] - p.gripper_offset, centre[1], 0.0  # gripper at its centre
+    rules.take_target(
+        p, c, rob, 0, world.cargo, world.targets, world.target_grid, world.events, 0, 1
+    )
+    args = (p, c, rob, 0, world.cargo, world.targets, world.target_grid, world.events)
+    assert rules.release_cargo(*args, 90, False) == 1
+    assert world.targets.state[0] == codes.DELIVERED and world.targets.delivered_step[0] == 90
+    assert rules.release_cargo(*args, 95, False) == 0  # nothing left to deliver: not twice
+    assert c.delivered == 1 and world.targets.delivered_step[0] == 90
+
+
+def test_a_target_dropped_between_the_nests_is_not_delivered():
+    world = placed_world(
+        [(0.0, 0.0, 0.0), (0.0, 3.0, 0.0)], targets=[(5.0, 5.0)], **{"arena.nests": TWO_NESTS}
+    )
+    p, c, rob = world.params[0], world.counters[0], world.robots[0]
+    rules.take_target(
+        p, c, rob, 0, world.cargo, world.targets, world.target_grid, world.events, 0, 1
+    )
+    args = (p, c, rob, 0, world.cargo, world.targets, world.target_grid, world.events)
+    assert rules.release_cargo(*args, 90, False) == 0
+    assert world.targets.state[0] == codes.ON_GROUND and c.delivered == 0
+
+
+@pytest.mark.parametrize("algorithm", ["mmdf", "ddsa", "cpfa"])
+def test_with_two_nests_robots_start_about_and_deliver_to_both(algorithm):
+    s = Scenario().replace(
+        {"algorithm": algorithm, "robots.count": 4, "arena.nests": TWO_NESTS, "duration": 600.0}
+    )
+    poses = start_poses(s)
+    nests = np.array(TWO_NESTS)
+    of = np.arange(4) % 2  # robot i belongs to nest i mod 2
+    assert np.allclose(np.hypot(*(poses[:, :2] - nests[of]).T), s.robots.start_radius)
+    result = simulate(s)
+    delivered = result.targets.dropna(subset=["delivered_time"])
+    assert len(delivered) == result.metrics["delivered"] > 10
+    assert delivered["id"].is_unique
+    traj = result.trajectory
+    where = []
+    for _, target in delivered.iterrows():
+        at = traj[(traj.robot == target.delivered_by) & (traj.time <= target.delivered_time)]
+        x, y = at.x.iloc[-1], at.y.iloc[-1]
+        where.append(int(np.argmin(np.hypot(nests[:, 0] - x, nests[:, 1] - y))))
+    assert set(where) == {0, 1}
+    assert result.robots["nest"].tolist() == [1, 2, 1, 2]
+
+
+@pytest.mark.parametrize("name", ["two-nests", "four-nests", "uneven-nests"])
+def test_each_nest_has_its_share_of_the_arena_and_equal_area_regions(name):
+    s = scenario_of(name)
+    shape = shape_of(s)
+    counts = np.bincount(np.arange(s.robots.count) % len(shape.nests))
+    parts = territories(shape, counts)
+    free = shape.free().area
+    for part, count in zip(parts, counts, strict=True):
+        assert part.free.area == pytest.approx(free * count / counts.sum(), abs=1e-7 * free)
+    plan = mmdf.plan(s)
+    regions = [shape_geometry(rings) for rings in plan.shapes]
+    areas = [g.area for g in regions]
+    assert np.allclose(areas, free / s.robots.count, rtol=0, atol=1e-6 * free)
+    for r, region in enumerate(regions):  # each robot's region lies in its own nest's territory
+        own = parts[r % len(shape.nests)].free
+        assert region.difference(own.buffer(1e-6)).area < 1e-9
+
+
+def test_a_collector_locks_sectors_of_its_own_nest_only():
+    """Robot 0 (nest 1) holds a claim on T0; T1 lies in that sector about nest 1 and is nearer to
+    robots 1 and 2 than T2, outside it. Robot 2, of nest 1, leaves T1 alone; robot 1, of nest 2,
+    whose paths to its own nest the sector does not protect, claims it."""
+    from test_mmdf_collectors import collector_world
+
+    nests = [[-5.0, -5.0], [5.0, 5.0]]
+    targets = [(1.0, -5.0), (-1.0, -4.9), (-1.0, -1.0)]
+    robots = [(1.5, -5.5, 0.0), (-1.5, -3.6, 0.0), (-1.3, -3.0, 0.0)]
+    for r in (1, 2):
+        x, y, _ = robots[r]
+        assert math.dist((x, y), targets[1]) < math.dist((x, y), targets[2])
+    bearing = [math.atan2(ty - nests[0][1], tx - nests[0][0]) for tx, ty in targets]
+    assert abs(bearing[1] - bearing[0]) < math.radians(15) < abs(bearing[2] - bearing[0])
+    world = collector_world(
+        robots,
+        targets,
+        [(t, x, y) for t, (x, y) in enumerate(targets)],
+        claims=[(0, 0)],
+        **{"arena.nests": nests},
+    )
+    assert world.robots.nest.tolist() == [0, 1, 0]
+    with np.errstate(over="ignore"):
+        loop.run_steps(world, 0, 1, 200, 200)
+    assert world.memory.claimed[2] == 2  # nest 1's sector holds T1 for robot 0
+    assert world.memory.claimed[1] == 1  # robot 1 serves nest 2: the sector is not its concern
+
+
+def test_cpfa_returns_to_the_nest_nearest_its_find():
+    s = Scenario().replace({"algorithm": "cpfa", "robots.count": 2, "arena.nests": TWO_NESTS})
+    world = world_of(s, np.array([[5.0, 3.0]]))
+    loop.prepare(world)
+    assert world.robots.nest.tolist() == [0, 1]
+    rob = world.robots[0]  # of nest 1 (west), finding the target at the east
+    rob.x, rob.y, rob.theta = 4.8, 3.0, 0.0
+    rob.est_x, rob.est_y, rob.est_theta = 4.8, 3.0, 0.0
+    from forage.algorithms import cpfa
+
+    rob.mode = cpfa.SURVEY  # the last quarter turn of its survey done: it returns
+    world.memory.quarters[0] = 3
+    world.memory.survey_from[0] = 0.0
+    with np.errstate(over="ignore"):
+        assert loop.run_steps(world, 0, 1, 10, 10)[1] != codes.NEEDS_SPACE
+    assert rob.mode == cpfa.RETURN and rob.nest == 1
+    assert (rob.goal_x, rob.goal_y) == pytest.approx((3.75, 0.0))
+
+
+# -------------------------------------------------------------------------------------- capacity
+def test_two_opt_never_lengthens_a_route_and_keeps_its_targets():
+    rng = np.random.default_rng(7)
+    for trial in range(200):
+        k = int(rng.integers(1, 9))
+        xy = rng.uniform(-7, 7, (k, 2))
+        route = np.arange(k, dtype=np.int64)
+        before = route_metres(xy, k, 1.0, -2.0, 0.0, 0.0)
+        original = xy.copy()
+        improve_route(route, xy, k, 1.0, -2.0, 0.0, 0.0)
+        assert route_metres(xy, k, 1.0, -2.0, 0.0, 0.0) <= before + 1e-12, trial
+        assert sorted(route) == list(range(k))
+        assert np.array_equal(xy, original[route])
+    # A zig-zag the claims' order makes, which 2-opt undoes.
+    xy = np.array([[1.0, 0.0], [3.0, 1.0], [2.0, 0.0], [4.0, 1.0]])
+    route = np.arange(4, dtype=np.int64)
+    assert improve_route(route, xy, 4, 0.0, 0.0, 5.0, 0.0) > 0
+    assert route_metres(xy, 4, 0.0, 0.0, 5.0, 0.0) < route_metres(
+        np.array([[1.0, 0.0], [3.0, 1.0], [2.0, 0.0], [4.0, 1.0]]), 4, 0.0, 0.0, 5.0, 0.0
+    )
+
+
+@pytest.mark.parametrize("capacity", [2, 4, 8])
+def test_routes_stay_within_capacity_are_claimed_and_no_longer_than_claim_order(capacity):
+    s = Scenario().replace(
+        {
+            "algorithm": "mmdf",
+            "handling.capacity": capacity,
+            "targets.distribution": "clustered",
+            "duration": 1200.0,
+            "seed": 4,
+        }
+    )
+    seen = {"routes": 0}
+    last = {"routes": np.zeros(s.robots.count), "route_m": None, "claim_m": None}
+
+    def check(world, step):
+        mem, rob = world.memory, world.robots
+        assert np.all(mem.route_len <= capacity)
+        assert np.all(mem.route_len - mem.route_pos + rob.n_carried <= capacity)
+        grown = mem.routes > last["routes"]
+        for r in np.flatnonzero(grown):  # a route planned this step
+            route = world.shared.route[r, : mem.route_len[r]]
+            claims = world.events[: world.counters[0].events]
+            claims = claims[
+                (claims.kind == codes.EVENT_NAMES.index("claimed")) & (claims.robot == r)
+            ]
+            assert set(route) <= set(claims.target[claims.step == step]), (step, r)
+            planned = mem.route_m[r] - (last["route_m"][r] if last["route_m"] is not None else 0)
+            ordered = mem.claim_order_m[r] - (
+                last["claim_m"][r] if last["claim_m"] is not None else 0
+            )
+            assert planned <= ordered + 1e-9
+            seen["routes"] += 1
+        last["routes"], last["route_m"], last["claim_m"] = (
+            mem.routes.copy(),
+            mem.route_m.copy(),
+            mem.claim_order_m.copy(),
+        )
+
+    outcome = step_world(s, check)
+    assert seen["routes"] > 5
+    assert outcome.world.counters[0].delivered > 0
+    assert np.any(outcome.world.memory.route_m < outcome.world.memory.claim_order_m - 1e-9) or (
+        capacity == 2
+    )
+
+
+def test_trips_are_reported_and_longer_loads_come_with_capacity():
+    one = simulate(Scenario().replace({"algorithm": "mmdf", "seed": 2, "duration": 1800.0}))
+    four = simulate(
+        Scenario().replace(
+            {"algorithm": "mmdf", "seed": 2, "duration": 1800.0, "handling.capacity": 4}
+        )
+    )
+    for result in (one, four):
+        trips = result.metrics["trips"]
+        assert trips["count"] == int(result.robots["trips"].sum()) > 0
+        assert trips["mean_length_m"] > 0
+    assert one.metrics["trips"]["mean_targets"] == 1.0
+    assert four.metrics["trips"]["mean_targets"] > 2.0
+
+
+# ---------------------------------------------------------------------------------------- shapes
+@pytest.mark.parametrize("name", ["l-shape", "boxes", "swarmathon-obstacles", "four-nests"])
+def test_regions_have_equal_areas_and_tile_the_arena_minus_obstacles(name):
+    s = scenario_of(name)
+    free = shape_of(s).free()
+    regions = [shape_geometry(rings) for rings in mmdf.plan(s).shapes]
+    assert np.allclose([g.area for g in regions], free.area / len(regions), atol=1e-6 * free.area)
+    assert unary_union(regions).symmetric_difference(free).area < 1e-6 * free.area
+    for i, a in enumerate(regions):
+        for b in regions[i + 1 :]:
+            assert a.intersection(b).area < 1e-9
+
+
+@pytest.mark.parametrize(
+    "name", ["four-nests", "uneven-nests", "l-shape", "boxes", "swarmathon-obstacles"]
+)
+def test_every_point_where_a_target_may_lie_is_swept(name):
+    s = scenario_of(name)
+    plan = mmdf.plan(s)
+    area = target_area(s)
+    xs = np.arange(-s.arena.size / 2, s.arena.size / 2, 0.07)
+    points = np.stack(np.meshgrid(xs, xs), -1).reshape(-1, 2)
+    points = points[shapely.intersects_xy(area, points[:, 0], points[:, 1])]
+    starts = start_poses(s)
+    unseen = []
+    for r, rings in enumerate(plan.shapes):
+        region = shape_geometry(rings)
+        mine = points[shapely.intersects_xy(region, points[:, 0], points[:, 1])]
+        seen = swept(mine, plan.waypoints[r], s.camera, starts[r], s.controller.goal_tolerance)
+        unseen.append(int((~seen).sum()))
+    assert unseen == [0] * s.robots.count
+
+
+def test_the_paper_arena_keeps_the_paper_partition():
+    plan = mmdf.plan(Scenario().replace({"robots.count": 3}))
+    assert plan.shapes is None and plan.regions is not None
+
+
+@pytest.mark.parametrize("algorithm", ["mmdf", "ddsa", "cpfa"])
+def test_no_robot_centre_is_ever_inside_an_obstacle(algorithm):
+    s = scenario_of(
+        "swarmathon-obstacles",
+        **{"algorithm": algorithm, "robots.count": 10, "duration": 200.0, "targets.count": 120},
+    )
+    shape = shape_of(s)
+    obstacles = unary_union(shape.obstacle_polygons())
+    worst = {"gap": math.inf}
+
+    def check(world, step):
+        x, y = world.robots.x, world.robots.y
+        assert not shapely.intersects_xy(obstacles, x, y).any(), step
+        gaps = shapely.distance(obstacles, shapely.points(np.column_stack([x, y])))
+        worst["gap"] = min(worst["gap"], float(gaps.min()))
+
+    step_world(s, check)
+    assert worst["gap"] >= s.robots.radius - 1e-6  # discs never overlap an obstacle either
+
+
+def test_no_robot_leaves_a_polygonal_boundary():
+    s = scenario_of("l-shape", **{"algorithm": "cpfa", "robots.count": 8, "duration": 200.0})
+    inside = shape_of(s).boundary_polygon().buffer(-s.robots.radius + 1e-6)
+
+    def check(world, step):
+        assert shapely.intersects_xy(inside, world.robots.x, world.robots.y).all(), step
+
+    step_world(s, check)
+
+
+def test_the_sonar_sees_obstacles():
+    from forage.engine.sensors import SONAR_CENTRE, sonar
+
+    # The box x in [-4, -3], y in [-1, 1]: 1.8 m away to the north-west, nothing fires.
+    world = placed_world([(-2.0, -2.5, math.pi / 2)], **{"arena.obstacles": BOXES})
+    mask, _ = sonar(world.params[0], world.robots, world.near, world.n_near, 0)
+    assert mask == 0
+    # Facing west 0.5 m from its east face: every ray is interrupted, the centre one at 0.5 m.
+    world = placed_world([(-2.5, 0.0, math.pi)], **{"arena.obstacles": BOXES})
+    mask, nearest = sonar(world.params[0], world.robots, world.near, world.n_near, 0)
+    assert mask & SONAR_CENTRE and nearest == pytest.approx(0.5)
+    # Without the obstacle, the same robot senses nothing.
+    world = placed_world([(-2.5, 0.0, math.pi)])
+    assert sonar(world.params[0], world.robots, world.near, world.n_near, 0)[0] == 0
+
+
+def test_targets_are_never_inside_obstacles_nor_outside_the_boundary():
+    for name in ("boxes", "swarmathon-obstacles", "l-shape"):
+        for distribution in ("uniform", "clustered", "powerlaw"):
+            s = scenario_of(name, **{"targets.distribution": distribution, "seed": 5})
+            layout = build_layout(s, np.random.default_rng(5))
+            assert Region.of(s).contains(layout.positions).all()
+            shape = shape_of(s)
+            points = layout.positions
+            if shape.obstacles:
+                obstacles = unary_union(shape.obstacle_polygons()).buffer(s.targets.wall_margin)
+                assert not shapely.intersects_xy(obstacles, points[:, 0], points[:, 1]).any()
+            assert shapely.intersects_xy(shape.boundary_polygon(), points[:, 0], points[:, 1]).all()
+
+
+def test_ddsa_skips_what_it_cannot_reach_and_says_so():
+    plain = ddsa.plan(Scenario())
+    assert plain.skipped_m is None
+    s = scenario_of("l-shape", algorithm="ddsa")
+    plan = ddsa.plan(s)
+    assert all(m > 1.0 for m in plan.skipped_m)  # the north-east quarter is not there
+    drivable = shape_of(s).free().buffer(-s.robots.radius)  # routes round the corner included
+    for path in plan.waypoints:
+        assert shapely.intersects_xy(drivable, path[:, 0], path[:, 1]).all()
+    result = simulate(s.replace({"duration": 300.0}))
+    assert result.metrics["plan_skipped_m"] == pytest.approx(sum(plan.skipped_m))
+
+
+def test_gazebo_static_boxes_and_cylinders_are_obstacles(tmp_path):
+    world = tmp_path / "m.world"
+    world.write_text(
+        """<?xml version="1.0"?><sdf version="1.4"><world name="w">
+        <model name="ground_plane"><static>1</static><link name="l"><collision name="c">
+          <geometry><plane><normal>0 0 1</normal></plane></geometry></collision></link></model>
+        <model name="at0"><static>0</static><pose>1 1 0 0 0 0</pose><link name="l"><collision name="c">
+          <geometry><box><size>0.05 0.05 0.05</size></box></geometry></collision></link></model>
+        <model name="crate"><static>true</static><pose>2 3 0.2 0 0 1.5707963267948966</pose>
+          <link name="l"><pose>1 0 0 0 0 0</pose><collision name="c">
+          <geometry><box><size>2 1 0.4</size></box></geometry></collision></link></model>
+        <model name="post"><static>1</static><pose>-4 0 0 0 0 0</pose><link name="l"><collision name="c">
+          <geometry><cylinder><radius>0.5</radius><length>1</length></cylinder></geometry>
+          </collision></link></model>
+        </world></sdf>"""
+    )
+    crate, post = (shapely.Polygon(v) for v in read_world_obstacles(world))
+    # The link 1 m ahead of the model, turned a quarter: the crate's centre is (2, 4), 1 x 2 m.
+    assert crate.centroid.coords[0] == pytest.approx((2.0, 4.0))
+    assert crate.bounds == pytest.approx((1.5, 3.0, 2.5, 5.0))
+    assert post.centroid.coords[0] == pytest.approx((-4.0, 0.0), abs=1e-9)
+    assert shapely.Point(-4.0, 0.0).buffer(0.5, quad_segs=64).difference(post).area < 1e-9
+    s = Scenario().replace({"arena.obstacles_file": str(world)})
+    assert len(shape_of(s).obstacles) == 2
+
+
+# ---------------------------------------------------------------------------- malformed arenas
+@pytest.mark.parametrize(
+    ("arena", "message"),
+    [
+        ({"boundary": [[-5.0, -5.0], [5.0, 5.0], [5.0, -5.0], [-5.0, 5.0]]}, "crosses itself"),
+        ({"boundary": [[-5.0, -5.0], [5.0, -5.0]]}, "at least 3 vertices"),
+        ({"nests": [[7.2, 0.0]]}, "not inside the arena"),
+        ({"boundary": L_SHAPE, "nests": [[4.0, 4.0]]}, "not inside the arena"),
+        ({"obstacles": [[[-1.0, -1.0], [1.0, -1.0], [1.0, 1.0], [-1.0, 1.0]]]}, "covers nest 1"),
+        ({"obstacles": [[[0.0, 3.0], [2.0, 5.0], [2.0, 3.0], [0.0, 5.0]]]}, "crosses itself"),
+        ({"obstacles": [[[6.0, 6.0], [9.0, 6.0], [9.0, 7.0]]]}, "not inside the arena"),
+        ({"nests": [[-3.0, 0.0], [-2.5, 0.0]]}, "overlap"),
+    ],
+)
+def test_a_malformed_arena_is_refused_with_error_and_exit_2(tmp_path, capsys, arena, message):
+    import tomli_w
+
+    config = tmp_path / "bad.toml"
+    config.write_text(tomli_w.dumps({"arena": arena}))
+    assert main(["run", "--config", str(config), "--duration", "10", "--quiet"]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and err[0].startswith("error: ") and message in err[0]
+    with pytest.raises(ConfigError):
+        Scenario.load(config)
