@@ -4,6 +4,7 @@ without it; the coverage of MMDF's regions by the independent reference of cover
 
 from __future__ import annotations
 
+import json
 import math
 from pathlib import Path
 
@@ -11,6 +12,7 @@ import numpy as np
 import pytest
 import shapely
 from shapely import unary_union
+from shapely.ops import polylabel
 
 from conftest import placed_world, world_of
 from coverage_tools import swept
@@ -417,3 +419,138 @@ def test_a_malformed_arena_is_refused_with_error_and_exit_2(tmp_path, capsys, ar
     assert len(err) == 1 and err[0].startswith("error: ") and message in err[0]
     with pytest.raises(ConfigError):
         Scenario.load(config)
+
+
+# ----------------------------------------------------------------------------- replay and video
+L_BOXES = [
+    [[2.0, -3.0], [3.5, -3.0], [3.5, -2.0], [2.0, -2.0]],
+    [[-5.0, 1.0], [-4.0, 1.0], [-4.0, 3.0], [-5.0, 3.0]],
+]
+L_NESTS = [[-3.75, -3.75], [3.75, -3.75]]
+OUTSIDE_THE_L = (3.75, 3.75)  # the walled-off quarter
+SCENE = ("targets", "robots", "trails", "labels", "plan", "grid", "regions", "sectors")
+
+
+@pytest.fixture(scope="module")
+def l_run(tmp_path_factory):
+    """MMDF, 4 robots and two nests in the L-shaped arena with two boxes, long enough for robots
+    of both nests to claim sectors: the result and its replay page."""
+    from forage.viewer import write_replay
+
+    result = simulate(
+        algorithm="mmdf",
+        seed=2,
+        duration=500,
+        **{
+            "robots.count": 4,
+            "arena.boundary": L_SHAPE,
+            "arena.nests": L_NESTS,
+            "arena.obstacles": L_BOXES,
+        },
+    )
+    return result, write_replay(result, tmp_path_factory.mktemp("l-replay") / "l.html")
+
+
+def _only_layers(replay, *shown) -> None:
+    layers = replay.call("forageReplay.layers()")
+    for layer in SCENE:
+        if layer in layers:
+            replay.call(f"forageReplay.setLayer('{layer}', {'true' if layer in shown else 'false'})")
+
+
+def test_the_replay_draws_the_nests_the_boundary_and_the_obstacles(open_page, l_run):
+    from forage.viewer import style
+    from replay_support import pixels_near, rgb
+
+    replay = open_page(l_run[1])
+    _only_layers(replay)
+    image = replay.screenshot()
+    for x, y in L_NESTS:
+        assert pixels_near(image, replay.world_point(x, y), 3, style.NEST_FILL) > 20
+    for box in L_BOXES:
+        centre = np.mean(box, axis=0)
+        assert pixels_near(image, replay.world_point(*centre), 3, style.OBSTACLE_FILL) > 20
+    floor = rgb(style.FLOOR)  # the page around the arena is only a little darker: compare exactly
+
+    def floor_pixels(x, y):
+        column, row = replay.world_point(x, y)
+        window = image[row - 5 : row + 6, column - 5 : column + 6]
+        return np.count_nonzero(np.abs(window - floor).sum(axis=-1) <= 3)
+
+    assert floor_pixels(*OUTSIDE_THE_L) == 0
+    assert floor_pixels(-3.75, 3.75) == 121
+    assert pixels_near(image, replay.world_point(3.75, 0.0), 2, style.WALL) > 0  # the elbow's wall
+    assert {"home nests (2)", "obstacle"} <= set(
+        replay.page.locator("#legend .legend-row").all_inner_texts()
+    )
+    assert replay.errors == []
+
+
+def test_the_replay_tints_each_robots_region_shape_in_its_colour(open_page, l_run):
+    from forage.viewer import style
+    from replay_support import rgb
+
+    result, page = l_run
+    replay = open_page(page)
+    assert "regions" in replay.call("forageReplay.layers()")
+    _only_layers(replay)
+    plain = replay.screenshot()
+    _only_layers(replay, "regions")
+    tinted = replay.screenshot()
+    floor = rgb(style.FLOOR)
+    for r, polygons in enumerate(result.plan.shapes):
+        largest = max(shape_geometry(polygons).geoms, key=lambda polygon: polygon.area)
+        inside = polylabel(largest, tolerance=0.01)  # far from its edges and their dashes
+        column, row = replay.world_point(inside.x, inside.y)
+        change = tinted[row, column] - plain[row, column]
+        expected = 0.07 * (rgb(style.ROBOT_COLOURS[r]) - floor)  # the fill: 7 % of its colour
+        assert np.abs(change - expected).max() <= 1.5, r
+    assert replay.errors == []
+
+
+def test_claimed_sectors_open_about_their_claimers_nest(l_run):
+    from forage.arena import robot_nests
+    from forage.viewer.timeline import SectorTimeline
+
+    result, page = l_run
+    sectors = SectorTimeline.from_result(result)
+    opened = np.flatnonzero(np.isfinite(sectors.bearings))
+    senders = sectors.robots[opened]
+    assert set(robot_nests(4, 2)[senders]) == {0, 1}, "claims about both nests"
+    from forage.viewer.timeline import SECTOR_OPENING_TOPICS
+
+    messages = result.messages.sort_values("time", kind="stable")
+    claims = messages[messages["topic"].astype(str).isin(SECTOR_OPENING_TOPICS)]
+    nests = np.array(L_NESTS)[(claims["sender"].to_numpy() - 1) % 2]  # robot i (from 1): i-1 mod 2
+    expected = np.arctan2(claims["y"] - nests[:, 1], claims["x"] - nests[:, 0])
+    np.testing.assert_allclose(sectors.bearings[opened], expected, rtol=0, atol=1e-12)
+    import re
+
+    html = page.read_text()
+    data = re.search(r'<script id="forage-data" type="application/json">(.*?)</script>', html, re.S)
+    meta = json.loads(data.group(1))["runs"][0]["meta"]
+    half = result.scenario.arena.nest_size / 2
+    assert meta["robotNests"] == [0, 1, 0, 1] and meta["nests"] == [[x, y, half] for x, y in L_NESTS]
+
+
+def test_video_frames_draw_the_obstacles_and_nothing_outside_the_boundary(l_run):
+    from forage.video import FrameRenderer
+    from forage.viewer import style
+    from replay_support import rgb
+
+    result, _ = l_run
+    renderer = FrameRenderer(result, width=640, speed=30)
+    frame = renderer.render(250.0)[:, :, :3].astype(int)
+    height = frame.shape[0]
+
+    def near(point, colour):
+        px, py = renderer.ax.transData.transform(point)
+        column, row = round(px), round(height - py)
+        window = frame[row - 2 : row + 3, column - 2 : column + 3]
+        return np.count_nonzero(np.abs(window - rgb(colour)).sum(axis=-1) < 40)
+
+    for box in L_BOXES:
+        assert near(np.mean(box, axis=0), style.OBSTACLE_FILL) >= 20
+    for nest in L_NESTS:
+        assert near(nest, style.NEST_FILL) >= 10
+    assert near(OUTSIDE_THE_L, style.PAGE) >= 20  # no floor, no sector drawn there

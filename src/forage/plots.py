@@ -91,9 +91,6 @@ def _square(half_width: float, **style_keywords: object) -> Rectangle:
     return Rectangle((-half_width, -half_width), 2 * half_width, 2 * half_width, **style_keywords)
 
 
-OBSTACLE_STYLE = {"facecolor": "#7d8590", "edgecolor": "#3b4048", "linewidth": 0.8}
-
-
 def draw_arena(
     ax: Axes, scenario: Scenario, colours: style.ArenaColours = style.FIGURE_ARENA
 ) -> None:
@@ -145,7 +142,16 @@ def _draw_nests_and_obstacles(ax: Axes, shape, colours: style.ArenaColours) -> N
                 zorder=1.1,
             )
     for vertices in shape.obstacles:
-        ax.add_patch(MplPolygon(vertices, closed=True, zorder=4, **OBSTACLE_STYLE))
+        ax.add_patch(
+            MplPolygon(
+                vertices,
+                closed=True,
+                facecolor=colours.obstacle,
+                edgecolor=colours.wall,
+                linewidth=0.8,
+                zorder=4,
+            )
+        )
 
 
 def _draw_polygon_arena(ax: Axes, scenario: Scenario, shape, colours: style.ArenaColours) -> None:
@@ -311,7 +317,16 @@ def plot_trajectories(result: Result, ax: Axes | None = None, until: float | Non
     if result.plan.regions is not None or result.plan.shapes is not None:
         handles.append(Rectangle((0, 0), 1, 1, label="search region (MMDF)", **REGION_STYLE))
     if shape_of(scenario).obstacles:
-        handles.append(Rectangle((0, 0), 1, 1, label="obstacle", **OBSTACLE_STYLE))
+        handles.append(
+            Rectangle(
+                (0, 0),
+                1,
+                1,
+                facecolor=style.FIGURE_ARENA.obstacle,
+                edgecolor=style.FIGURE_ARENA.wall,
+                label="obstacle",
+            )
+        )
     ax.legend(
         handles=handles,
         loc="upper left",

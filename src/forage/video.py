@@ -21,13 +21,15 @@ from matplotlib.collections import EllipseCollection, LineCollection, PatchColle
 from matplotlib.colors import to_rgba, to_rgba_array
 from matplotlib.figure import Figure
 from matplotlib.lines import Line2D
+from matplotlib.patches import Polygon as MplPolygon
 from matplotlib.patches import Rectangle, Wedge
 from matplotlib.ticker import MaxNLocator
 from matplotlib.transforms import Bbox, TransformedBbox
 
+from .arena import robot_nests, shape_of
 from .engine.codes import ROLE_NAMES
 from .errors import ConfigError, ForageError
-from .plots import draw_arena
+from .plots import draw_arena, draw_regions
 from .progress import progress_bar
 from .results import Result
 from .viewer import style
@@ -142,6 +144,11 @@ class FrameRenderer:
         self.sectors = (
             SectorTimeline.from_result(result) if self.scenario.algorithm == "mmdf" else None
         )
+        shape = shape_of(self.scenario)  # each robot's sectors have their apex at its nest
+        self.sector_apex = [
+            (shape.nests[k].x, shape.nests[k].y)
+            for k in robot_nests(self.scenario.robots.count, len(shape.nests))
+        ]
         self.shown_modes, self.mode_names = self.trajectory.shown_modes(result.mode_names())
         self.robot_count = self.trajectory.robot_count
         self.colour_key = style.default_colour_key(self.robot_count)
@@ -175,6 +182,9 @@ class FrameRenderer:
 
     def _draw_plan(self) -> None:
         regions = self.result.plan.regions
+        if self.result.plan.shapes is not None and self.robot_count <= 20:
+            colours = [self._robot_colour(r) for r in range(self.robot_count)]
+            draw_regions(self.ax, self.result.plan, colours)
         for r in range(self.robot_count if self.robot_count <= 20 else 0):
             if regions is not None:
                 outer = regions[r][0]
@@ -378,6 +388,11 @@ class FrameRenderer:
         self.sector_artist.set_clip_box(
             TransformedBbox(Bbox([[-half, -half], [half, half]]), ax.transData)
         )
+        boundary = shape_of(self.scenario).boundary
+        if boundary is not None:  # sectors end at a polygonal boundary's walls too
+            self.sector_artist.set_clip_path(
+                MplPolygon(boundary, closed=True, transform=ax.transData)
+            )
         self.robot_radius = diameter / 2
 
     def _pixels_per_metre(self) -> float:
@@ -447,8 +462,8 @@ class FrameRenderer:
                 half = math.degrees(self.sectors.half_angle)
                 wedges.append(
                     Wedge(
-                        (0, 0),
-                        self.scenario.arena.size,
+                        self.sector_apex[r],
+                        math.sqrt(2) * self.scenario.arena.size,  # past the arena from any nest
                         math.degrees(bearing) - half,
                         math.degrees(bearing) + half,
                     )

@@ -25,9 +25,11 @@ from typing import Any
 
 import numpy as np
 
+from ..arena import robot_nests, shape_of
 from ..engine import codes
 from ..errors import ResultError
 from ..results import Result
+from ..scenario import Scenario
 from . import style
 from .layers import ENCOUNTER_KINDS, EncounterEvents, HeatGrid, first_seen
 from .timeline import (
@@ -45,6 +47,22 @@ _MARKER_PATTERN = re.compile("|".join(re.escape(marker) for marker in _MARKERS))
 SCRIPTS = ("svg.js", "replay.js")  # inlined in this order
 # Messages whose subject (the messages table's "target") is a robot, as results.py tabulates them.
 ROBOT_SUBJECT_TOPICS = tuple(codes.TOPIC_NAMES[topic] for topic in (codes.SEARCHED, codes.TAKEOVER))
+
+
+def _arena_meta(scenario: Scenario, plan: Any) -> dict[str, Any]:
+    """What the replay draws of an arena other than the paper's (none of it in the paper's): its
+    nests ([x, y, half]), polygonal boundary, obstacles, each robot's nest (0-based) and the
+    region shapes of MMDF's plan."""
+    shape = shape_of(scenario)
+    if shape.paper and len(shape.nests) == 1 and plan.shapes is None:
+        return {}
+    return {
+        "nests": [[n.x, n.y, n.half] for n in shape.nests],
+        "boundary": None if shape.boundary is None else [list(v) for v in shape.boundary],
+        "obstacles": [[list(v) for v in polygon] for polygon in shape.obstacles],
+        "robotNests": robot_nests(scenario.robots.count, len(shape.nests)).tolist(),
+        "regionShapes": plan.shapes,
+    }
 
 
 def position_scale(arena_size: float) -> float:
@@ -195,6 +213,7 @@ def _run_payload(result: Result, label: str) -> dict[str, Any]:
         "hasBelief": believed,
         "sectorHalfAngle": sectors.half_angle,
         "regions": None if regions is None else [list(region) for region in regions],
+        **_arena_meta(scenario, result.plan),
         "positionScale": scale,
         "angleScale": 2 * math.pi / ANGLE_UNITS_PER_TURN,
         "modeNames": list(shown_mode_names),

@@ -505,19 +505,45 @@
     g.ctx.rect(g.X(-half), g.Y(half), 2 * half * g.S, 2 * half * g.S);
   }
 
+  function polygonPath(g, points) {  // [[x, y], ...] in metres, closed
+    points.forEach(([x, y], k) => (k === 0 ? g.ctx.moveTo(g.X(x), g.Y(y)) : g.ctx.lineTo(g.X(x), g.Y(y))));
+    g.ctx.closePath();
+  }
+
+  function arenaPath(g, run) {  // the walls: a polygonal boundary, or the square
+    if (run.meta.boundary) polygonPath(g, run.meta.boundary);
+    else squarePath(g, run.half);
+  }
+
+  function hasRegions(run) {  // squares rings (the paper's arena) or polygons (any other)
+    return Boolean(run.meta.regions || run.meta.regionShapes);
+  }
+
+  function nestsPath(g, run) {  // every nest's square (the paper's one at the centre by default)
+    const nests = run.meta.nests ?? [[0, 0, run.meta.nestSize / 2]];
+    for (const [x, y, h] of nests) g.ctx.rect(g.X(x - h), g.Y(y + h), 2 * h * g.S, 2 * h * g.S);
+  }
+
   // ------------------------------------------------------------------------ the scene
   function paintBase(g, run) {
     const c = g.ctx;
     const half = run.half;
     c.beginPath();
-    squarePath(g, half);
+    arenaPath(g, run);
     c.fillStyle = style.floor;
     c.fill();
-    if (state.layers.grid) paintGrid(g, half);
-    if (state.layers.regions && run.meta.regions) paintRegions(g, run);
+    if (state.layers.grid) {
+      c.save();
+      c.beginPath();
+      arenaPath(g, run);
+      c.clip();
+      paintGrid(g, half);
+      c.restore();
+    }
+    if (state.layers.regions && hasRegions(run)) paintRegions(g, run);
     if (state.layers.plan) paintPlan(g, run);
     c.beginPath();
-    squarePath(g, run.meta.nestSize / 2);
+    nestsPath(g, run);
     c.fillStyle = style.nestFill;
     c.fill();
   }
@@ -544,7 +570,18 @@
 
   function paintRegions(g, run) {
     const c = g.ctx;
-    run.meta.regions.forEach(([outer, inner], r) => {
+    (run.meta.regionShapes ?? []).forEach((polygons, r) => {  // an arena other than the paper's
+      c.beginPath();
+      for (const rings of polygons) for (const ring of rings) polygonPath(g, ring);
+      c.fillStyle = robotColour(r);
+      withAlpha(c, 0.07, () => c.fill("evenodd"));
+      c.setLineDash([6 * g.u, 4 * g.u]);
+      c.lineWidth = g.u;
+      c.strokeStyle = robotColour(r);
+      withAlpha(c, 0.55, () => c.stroke());
+      c.setLineDash([]);
+    });
+    (run.meta.regions ?? []).forEach(([outer, inner], r) => {
       c.beginPath();
       squarePath(g, outer);
       if (inner > 0) squarePath(g, inner);
@@ -658,12 +695,21 @@
   function paintNestAndWalls(g, run) {  // the nest's fill is in the base layer, under heatmaps
     const c = g.ctx;
     c.beginPath();
-    squarePath(g, run.meta.nestSize / 2);
+    nestsPath(g, run);
     c.lineWidth = 2 * g.u;
     c.strokeStyle = style.nestEdge;
     c.stroke();
+    if (run.meta.obstacles && run.meta.obstacles.length) {
+      c.beginPath();
+      for (const obstacle of run.meta.obstacles) polygonPath(g, obstacle);
+      c.fillStyle = style.obstacle;
+      c.fill();
+      c.lineWidth = g.u;
+      c.strokeStyle = style.wall;
+      c.stroke();
+    }
     c.beginPath();
-    squarePath(g, run.half);
+    arenaPath(g, run);
     c.lineWidth = Math.max(2 * g.u, 0.05 * g.S);
     c.strokeStyle = style.wall;
     c.stroke();
@@ -794,24 +840,31 @@
     updateHeat(run, kind, run.clamp(state.time));
     const c = g.ctx;
     c.imageSmoothingEnabled = false;
+    c.save();
+    c.beginPath();
+    arenaPath(g, run);
+    c.clip();
     c.drawImage(run.heat.canvas, g.X(-run.half), g.Y(run.half), 2 * run.half * g.S, 2 * run.half * g.S);
+    c.restore();
     c.imageSmoothingEnabled = true;
   }
 
   // --------------------------------------------------------------------- moving parts
   function drawSectors(g, run, t) {
     const c = g.ctx;
-    const cx = g.X(0);
-    const cy = g.Y(0);
-    const reach = run.meta.arenaSize * g.S;
+    const reach = Math.SQRT2 * run.meta.arenaSize * g.S;  // past the arena from any nest in it
     const half = run.meta.sectorHalfAngle;
+    const nests = run.meta.nests ?? [[0, 0]];
     c.save();
     c.beginPath();
-    squarePath(g, run.half);
+    arenaPath(g, run);
     c.clip();
     for (let r = 0; r < run.N; r++) {
       const bearing = run.sectorBearing(r, t);
       if (Number.isNaN(bearing)) continue;
+      const apex = nests[(run.meta.robotNests ?? [])[r] ?? 0];  // a sector's apex: its robot's nest
+      const cx = g.X(apex[0]);
+      const cy = g.Y(apex[1]);
       c.beginPath();
       c.moveTo(cx, cy);
       c.arc(cx, cy, reach, -(bearing + half), -(bearing - half));
@@ -1551,10 +1604,12 @@
     if (state.colourKey !== "role") {
       groups.push({ title: "ring: role", items: roles.map((role) => ({ shape: "ring", colour: style.roleColours[role], label: first.meta.roleNames[role] })) });
     }
-    const arena = [{ shape: "square", colour: style.nestEdge, label: "home nest" }];
+    const nestCount = Math.max(...runs.map((run) => (run.meta.nests ?? [0]).length));
+    const arena = [{ shape: "square", colour: style.nestEdge, label: nestCount > 1 ? `home nests (${nestCount})` : "home nest" }];
+    if (runs.some((run) => run.meta.obstacles && run.meta.obstacles.length)) arena.push({ shape: "square", colour: style.obstacle, label: "obstacle" });
     if (state.layers.trails) arena.push({ shape: "line", colour: robotColour(0), label: "trail (fades with age)" });
     if (state.layers.plan) arena.push({ shape: "line", colour: robotColour(0) + "66", label: "search plan" });
-    if (state.layers.regions && runs.some((run) => run.meta.regions)) arena.push({ shape: "dashed", colour: robotColour(0), label: "search region of a robot" });
+    if (state.layers.regions && runs.some(hasRegions)) arena.push({ shape: "dashed", colour: robotColour(0), label: "search region of a robot" });
     if (state.layers.sectors && runs.some((run) => run.meta.hasSectors)) arena.push({ shape: "wedge", colour: robotColour(0), label: "sector claimed by a robot" });
     if (state.layers.belief && runs.some((run) => run.meta.hasBelief)) arena.push({ shape: "dashed", colour: style.text, label: "believed position" });
     groups.push({ title: "arena", items: arena });
@@ -1743,7 +1798,7 @@
     ["trails", "trails", () => true, () => true],
     ["labels", "labels", (n) => n <= 20, () => true],
     ["plan", "search plan", (n) => n <= 20, () => true],
-    ["regions", "regions", (n) => n <= 20, () => runs.some((run) => run.meta.regions)],
+    ["regions", "regions", (n) => n <= 20, () => runs.some(hasRegions)],
     ["sectors", "claimed sectors", () => true, () => runs.some((run) => run.meta.hasSectors)],
     ["camera", "camera view", () => false, () => true],
     ["belief", "believed pose", () => true, () => runs.some((run) => run.meta.hasBelief)],

@@ -16,6 +16,7 @@ GRID = "#222b38"
 WALL = "#c5cedb"
 NEST_FILL = "#4a3a12"
 NEST_EDGE = "#f0b84a"
+OBSTACLE_FILL = "#3a4250"  # obstacles: solid, between the floor and the walls
 TEXT = "#e6ebf2"
 MUTED_TEXT = "#8d98a8"
 HEADING = "#0b0f14"
@@ -72,17 +73,18 @@ NEVER_SEEN = "#000000"  # drawn over the floor, with HEAT_ALPHA
 
 @dataclass(frozen=True)
 class ArenaColours:
-    """How the arena is painted: floor, grid lines, walls and the home nest."""
+    """How the arena is painted: floor, grid lines, walls, the home nests and obstacles."""
 
     floor: str
     grid: str
     wall: str
     nest_fill: str
     nest_edge: str
+    obstacle: str  # an obstacle's fill (its edge is the wall colour)
 
 
-REPLAY_ARENA = ArenaColours(FLOOR, GRID, WALL, NEST_FILL, NEST_EDGE)
-FIGURE_ARENA = ArenaColours("#ffffff", "#ececec", "#222222", "#f6e3b4", "#c48a1a")
+REPLAY_ARENA = ArenaColours(FLOOR, GRID, WALL, NEST_FILL, NEST_EDGE, OBSTACLE_FILL)
+FIGURE_ARENA = ArenaColours("#ffffff", "#ececec", "#222222", "#f6e3b4", "#c48a1a", "#7d8590")
 FIGURE_TARGET_STATE_COLOURS = ("#b8bec7", "#e0a800", "#e8702a", "#7b3294", "#1e7b45")
 # Okabe-Ito (colour-blind safe), in an order that puts blue, orange and green first.
 FIGURE_ROBOT_COLOURS = (
@@ -131,6 +133,7 @@ def style_dict() -> dict[str, Any]:
         "grid": GRID,
         "wall": WALL,
         "nestFill": NEST_FILL,
+        "obstacle": OBSTACLE_FILL,
         "nestEdge": NEST_EDGE,
         "text": TEXT,
         "mutedText": MUTED_TEXT,

@@ -12,6 +12,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..arena import robot_nests, shape_of
 from ..engine import codes
 from ..errors import ResultError
 from ..results import Result
@@ -201,7 +202,7 @@ class TargetTimeline:
 @dataclass(frozen=True)
 class SectorTimeline:
     """MMDF's claimed sectors: per robot, from its messages, when its sector opens (centred on the
-    bearing from the nest centre of the message's position) and when it closes.
+    bearing from its nest's centre of the message's position) and when it closes.
 
     Attributes:
         half_angle: half the sector angle beta, rad.
@@ -223,7 +224,11 @@ class SectorTimeline:
         messages = messages[relevant]
         opening = topics[relevant].isin(SECTOR_OPENING_TOPICS).to_numpy()
         x, y = messages["x"].to_numpy(np.float64), messages["y"].to_numpy(np.float64)
-        bearings = np.arctan2(y, x)
+        shape = shape_of(result.scenario)  # a sector's apex is its claimer's nest
+        nests = np.array([(n.x, n.y) for n in shape.nests])
+        senders = messages["sender"].to_numpy(dtype=np.int64) - 1
+        apex = nests[robot_nests(result.scenario.robots.count, len(nests))[senders]]
+        bearings = np.arctan2(y - apex[:, 1], x - apex[:, 0])
         return cls(
             robot_count=result.scenario.robots.count,
             half_angle=math.radians(result.scenario.mmdf.sector_angle_deg) / 2,
