@@ -3,6 +3,7 @@
     python benchmarks/bench_engine.py            # everything (about 15 minutes on 2 cores)
     python benchmarks/bench_engine.py --quick    # the paper scenario, compile and start-up only
     python benchmarks/bench_engine.py --only scale-ddsa scale-mmdf
+    python benchmarks/bench_engine.py --only arenas   # several nests and obstacles (issue 16)
 
 Prints a table per section and writes every figure to benchmarks/results/engine.json. Times are
 wall-clock seconds measured on this machine in one session: medians of repeats, and ratios of
@@ -257,8 +258,78 @@ def bench_noise(report: dict, repeats: int) -> None:
         print(f"{name:<36}{cells}")
 
 
+FOUR_NESTS = [[-75.0, -75.0], [75.0, -75.0], [-75.0, 75.0], [75.0, 75.0]]  # 300 m arena
+
+
+def _boxes(count_per_side: int, side: float, size: float) -> list[list[list[float]]]:
+    """``count_per_side``^2 square obstacles ``side`` m wide on a regular grid over a ``size`` m
+    arena, offset so that none covers the centre or the FOUR_NESTS."""
+    pitch = size / count_per_side
+    centres = [-size / 2 + (i + 0.7) * pitch for i in range(count_per_side)]
+    h = side / 2
+    return [
+        [[x - h, y - h], [x + h, y - h], [x + h, y + h], [x - h, y + h]]
+        for x in centres
+        for y in centres
+    ]
+
+
+ARENA_CASES = {
+    "one nest, no obstacles": {},
+    "4 nests": {"arena.nests": FOUR_NESTS},
+    "36 obstacles": {"arena.obstacles": _boxes(6, 4.0, 300.0)},
+    "4 nests and 36 obstacles": {
+        "arena.nests": FOUR_NESTS,
+        "arena.obstacles": _boxes(6, 4.0, 300.0),
+    },
+}
+
+
+def bench_arenas(report: dict, repeats: int) -> None:
+    """The cost of several nests and of obstacles per robot-step, DDSA (its plan is cheap, so the
+    time is the engine's: deliveries at the nearest nest, sonar and contacts on wall segments), at
+    100 and 1,000 robots in the 300 m arena, 300 s simulated. The cases take turns seed by seed."""
+    duration = 300.0
+    rows = {}
+    for n in (100, 1000):
+        scenarios = {
+            name: forage.Scenario().replace(
+                {**SWARM, **case, "algorithm": "ddsa", "robots.count": n, "duration": duration}
+            )
+            for name, case in ARENA_CASES.items()
+        }
+        layouts = {name: layout_for(scenario) for name, scenario in scenarios.items()}
+        for name, scenario in scenarios.items():  # load the compiled code and plan once
+            forage.simulate(scenario.replace({"duration": 1.0}), layout=layouts[name])
+        times: dict[str, list[float]] = {name: [] for name in scenarios}
+        for seed in range(repeats):
+            for name, scenario in scenarios.items():
+                wall, _ = _engine_seconds(scenario.replace({"seed": seed}), layouts[name])
+                times[name].append(wall)
+        plain = statistics.median(times["one nest, no obstacles"])
+        rows[str(n)] = {
+            name: {
+                "median_s": statistics.median(t),
+                "us_per_robot_step": 1e6 * statistics.median(t) / (n * duration / 0.1),
+                "cost_percent": 100.0 * (statistics.median(t) / plain - 1.0),
+                "repeats": repeats,
+            }
+            for name, t in times.items()
+        }
+    report["arena_cost"] = {"algorithm": "ddsa", "duration_s": duration, "by_robots": rows}
+    print(f"\nCost of nests and obstacles, DDSA, 300 m arena, {duration:.0f} s simulated")
+    print(f"{'robots':>7}  {'arena':<28}{'median s':>10}{'us/robot-step':>15}{'cost':>8}")
+    for n, cases in rows.items():
+        for name, row in cases.items():
+            print(
+                f"{n:>7}  {name:<28}{row['median_s']:>10.3f}{row['us_per_robot_step']:>15.3f}"
+                f"{row['cost_percent']:>+7.0f}%"
+            )
+
+
 SECTIONS = {
     "paper": lambda report, args: bench_paper(report, args.repeats),
+    "arenas": lambda report, args: bench_arenas(report, min(args.repeats, 3)),
     "plain": lambda report, args: bench_plain_python(report),
     "noise": lambda report, args: bench_noise(report, args.repeats),
     "startup": lambda report, args: bench_startup(report),

@@ -455,7 +455,9 @@ def _only_layers(replay, *shown) -> None:
     layers = replay.call("forageReplay.layers()")
     for layer in SCENE:
         if layer in layers:
-            replay.call(f"forageReplay.setLayer('{layer}', {'true' if layer in shown else 'false'})")
+            replay.call(
+                f"forageReplay.setLayer('{layer}', {'true' if layer in shown else 'false'})"
+            )
 
 
 def test_the_replay_draws_the_nests_the_boundary_and_the_obstacles(open_page, l_run):
@@ -530,7 +532,9 @@ def test_claimed_sectors_open_about_their_claimers_nest(l_run):
     data = re.search(r'<script id="forage-data" type="application/json">(.*?)</script>', html, re.S)
     meta = json.loads(data.group(1))["runs"][0]["meta"]
     half = result.scenario.arena.nest_size / 2
-    assert meta["robotNests"] == [0, 1, 0, 1] and meta["nests"] == [[x, y, half] for x, y in L_NESTS]
+    assert meta["robotNests"] == [0, 1, 0, 1] and meta["nests"] == [
+        [x, y, half] for x, y in L_NESTS
+    ]
 
 
 def test_video_frames_draw_the_obstacles_and_nothing_outside_the_boundary(l_run):
@@ -554,3 +558,100 @@ def test_video_frames_draw_the_obstacles_and_nothing_outside_the_boundary(l_run)
     for nest in L_NESTS:
         assert near(nest, style.NEST_FILL) >= 10
     assert near(OUTSIDE_THE_L, style.PAGE) >= 20  # no floor, no sector drawn there
+
+
+# ------------------------------------------------------------------------ studies and shipped files
+@pytest.mark.parametrize(
+    ("campaign", "parameter", "levels"),
+    [
+        ("future_nests", "arena.nests", [0, 2, 4]),
+        ("future_capacity", "handling.capacity", [1, 2, 4, 8]),
+        ("future_arenas", "robots.count", [3, 3, 3, 6]),
+    ],
+)
+def test_each_study_is_a_shipped_campaign_of_the_three_algorithms(campaign, parameter, levels):
+    from forage.campaign import CampaignSpec
+
+    spec = CampaignSpec.load(campaign)
+    assert spec.algorithms == ("mmdf", "ddsa", "cpfa") and spec.paired and spec.replicates == 10
+    seen = []
+    for point, scenario in spec.points():
+        if scenario.targets.distribution == "uniform":
+            value = point[parameter]
+            seen.append(value if isinstance(value, int) else len(value))
+            shape_of(scenario)  # its arena reads (the shipped worlds, by name)
+    assert seen == levels
+
+
+def test_the_arenas_study_has_the_l_shape_and_both_obstacle_maps():
+    from forage.campaign import CampaignSpec
+
+    points = CampaignSpec.load("future_arenas").points()
+    scenarios = [s for _, s in points if s.targets.distribution == "uniform"]
+    shapes = [shape_of(s) for s in scenarios]
+    assert [s.boundary is not None for s in shapes] == [False, True, False, False]
+    assert [len(s.obstacles) for s in shapes] == [0, 0, 7, 12]
+
+
+def test_a_study_table_gives_the_mean_and_95_percent_interval():
+    import pandas as pd
+
+    from forage.studies import STUDIES, markdown, study_table
+
+    runs = pd.DataFrame(
+        {
+            "status": ["ok", "ok", "ok", "failed"],
+            "algorithm": ["mmdf"] * 4,
+            "targets.distribution": ["uniform"] * 4,
+            "handling.capacity": [2, 2, 2, 2],
+            "percent_collected_900s": [10.0, 20.0, 30.0, 99.0],
+            "percent_collected_1800s": [50.0, 50.0, 50.0, 99.0],
+            "percent_collected_3600s": [100.0, 100.0, 100.0, 99.0],
+            "time_to_deliver_all_s": [3000.0, 3600.0, np.nan, 1.0],
+            "trip_length_mean_m": [8.0, 10.0, 12.0, 1.0],
+            "trip_targets_mean": [2.0, 2.0, 2.0, 1.0],
+        }
+    )
+    table = study_table(runs, STUDIES["capacity"])
+    assert len(table) == 1
+    row = table.iloc[0]
+    assert row["capacity"] == "capacity 2" and row["runs"] == 3 and row["algorithm"] == "MMDF"
+    assert row["% by 15 min"] == "20.0 ± 24.8"  # t(0.975, 2) * 10 / sqrt(3)
+    assert row["% by 30 min"] == "50.0 ± 0.0"
+    assert row["all delivered: runs, min"] == "2, 55.0 ± 63.5"  # 50 and 60 min: t(0.975, 1) * 5
+    assert row["trip length (m)"] == "10.0 ± 5.0"
+    assert markdown(table).splitlines()[0].startswith("| distribution | capacity | algorithm |")
+
+
+def test_forage_study_runs_its_campaign_and_writes_the_table_and_figure(tmp_path, capsys):
+    out = tmp_path / "capacity"
+    assert main(["study", "capacity", "--out", str(out), "--replicates", "2", "--workers", "1",
+                 "--quiet"]) == 0  # fmt: skip
+    table = (out / "capacity.md").read_text()
+    rows = [line for line in table.splitlines() if line.startswith("| uniform") or
+            line.startswith("| clustered")]  # fmt: skip
+    assert len(rows) == 4 * 2 * 3  # capacities x distributions x algorithms
+    assert all("±" in row for row in rows)
+    assert (out / "capacity.png").stat().st_size > 10_000
+    assert "capacity.md" in capsys.readouterr().out
+
+
+@pytest.mark.parametrize("arguments", [["nowhere"], ["nests", "--replicates", "1"]])
+def test_forage_study_refuses_bad_input_with_one_error_line(arguments, tmp_path, capsys):
+    try:
+        status = main(["study", *arguments, "--out", str(tmp_path / "x"), "--quiet"])
+    except SystemExit as stop:  # the argument parser's refusal
+        status = stop.code
+    assert status == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and err[0].startswith("error: ")
+
+
+def test_shipped_arenas_load_by_name(tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)  # no file of those names here
+    l_arena = Scenario.load("l_arena")
+    assert shape_of(l_arena).boundary is not None
+    obstacles = Scenario.load("swarmathon_obstacles")
+    assert len(shape_of(obstacles).obstacles) == 7
+    assert main(["run", "--config", "swarmathon_obstacles", "--duration", "5", "--quiet",
+                 "--out", str(tmp_path / "run")]) == 0  # fmt: skip

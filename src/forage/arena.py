@@ -125,13 +125,26 @@ def _free(shape: Shape) -> Any:
 
 
 # ------------------------------------------------------------------------------------ from scenario
+SHIPPED = Path(__file__).resolve().parent / "scenarios"  # arenas shipped with forage
+
+
+def obstacles_path(name: str) -> Path:
+    """The file ``arena.obstacles_file`` names: that path, or, if there is none and it names a
+    world shipped with forage (``forage/scenarios/*.world``, e.g. ``swarmathon_obstacles.world``),
+    that one."""
+    path = Path(name)
+    if not path.exists() and (SHIPPED / path.name).is_file() and path.name == name:
+        return SHIPPED / path.name
+    return path
+
+
 def shape_of(scenario: Scenario) -> Shape:
     """The arena shape of ``scenario`` (cached; a Gazebo file is read once per modification)."""
     a = scenario.arena
     stamp = 0
     if a.obstacles_file:
         try:
-            stamp = Path(a.obstacles_file).stat().st_mtime_ns
+            stamp = obstacles_path(a.obstacles_file).stat().st_mtime_ns
         except OSError:
             stamp = -1
     return _shape(a.size, a.nest_size, a.nests, a.boundary, a.obstacles, a.obstacles_file, stamp)
@@ -153,7 +166,7 @@ def _shape(
     ) or (Nest(0.0, 0.0, nest_size / 2),)
     polygons = list(obstacles)
     if obstacles_file:
-        polygons += read_world_obstacles(obstacles_file)
+        polygons += read_world_obstacles(obstacles_path(obstacles_file))
     return Shape(
         size=size,
         nests=nest_list,

@@ -725,7 +725,11 @@ class Scenario:
                 if name == "targets" and isinstance(values, dict) and values.get("layout_file"):
                     values["layout_file"] = _resolve_path(values["layout_file"], base_dir)
                 if name == "arena" and isinstance(values, dict) and values.get("obstacles_file"):
-                    values["obstacles_file"] = _resolve_path(values["obstacles_file"], base_dir)
+                    # Relative to the file, if it is there; else a world shipped with forage
+                    # (``forage.arena.obstacles_path``), kept by its name.
+                    found = _resolve_path(values["obstacles_file"], base_dir)
+                    if isinstance(found, str) and Path(found).is_file():
+                        values["obstacles_file"] = found
                 kwargs[name] = section.from_dict(values)
         kwargs["algorithm_sections"] = tuple(
             (name, registered[name].from_dict(data[name]))
@@ -754,8 +758,13 @@ class Scenario:
 
     @classmethod
     def load(cls, path: str | Path) -> Scenario:
-        """Read a scenario from a TOML or JSON file; every error names the file."""
+        """Read a scenario from a TOML or JSON file, or one shipped with forage by name
+        (``l_arena``, ``swarmathon_obstacles``: ``forage/scenarios/*.toml``); every error names
+        the file."""
         path = Path(path)
+        if not path.exists() and path.suffix == "":  # a scenario shipped with forage, by name
+            shipped = Path(__file__).resolve().parent / "scenarios" / f"{path.name}.toml"
+            path = shipped if shipped.is_file() else path
         data = read_table(path)
         try:
             return cls.from_dict(data, base_dir=path.parent)

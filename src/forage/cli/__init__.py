@@ -15,7 +15,7 @@ from typing import NoReturn
 
 from ..errors import ForageError
 
-COMMAND_MODULES = ("run", "campaign", "view", "paper")
+COMMAND_MODULES = ("run", "campaign", "view", "paper", "study")
 
 
 class Parser(argparse.ArgumentParser):
