@@ -395,6 +395,17 @@ def test_gazebo_static_boxes_and_cylinders_are_obstacles(tmp_path):
     assert len(shape_of(s).obstacles) == 2
 
 
+def test_a_world_file_larger_than_the_limit_is_refused(tmp_path, monkeypatch):
+    import forage.arena
+
+    world = tmp_path / "big.world"
+    world.write_text("<sdf><world>" + " " * 200 + "</world></sdf>")
+    assert read_world_obstacles(world) == []
+    monkeypatch.setattr(forage.arena, "MAX_LAYOUT_FILE_BYTES", 100)
+    with pytest.raises(ConfigError, match="larger than the limit"):
+        read_world_obstacles(world)
+
+
 # ---------------------------------------------------------------------------- malformed arenas
 @pytest.mark.parametrize(
     ("arena", "message"),
@@ -407,6 +418,8 @@ def test_gazebo_static_boxes_and_cylinders_are_obstacles(tmp_path):
         ({"obstacles": [[[0.0, 3.0], [2.0, 5.0], [2.0, 3.0], [0.0, 5.0]]]}, "crosses itself"),
         ({"obstacles": [[[6.0, 6.0], [9.0, 6.0], [9.0, 7.0]]]}, "not inside the arena"),
         ({"nests": [[-3.0, 0.0], [-2.5, 0.0]]}, "overlap"),
+        ({"nests": [[1e300, 0.0]]}, "coordinates must be within"),
+        ({"obstacles": [[[0.0, 0.0], [1e300, 0.0], [0.0, 1.0]]]}, "coordinates must be within"),
     ],
 )
 def test_a_malformed_arena_is_refused_with_error_and_exit_2(tmp_path, capsys, arena, message):

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import sys
+
 import imageio.v3 as iio
 import numpy as np
 import pytest
@@ -158,3 +160,12 @@ def test_a_small_gif_has_a_legible_legend(run):
     renderer = FrameRenderer(result, width=640, speed=30)  # the default GIF width
     pixels = renderer.legend.get_texts()[0].get_fontsize() * renderer.figure.dpi / 72
     assert pixels >= 10
+
+
+def test_without_the_video_extra_animate_says_what_to_install(run, tmp_path, capsys, monkeypatch):
+    monkeypatch.setitem(sys.modules, "imageio_ffmpeg", None)  # import imageio_ffmpeg fails
+    out = tmp_path / "x.gif"
+    assert main(["animate", str(run[1]), "--out", str(out)]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and err.startswith("error: ")
+    assert "pip install 'forage[video]'" in err and not out.exists()

@@ -34,6 +34,8 @@ import numpy as np
 
 from .engine.state import MAX_NESTS, MAX_POLYGONS, MAX_WALL_CELLS, MAX_WALL_ITEMS, MAX_WALLS
 from .errors import ConfigError
+from .io import read_at_most
+from .limits import MAX_LAYOUT_FILE_BYTES
 
 if TYPE_CHECKING:
     from .scenario import Scenario
@@ -325,16 +327,24 @@ def read_world_obstacles(path: str | Path) -> list[list[tuple[float, float]]]:
     """Obstacles of a Gazebo SDF ``.world`` file: the collision boxes and cylinders of its static
     models (``<static>1</static>`` or ``true``), each at its model, link and collision poses
     composed in the plane (roll and pitch ignored), as ground footprints. Planes (the ground) and
-    other geometry are skipped; so are models that are not static, such as the targets."""
+    other geometry are skipped; so are models that are not static, such as the targets. At most
+    :data:`~forage.limits.MAX_LAYOUT_FILE_BYTES` are read."""
     path = Path(path)
     try:
-        root = ET.parse(path).getroot()
+        data = read_at_most(path, MAX_LAYOUT_FILE_BYTES)
     except FileNotFoundError:
         raise ConfigError(f"arena.obstacles_file {path}: no such file") from None
-    except (OSError, UnicodeDecodeError) as exc:
+    except OSError as exc:
         raise ConfigError(
             f"arena.obstacles_file {path}: cannot read ({exc.__class__.__name__})"
         ) from None
+    if len(data) > MAX_LAYOUT_FILE_BYTES:
+        raise ConfigError(
+            f"arena.obstacles_file {path}: larger than the limit of "
+            f"{MAX_LAYOUT_FILE_BYTES // 2**20} MiB for a world file"
+        )
+    try:
+        root = ET.fromstring(data)
     except ET.ParseError as exc:
         raise ConfigError(
             f"arena.obstacles_file {path}: not a Gazebo world file (XML error: {exc})"
@@ -392,12 +402,10 @@ def engine_fields(scenario: Scenario, sonar_range: float) -> dict[str, Any]:
     if not polygons:
         return fields
     first = 0 if shape.boundary is not None else 1  # polygon 0 is the boundary, if any
-    segments, owner, starts, boxes = (
-        [],
-        [],
-        np.zeros(MAX_POLYGONS + 1, np.int64),
-        np.zeros((MAX_POLYGONS, 4)),
-    )
+    segments: list[tuple[float, float, float, float]] = []  # (x0, y0, x1, y1) m
+    owner: list[int] = []  # each segment's polygon
+    starts = np.zeros(MAX_POLYGONS + 1, np.int64)
+    boxes = np.zeros((MAX_POLYGONS, 4))
     for k, vertices in enumerate(polygons, start=first):
         starts[k] = len(segments)
         points = np.asarray(vertices)

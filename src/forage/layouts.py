@@ -17,11 +17,16 @@ target is ever inside an obstacle.
 
 Imported layouts (``distribution = "file"``) are taken as they are; a target outside the arena,
 inside a nest or inside an obstacle is an error naming the file and the entries.
+``targets.layout_file`` is a path, or the name of a layout shipped with forage
+(:func:`packaged_layouts`: the Swarmathon 2017 maps, ``swarmathon2017/round1`` .. ``round5``, in
+``forage/maps/``).
 """
 
 from __future__ import annotations
 
 import csv
+import functools
+import io
 import math
 import xml.etree.ElementTree as ET
 from dataclasses import dataclass, field, replace
@@ -32,12 +37,16 @@ import numpy as np
 
 from .arena import inside, shape_of, target_area
 from .errors import ConfigError, LayoutError
+from .io import read_at_most
+from .limits import MAX_LAYOUT_FILE_BYTES, MAX_TARGETS
 
 if TYPE_CHECKING:  # the scenario validates layouts with check_capacity: no import back at run time
     from .scenario import Scenario
 
 _MAX_DRAWS_PER_TARGET = 200
 _MAX_CLUSTER_TRIES = 2000
+MAPS_DIR = Path(__file__).resolve().parent / "maps"  # one folder per collection of shipped layouts
+_LAYOUT_SUFFIXES = (".world", ".csv")
 
 
 @dataclass(frozen=True)
@@ -278,11 +287,33 @@ def powerlaw(
 
 
 # ----------------------------------------------------------------------------------- importers
+def _read_file(path: Path) -> bytes:
+    """A layout file's bytes, at most :data:`~forage.limits.MAX_LAYOUT_FILE_BYTES` of them."""
+    try:
+        data = read_at_most(path, MAX_LAYOUT_FILE_BYTES)
+    except FileNotFoundError:
+        raise LayoutError(f"{path}: no such file") from None
+    except OSError as exc:
+        raise LayoutError(f"{path}: cannot read ({exc.__class__.__name__})") from None
+    if len(data) > MAX_LAYOUT_FILE_BYTES:
+        raise LayoutError(
+            f"{path}: larger than the limit of {MAX_LAYOUT_FILE_BYTES // 2**20} MiB for a layout file"
+        )
+    return data
+
+
+def _check_count(count: int, path: Path) -> None:
+    """Raise LayoutError once a file has given more targets than the limit."""
+    if count > MAX_TARGETS:
+        raise LayoutError(f"{path}: more than the limit of {MAX_TARGETS:,} targets")
+
+
 def read_csv(path: str | Path) -> Layout:
     """Targets from a CSV file with a header and columns ``x`` and ``y`` (metres)."""
     path = Path(path)
+    data = _read_file(path)
     try:
-        with path.open(newline="") as handle:
+        with io.StringIO(data.decode(), newline="") as handle:
             reader = csv.DictReader(handle)
             fields = [f.strip().lower() for f in (reader.fieldnames or [])]
             if "x" not in fields or "y" not in fields:
@@ -301,9 +332,8 @@ def read_csv(path: str | Path) -> Layout:
                 if not (math.isfinite(x) and math.isfinite(y)):
                     raise LayoutError(f"{path}, line {line}: x and y must be finite, got {x}, {y}")
                 rows.append((x, y))
-    except FileNotFoundError:
-        raise LayoutError(f"{path}: no such file") from None
-    except (OSError, UnicodeDecodeError, csv.Error) as exc:
+                _check_count(len(rows), path)
+    except (UnicodeDecodeError, csv.Error) as exc:
         raise LayoutError(f"{path}: cannot read as CSV ({exc.__class__.__name__}: {exc})") from None
     positions = np.asarray(rows, dtype=np.float64).reshape(-1, 2)
     return Layout(positions, np.full(len(positions), -1, dtype=np.int64), str(path))
@@ -314,12 +344,9 @@ def read_world(path: str | Path) -> Layout:
     each at its own ``<pose>`` (x y z roll pitch yaw), ordered by N. Poses repeated in the world's
     ``<state>`` block are ignored."""
     path = Path(path)
+    data = _read_file(path)
     try:
-        root = ET.parse(path).getroot()
-    except FileNotFoundError:
-        raise LayoutError(f"{path}: no such file") from None
-    except (OSError, UnicodeDecodeError) as exc:
-        raise LayoutError(f"{path}: cannot read ({exc.__class__.__name__})") from None
+        root = ET.fromstring(data)
     except ET.ParseError as exc:
         raise LayoutError(f"{path}: not a Gazebo world file (XML error: {exc})") from None
     world = root.find("world") if root.tag != "world" else root
@@ -341,6 +368,7 @@ def read_world(path: str | Path) -> Layout:
         if not (math.isfinite(x) and math.isfinite(y)):
             raise LayoutError(f"{path}: model {name} has a non-finite pose {x}, {y}")
         found.append((int(name[2:]), x, y))
+        _check_count(len(found), path)
     if not found:
         raise LayoutError(f"{path}: no target models (named at0, at1, ...) in the world")
     found.sort()
@@ -348,10 +376,51 @@ def read_world(path: str | Path) -> Layout:
     return Layout(positions, np.full(len(found), -1, dtype=np.int64), str(path))
 
 
+@functools.cache
+def packaged_layouts() -> dict[str, Path]:
+    """Every layout shipped with forage, by name: ``COLLECTION/ROUND`` -> file (e.g.
+    ``swarmathon2017/round3`` -> ``maps/swarmathon2017/round3_4clusters.world``). ``ROUND`` is the
+    file name up to its first ``_``; the full stem (``swarmathon2017/round3_4clusters``) names it
+    too. The collections' sources and licences are in their folders' README.md and LICENSE.txt."""
+    names: dict[str, Path] = {}
+    for folder in sorted(p for p in MAPS_DIR.iterdir() if p.is_dir()):
+        files = sorted(p for p in folder.iterdir() if p.suffix in _LAYOUT_SUFFIXES)
+        short = [p.stem.split("_", 1)[0] for p in files]
+        for path, name in zip(files, short, strict=True):
+            if short.count(name) == 1:
+                names[f"{folder.name}/{name}"] = path
+        for path in files:
+            names.setdefault(f"{folder.name}/{path.stem}", path)
+    return names
+
+
+def is_packaged_name(value: object) -> bool:
+    """Whether a ``targets.layout_file`` value is a packaged layout's name (not a path)."""
+    return isinstance(value, str) and value in packaged_layouts()
+
+
+def layout_path(value: str | Path) -> Path:
+    """The file a ``targets.layout_file`` value points to: a packaged layout by name, else the
+    path itself. Raises LayoutError for an unknown name in a packaged collection
+    (``swarmathon2017/round9``) that is not a file either."""
+    text = str(value)
+    if is_packaged_name(text):
+        return packaged_layouts()[text]
+    collection, _, rest = text.partition("/")
+    if rest and "/" not in rest and (MAPS_DIR / collection).is_dir() and not Path(text).exists():
+        first_names = {path: name for name, path in reversed(packaged_layouts().items())}
+        known = ", ".join(sorted(n for n in first_names.values() if n.startswith(f"{collection}/")))
+        raise LayoutError(f"{text}: no such packaged layout (known: {known})")
+    return Path(value)
+
+
 def read_layout(path: str | Path) -> Layout:
-    """A layout from a ``.world`` (or ``.sdf``) file, else from CSV."""
-    suffix = Path(path).suffix.lower()
-    return read_world(path) if suffix in (".world", ".sdf", ".xml") else read_csv(path)
+    """A layout from a ``.world`` (or ``.sdf``) file, else from CSV; ``path`` may be a packaged
+    layout's name (:func:`packaged_layouts`)."""
+    file = layout_path(path)
+    suffix = file.suffix.lower()
+    layout = read_world(file) if suffix in (".world", ".sdf", ".xml") else read_csv(file)
+    return layout if file == Path(path) else replace(layout, source=str(path))
 
 
 def check_in_arena(

@@ -12,15 +12,19 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 import pandas as pd
 
-from .campaign import RunSpec, mean_ci, run_scenarios, run_seed
+from .campaign import RunSpec, RunStore, mean_ci, run_scenarios, run_seed
 from .errors import ConfigError
+from .io import atomic_write, write_text
+from .limits import check_run_count
 from .scenario import Scenario
 
 ROBUSTNESS_SEED = 6
+OUTPUT_TABLES = ("robustness.csv", "robustness.md")  # written by robustness(), beside the figure
 
 
 @dataclass(frozen=True)
@@ -71,8 +75,9 @@ AXES = (
     ),
 )
 # What runs at each level: (label, algorithm, extra overrides); takeover only where failures are swept.
-VARIANTS = (("MMDF", "mmdf", {}), ("DDSA", "ddsa", {}), ("CPFA", "cpfa", {}))
-TAKEOVER_VARIANT = ("MMDF + takeover", "mmdf", {"failures.takeover": True})
+Variant = tuple[str, str, dict[str, Any]]
+VARIANTS: tuple[Variant, ...] = (("MMDF", "mmdf", {}), ("DDSA", "ddsa", {}), ("CPFA", "cpfa", {}))
+TAKEOVER_VARIANT: Variant = ("MMDF + takeover", "mmdf", {"failures.takeover": True})
 
 
 @dataclass
@@ -96,6 +101,8 @@ def robustness_runs(
     variant, shared by every axis)."""
     if runs < 2:
         raise ConfigError(f"--runs must be >= 2 (a confidence interval needs two runs), got {runs}")
+    points = sum(len(axis.levels) * len(_variants(axis)) for axis in AXES)
+    check_run_count(runs * points, f"--runs {runs} x {points} error levels and variants")
     seeds = [
         run_seed(seed, {"experiment": "robustness"}, replicate, None) for replicate in range(runs)
     ]
@@ -160,11 +167,13 @@ def robustness(
     progress: bool = True,
     figure_format: str = "png",
     dpi: int = 150,
+    repair: bool = False,
 ) -> Robustness:
     """Run the experiment into ``out`` (resumable), write ``robustness.csv``, ``robustness.md`` and
-    the figure ``robustness.<figure_format>`` (png, pdf or svg), and return the summary."""
+    the figure ``robustness.<figure_format>`` (png, pdf or svg) atomically, under the store's lock,
+    and return the summary. ``repair`` runs again the stored runs whose files are damaged."""
     from .paper import paper_scenario
-    from .plots import check_figure_options, plot_robustness, save_figure
+    from .plots import FIGURE_FORMATS, check_figure_options, plot_robustness, save_figure
 
     check_figure_options(figure_format, dpi)
 
@@ -173,29 +182,32 @@ def robustness(
     )
     out = Path(out)
     specs, plan = robustness_runs(base, runs)
-    tables = run_scenarios(
-        specs,
-        out / "store",
-        executor=executor,
-        workers=workers,
-        scheduler=scheduler,
-        progress=progress,
-        description="robustness runs",
-    )
-    summary = summarize_robustness(plan, tables.runs)
-    try:
-        out.mkdir(parents=True, exist_ok=True)
-        summary.to_csv(out / "robustness.csv", index=False)
-        (out / "robustness.md").write_text(robustness_markdown(summary))
-    except OSError as exc:
-        raise ConfigError(f"cannot write to {out}: {exc.strerror or exc}") from None
-    figure = save_figure(
-        plot_robustness(summary, AXES),
-        out / f"robustness.{figure_format}",
-        dpi,
-        f"forage robustness study, {runs} runs per level",
-    )
-    return Robustness(summary, tables.runs, [out / "robustness.csv", out / "robustness.md", figure])
+    with RunStore(out / "store").open() as store:
+        tables = run_scenarios(
+            specs,
+            store,
+            executor=executor,
+            workers=workers,
+            scheduler=scheduler,
+            progress=progress,
+            repair=repair,
+            description="robustness runs",
+        )
+        summary = summarize_robustness(plan, tables.runs)
+        earlier = [f"robustness.{fmt}" for fmt in FIGURE_FORMATS]
+        for name in (*OUTPUT_TABLES, *earlier):  # an earlier run's
+            (out / name).unlink(missing_ok=True)
+        files = [
+            atomic_write(out / "robustness.csv", lambda s: summary.to_csv(s, index=False)),
+            write_text(out / "robustness.md", robustness_markdown(summary)),
+            save_figure(
+                plot_robustness(summary, AXES),
+                out / f"robustness.{figure_format}",
+                dpi,
+                f"forage robustness study, {runs} runs per level",
+            ),
+        ]
+    return Robustness(summary, tables.runs, files)
 
 
 def robustness_markdown(summary: pd.DataFrame) -> str:

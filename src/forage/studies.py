@@ -25,6 +25,7 @@ import pandas as pd
 
 from .campaign import CampaignSpec, mean_ci, run_campaign
 from .errors import ConfigError
+from .io import write_text
 
 ALGORITHMS = ("mmdf", "ddsa", "cpfa")
 DISTRIBUTIONS = ("uniform", "clustered")
@@ -180,9 +181,10 @@ def run_study(
     table = study_table(result.runs, which)
     written = {"table": folder / f"{name}.md"}
     runs_per_cell = int(table["runs"].max()) if len(table) else 0
-    written["table"].write_text(
+    write_text(  # atomically: never a torn table
+        written["table"],
         f"{which.title}. Mean ± 95% confidence interval over {runs_per_cell} paired runs per "
-        f"row (Student t).\n\n{markdown(table)}\n"
+        f"row (Student t).\n\n{markdown(table)}\n",
     )
     figure = plot_study(result.runs, which)
     written["figure"] = save_figure(figure, folder / f"{name}.{fmt}", dpi, f"forage study {name}")

@@ -274,12 +274,12 @@ class Router:
     def _graph(self) -> tuple[np.ndarray, np.ndarray]:
         from scipy.sparse.csgraph import shortest_path
 
-        nodes = []
+        corners = []
         for part in getattr(self.drivable, "geoms", [self.drivable]):
             simple = part.simplify(_SIMPLIFY)
             for ring in [simple.exterior, *simple.interiors]:
-                nodes += list(np.asarray(ring.coords)[:-1])
-        nodes = np.asarray(nodes, dtype=float).reshape(-1, 2)
+                corners += list(np.asarray(ring.coords)[:-1])
+        nodes = np.asarray(corners, dtype=float).reshape(-1, 2)
         n = len(nodes)
         weights = np.full((n, n), np.inf)
         for i in range(n):
@@ -650,7 +650,7 @@ def clip_path(
     line = LineString(corners) if len(corners) > 1 else Point(corners[0])
     if tolerant.covers(line):
         return corners, 0.0
-    pieces = []
+    pieces: list[np.ndarray] = []
     kept = 0.0
     for a, b in itertools.pairwise(corners):
         segment = LineString([a, b])

@@ -14,12 +14,14 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Any, cast
 
 import numpy as np
 from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.collections import EllipseCollection, LineCollection, PatchCollection
 from matplotlib.colors import to_rgba, to_rgba_array
 from matplotlib.figure import Figure
+from matplotlib.font_manager import FontProperties
 from matplotlib.lines import Line2D
 from matplotlib.patches import Polygon as MplPolygon
 from matplotlib.patches import Rectangle, Wedge
@@ -213,7 +215,7 @@ class FrameRenderer:
 
     def _build_panel(self, speed: float) -> None:
         s = self.scenario
-        text = {"color": style.TEXT, "transform": self.figure.transFigure}
+        text: dict[str, Any] = {"color": style.TEXT, "transform": self.figure.transFigure}
         muted = {**text, "color": style.MUTED_TEXT}
         layout = self.result.metrics.get("layout", s.targets.distribution)
         self.figure.text(
@@ -328,7 +330,7 @@ class FrameRenderer:
             labelspacing=0.3,
             borderaxespad=0,
         )
-        legend.set_title("targets (where found) · robots", prop={"size": size})
+        legend.set_title("targets (where found) · robots", prop=FontProperties(size=size))
         legend.get_title().set_color(style.MUTED_TEXT)
         self.legend = legend
 
@@ -474,8 +476,8 @@ class FrameRenderer:
             self.sector_artist.set_edgecolor([to_rgba(c, 0.6) for c in colours])
             self.ax.draw_artist(self.sector_artist)
         lines, rgba = self._trails(time, x, y)
-        self.trail_artist.set_segments(lines)
-        self.trail_artist.set_color(rgba)
+        self.trail_artist.set_segments(cast(Any, lines))  # (k, 2, 2) array: the stubs want a list
+        self.trail_artist.set_color(cast(Any, rgba))
         self.ax.draw_artist(self.trail_artist)
         if self.colour_key == "robot":
             fill = [self._robot_colour(r) for r in range(self.robot_count)]
@@ -488,7 +490,9 @@ class FrameRenderer:
         nose = np.column_stack(
             [x + self.robot_radius * np.cos(theta), y + self.robot_radius * np.sin(theta)]
         )
-        self.heading_artist.set_segments(np.stack([np.column_stack([x, y]), nose], axis=1))
+        self.heading_artist.set_segments(
+            cast(Any, np.stack([np.column_stack([x, y]), nose], axis=1))
+        )
         self.ax.draw_artist(self.heading_artist)
         carrying = tr.carried[sample] > 0
         reach = max(self.scenario.handling.gripper_offset, 0.8 * self.robot_radius)
@@ -501,6 +505,18 @@ class FrameRenderer:
         self.playhead.set_xdata([time, time])
         self.curve_ax.draw_artist(self.playhead)
         return np.asarray(self.canvas.buffer_rgba())
+
+
+def video_encoder() -> Any:
+    """The ``imageio_ffmpeg`` module (FFmpeg, bundled). Raises ConfigError, with the command that
+    installs it, on an install without the ``video`` extra."""
+    try:
+        import imageio_ffmpeg
+    except ImportError:
+        raise ConfigError(
+            "writing videos needs the video extra (imageio-ffmpeg): pip install 'forage[video]'"
+        ) from None
+    return imageio_ffmpeg
 
 
 def animate(
@@ -529,8 +545,7 @@ def animate(
     Returns:
         The path written.
     """
-    import imageio_ffmpeg
-
+    imageio_ffmpeg = video_encoder()
     trajectory_end = Trajectory.from_result(result).end_time
     settings = video_settings(trajectory_end, path, fps, speed, start, end, width)
     path = Path(path)

@@ -8,7 +8,8 @@ An algorithm is one module (or package) that owns everything of its own. Its att
 ``SUMMARY``         one line for ``forage algorithms``
 ``Params``          its scenario section: a frozen :class:`~forage.scenario.Section` subclass
                     whose ``name`` is ``NAME``, each field a :func:`~forage.scenario.param` with
-                    its unit, range and meaning
+                    its unit, range and meaning; its ``check(scenario)`` may refuse values
+                    that depend on other sections (``forage.limits.check_search_passes``)
 ``USES_BUS``        whether it publishes messages (if not, its runs get no message log)
 ``MODE_NAMES``      the names of its state-machine states (``robots.mode`` indexes them)
 ``MODE_ACTIVITY``   (len(MODE_NAMES),) int8: what each mode counts as (``engine.codes.ACT_*``)
@@ -42,7 +43,7 @@ from __future__ import annotations
 import inspect
 from dataclasses import dataclass, field
 from types import ModuleType
-from typing import Any, Protocol
+from typing import Any, NoReturn, Protocol
 
 import numpy as np
 
@@ -215,7 +216,7 @@ def check_module(name: str, module: ModuleType) -> None:
     ``name``."""
     from ..scenario import Section
 
-    def fail(what: str) -> None:
+    def fail(what: str) -> NoReturn:
         raise ConfigError(f"algorithm {name!r} ({module.__name__}): {what}")
 
     for attribute, kind in (("NAME", str), ("SUMMARY", str), ("USES_BUS", bool)):

@@ -172,7 +172,7 @@ def plan(scenario: Scenario) -> Plan:
 
 def parameters(scenario: Scenario) -> np.recarray:
     """CPFA's compiled parameters, (1,) ``PARAMS``, in loop units."""
-    s = scenario.section(NAME)
+    s = scenario.section(Params)
     lifetime_s = (
         math.log(1.0 / PHEROMONE_THRESHOLD) / s.pheromone_decay if s.pheromone_decay > 0 else 1e12
     )

@@ -47,6 +47,7 @@ from ..engine.jit import jit
 from ..engine.rules import release_cargo
 from ..engine.sensors import sees_home
 from ..engine.state import records
+from ..limits import check_search_passes
 from ..scenario import Scenario, Section, param
 from ..territory import Router, clip_path, memo, plan_key, territories
 from . import behaviours
@@ -72,6 +73,9 @@ class Params(Section):
         "how cargo is dropped: pass_over (the base code's drop-off controller), edge, on_sight",
         choices=DROPOFF_NAMES,
     )
+
+    def check(self, scenario: Scenario) -> None:
+        check_search_passes("ddsa.gap", self.gap, scenario.arena.size)
 
 
 PARAMS = np.dtype([("dropoff", np.int64)], align=True)  # its drop-off style (engine.codes DROP_*)
@@ -159,7 +163,7 @@ def plan(scenario: Scenario) -> Plan:
         return general_plan(scenario)
     limit = scenario.arena.size / 2 - scenario.targets.wall_margin
     n = scenario.robots.count
-    gap = scenario.section(NAME).gap
+    gap = scenario.section(Params).gap
     return Plan([spiral_waypoints(i + 1, n, gap, limit) for i in range(n)])
 
 
@@ -180,7 +184,7 @@ def _general_plan(scenario: Scenario) -> Plan:
     n = scenario.robots.count
     nests = robot_nests(n, len(shape.nests))
     counts = np.bincount(nests, minlength=len(shape.nests))
-    gap = scenario.section(NAME).gap
+    gap = scenario.section(Params).gap
     margin = scenario.targets.wall_margin
     band = shape.free().buffer(-margin)
     router = Router(shape.free(), scenario.robots.radius)
@@ -191,7 +195,8 @@ def _general_plan(scenario: Scenario) -> Plan:
         area = part.free.intersection(band)
         if area.is_empty:
             continue
-        box = tuple(float(v) for v in area.bounds)
+        x0, y0, x1, y1 = (float(v) for v in area.bounds)
+        box = (x0, y0, x1, y1)
         centre = (shape.nests[k].x, shape.nests[k].y)
         for j, r in enumerate(members):
             corners = spiral_about(j + 1, len(members), gap, centre, box)
@@ -201,7 +206,7 @@ def _general_plan(scenario: Scenario) -> Plan:
 
 def parameters(scenario: Scenario) -> np.recarray:
     """DDSA's compiled parameters, (1,) ``PARAMS``."""
-    return records(1, PARAMS, dropoff=DROPOFF_NAMES.index(scenario.section(NAME).dropoff))
+    return records(1, PARAMS, dropoff=DROPOFF_NAMES.index(scenario.section(Params).dropoff))
 
 
 def memory(scenario: Scenario, plan: Plan) -> np.recarray:

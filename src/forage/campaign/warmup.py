@@ -20,12 +20,13 @@ import importlib.util
 import os
 import subprocess
 import sys
-from collections.abc import Iterable, Sequence
+from collections.abc import Collection, Iterable, Sequence
 from pathlib import Path
+from typing import Any, cast
 
 from ..algorithms.registry import algorithm_names, get_algorithm
 from ..engine import loop
-from ..engine.jit import jit_disabled
+from ..engine.jit import cache_dir, jit_disabled
 from ..scenario import Scenario
 from ..simulation import simulate
 from .executors import available_cpus
@@ -66,6 +67,22 @@ def lanes(algorithms: Sequence[str], count: int) -> list[list[str]]:
     return sorted((lane for lane in shares if lane), key=lambda lane: -sum(map(_source_size, lane)))
 
 
+COMPILE_NOTE = "compiling the engine once (about 20 s)"  # what a progress bar shows meanwhile
+
+
+def engine_cached(algorithms: Collection[str]) -> bool:
+    """Whether the disk cache (``engine.jit.cache_dir``) likely holds the compiled loop of
+    ``algorithms``: as many compiled signatures of ``loop.run_steps`` (one per algorithm) as
+    there are algorithms, in Numba's folder for this copy of the source (Numba names it after
+    the source folder's path). True when nothing is compiled (``NUMBA_DISABLE_JIT=1``)."""
+    if jit_disabled():
+        return True
+    from numba.core.caching import _CacheLocator
+
+    folder = Path(cache_dir()) / _CacheLocator.get_suitable_cache_subpath(loop.__file__)
+    return len(list(folder.glob("loop.run_steps-*.nbc"))) >= len(algorithms)
+
+
 def warm_up(algorithm: str) -> None:
     """Load (or compile) the engine of ``algorithm`` by simulating one tiny run of it."""
     simulate(Scenario().replace({"algorithm": algorithm, "duration": 1.0, "targets.count": 4}))
@@ -92,7 +109,8 @@ def warm_up_all(algorithms: Sequence[str]) -> None:
             break
     try:
         warm_up(shares[0][0])
-        if helpers and not loop.run_steps.stats.cache_misses:  # it came from the cache
+        compiled_here = cast(Any, loop.run_steps).stats.cache_misses  # a Numba dispatcher's
+        if helpers and not compiled_here:  # it came from the cache
             for helper in helpers:
                 helper.terminate()
         for algorithm in shares[0][1:]:
@@ -106,5 +124,8 @@ def warm_up_all(algorithms: Sequence[str]) -> None:
 
 
 if __name__ == "__main__":
+    from .lifeline import die_with_parent
+
+    die_with_parent()  # a helper of the fork server: never outlives it
     for name in sys.argv[1:]:
         warm_up(name)

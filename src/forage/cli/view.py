@@ -137,8 +137,8 @@ def cmd_view(args: argparse.Namespace) -> int:
     if args.list:
         for source in campaigns:
             print(f"{source}:")
-            for run in stored_runs(source):
-                print(run.describe())
+            for stored in stored_runs(source):
+                print(stored.describe())
         return 0
     picked: list[tuple[str, StoredRun | None]] = []
     for source in args.sources:
@@ -167,9 +167,10 @@ def cmd_view(args: argparse.Namespace) -> int:
 
 
 def cmd_animate(args: argparse.Namespace) -> int:
-    from ..video import animate, video_format
+    from ..video import animate, video_encoder, video_format
 
-    video_format(args.out)  # a bad suffix fails before the result is read
+    video_format(args.out)  # a bad suffix, or no encoder, fails before the result is read
+    video_encoder()
     from ..results import Result
 
     result = Result.load(args.result)

@@ -12,6 +12,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..algorithms.mmdf.state import Params as MMDFParams
 from ..arena import robot_nests, shape_of
 from ..engine import codes
 from ..errors import ResultError
@@ -231,7 +232,7 @@ class SectorTimeline:
         bearings = np.arctan2(y - apex[:, 1], x - apex[:, 0])
         return cls(
             robot_count=result.scenario.robots.count,
-            half_angle=math.radians(result.scenario.mmdf.sector_angle_deg) / 2,
+            half_angle=math.radians(result.scenario.section(MMDFParams).sector_angle_deg) / 2,
             times=messages["time"].to_numpy(dtype=np.float64),
             robots=messages["sender"].to_numpy(dtype=np.int64) - 1,
             bearings=np.where(opening, bearings, np.nan),

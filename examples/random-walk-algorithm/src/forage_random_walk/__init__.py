@@ -66,7 +66,7 @@ def plan(scenario):
 
 def parameters(scenario):
     """The compiled parameters, (1,) PARAMS, in loop units."""
-    s = scenario.section(NAME)
+    s = scenario.section(Params)
     return records(
         1,
         PARAMS,

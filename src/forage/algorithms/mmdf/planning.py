@@ -23,7 +23,7 @@ from ...territory import (
     territories,
 )
 from ..contract import Plan, shape_rings
-from .state import NAME
+from .state import NAME, Params
 
 
 def partition_sides(arena_size: float, n_robots: int) -> np.ndarray:
@@ -125,7 +125,7 @@ def inner_corner_inset(camera: CameraParams) -> float:
 
 def search_spacing(scenario: Scenario) -> float:
     """``mmdf.search_spacing`` in metres: the camera's swath (:func:`camera_swath`) by default."""
-    spacing = scenario.section(NAME).search_spacing
+    spacing = scenario.section(Params).search_spacing
     return camera_swath(scenario.camera) if spacing == "swath" else float(spacing)
 
 
