@@ -316,6 +316,35 @@ def test_no_robot_centre_is_ever_inside_an_obstacle(algorithm):
     assert worst["gap"] >= s.robots.radius - 1e-6  # discs never overlap an obstacle either
 
 
+def test_robots_pushed_by_others_are_not_pushed_into_an_obstacle():
+    """A crowd about the nest among obstacles: the contact passes push robots about; each push,
+    like a robot's own motion, ends clear of the obstacles' walls."""
+    s = scenario_of(
+        "boxes",
+        **{
+            "algorithm": "cpfa",
+            "robots.count": 24,
+            "arena.size": 9.0,
+            "arena.obstacles": [
+                [[0.8, -0.6], [1.4, -0.6], [1.4, 0.6], [0.8, 0.6]],
+                [[-1.4, -0.6], [-0.8, -0.6], [-0.8, 0.6], [-1.4, 0.6]],
+                [[-0.6, 0.8], [0.6, 0.8], [0.6, 1.4], [-0.6, 1.4]],
+            ],
+            "duration": 300.0,
+            "targets.count": 60,
+        },
+    )
+    obstacles = unary_union(shape_of(s).obstacle_polygons())
+    worst = {"gap": math.inf}
+
+    def check(world, step):
+        points = shapely.points(np.column_stack([world.robots.x, world.robots.y]))
+        worst["gap"] = min(worst["gap"], float(shapely.distance(obstacles, points).min()))
+
+    step_world(s, check)
+    assert worst["gap"] >= s.robots.radius - 1e-6
+
+
 def test_no_robot_leaves_a_polygonal_boundary():
     s = scenario_of("l-shape", **{"algorithm": "cpfa", "robots.count": 8, "duration": 200.0})
     inside = shape_of(s).boundary_polygon().buffer(-s.robots.radius + 1e-6)

@@ -149,6 +149,17 @@ def _clear_polygon_walls(p, rob):
 
 
 @jit
+def _clear_body(p, rob, bodies, r):
+    """Robot ``r``'s compact copy in ``bodies`` (see :func:`resolve_contacts`) moved out of the
+    polygon walls as :func:`_clear_polygon_walls` moves its record (which is left at that place)."""
+    rob.x = bodies[r, 0]
+    rob.y = bodies[r, 1]
+    _clear_polygon_walls(p, rob)
+    bodies[r, 0] = rob.x
+    bodies[r, 1] = rob.y
+
+
+@jit
 def _share(bodies, a, b, nx, ny):
     """The part of an overlap between robots ``a`` and ``b`` (unit normal (nx, ny) from a to b) that
     robot ``a`` undoes: in proportion to how far each moved into the other this step; if neither
@@ -246,6 +257,8 @@ def resolve_contacts(p, robots, near, n_near, bodies, shift, lists):
             r = found[i]
             bodies[r, 0] = clamp(bodies[r, 0] + shift[r, 0], -p.reach, p.reach)
             bodies[r, 1] = clamp(bodies[r, 1] + shift[r, 1], -p.reach, p.reach)
+            if p.n_walls > 0:  # pushed out of a polygonal boundary's or an obstacle's walls too
+                _clear_body(p, robots[r], bodies, r)
             for k in range(-1, n_near[r]):
                 j = r if k < 0 else near[r, k]
                 if marks[j] != attempt:
