@@ -64,7 +64,13 @@ def refused(argv: list[str]) -> str:
 
 
 def _names(unit: str) -> list[str]:
-    return [f"{s.name}.{f.name}" for s in SECTIONS for f in fields(s) if f.metadata["unit"] == unit]
+    """The scalar parameters of ``unit`` (coordinates, such as arena.nests, are lists)."""
+    return [
+        f"{s.name}.{f.name}"
+        for s in SECTIONS
+        for f in fields(s)
+        if f.metadata["unit"] == unit and f.type != "tuple"
+    ]
 
 
 @pytest.mark.parametrize("name", _names("s"))
@@ -90,6 +96,19 @@ def test_every_length_is_bounded(name):
     assert f"{name} must be <= 100000 m (the largest arena)" in line or (
         name == "arena.size" and "arena.size must be > 0 and <= 100000 m" in line
     )
+
+
+@pytest.mark.parametrize(
+    ("name", "value"),
+    [
+        ("arena.nests", "[[1e300, 0]]"),
+        ("arena.boundary", "[[0, 0], [1, 0], [0, 1e300]]"),
+        ("arena.obstacles", "[[[0, 0], [-1e300, 0], [0, 1]]]"),
+    ],
+)
+def test_every_coordinate_is_bounded(name, value):
+    line = refused(["run", "--set", f"{name}={value}"])
+    assert f"{name}: coordinates must be within 100000 m (the largest arena) of the centre" in line
 
 
 OVERSIZED = {
