@@ -166,7 +166,6 @@ def test_params_toml_is_a_commented_scenario_file(tmp_path, capsys):
     assert 'algorithm = "mmdf"  # algorithm name' in text and "one of: cpfa, ddsa, mmdf" in text
     assert (
         "size = 15.0  # m; side of the square arena (walls on all four sides; a boundary lies "
-        "inside it); > 0 and <= 100000"
-        in text
+        "inside it); > 0 and <= 100000" in text
     )
     assert "seed = 0  # seed of the run" in text and "< 9223372036854775808" in text
