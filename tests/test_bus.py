@@ -109,3 +109,23 @@ def test_sectors_lock_from_claim_until_drop_off_arrives():
     _publish(world, codes.PICKED_UP, 1, 4, step=30, x=0.0, y=2.0)
     _publish(world, codes.DROPPED_OFF, 1, 4, step=60)
     assert sector(1, 0, 62)[0] and not sector(1, 0, 63)[0]
+
+
+def test_known_agrees_with_the_fold_whatever_reached_the_robot():
+    """``bus.known`` (stops at the first message that settles it) says the same as the table's fold
+    for every target, robot and step, over random histories with latency and loss."""
+    world, p, _ = _bus_world(**{"comms.latency": 0.3, "comms.loss": 0.3, "targets.count": 40})
+    rng = np.random.default_rng(7)
+    topics = [codes.DETECTED, codes.CLAIMED, codes.UNCLAIMED, codes.PICKED_UP]
+    topics += [codes.DROPPED_OFF, codes.MARK_LOST]
+    for step in range(0, 300, 2):
+        _publish(world, int(rng.choice(topics)), int(rng.integers(4)), int(rng.integers(40)), step)
+    answers = set()
+    for t in range(40):
+        for r in range(4):
+            for step in range(0, 310, 7):
+                folded = bus.target_view(p, world.messages, world.targets, t, r, step)[0]
+                found = bus.known(p, world.messages, world.targets, t, r, step)
+                assert found == (folded != codes.T_UNKNOWN), (t, r, step, folded)
+                answers.add(found)
+    assert answers == {True, False}

@@ -148,3 +148,39 @@ def test_processes_take_turns_to_save_compiled_code(tmp_path):
     assert out.strip() == "42"
     (index,) = folder.rglob("*.nbi")
     assert index.stat().st_mtime >= released - 0.1
+
+
+# A crowd whose collectors wait a lot (every target left in a claimed sector): 300 robots.
+CROWD = {
+    "algorithm": "mmdf",
+    "robots.count": 300,
+    "targets.count": 1500,
+    "arena.size": 30.0,
+    "duration": 600.0,
+    "recording.rate": 0.2,
+    "seed": 4,
+    "mmdf.when_all_locked": "wait",
+}
+SENSING_ERRORS = {  # every error model that keeps communication perfect (where views are shared)
+    "noise.gps_std": 0.2,
+    "noise.odometry_drift": 0.05,
+    "noise.detection_probability": 0.9,
+    "noise.false_detection_rate": 0.001,
+    "comms.latency": 0.5,
+}
+
+
+@pytest.mark.parametrize(
+    "errors",
+    [SENSING_ERRORS, {**SENSING_ERRORS, "comms.loss": 0.1}],
+    ids=["perfect-comms", "lossy"],
+)
+def test_sharing_the_work_of_robots_with_the_same_view_changes_no_result(errors):
+    """``mmdf.share_views`` (the locked arcs kept for a step, the log classified once for every
+    waiting collector) gives the same tables as each robot doing its own work, in a crowd where
+    collectors wait, claim and retry by the thousand."""
+    scenario = Scenario().replace({**CROWD, **errors})
+    shared = simulate(scenario)
+    waiting = shared.metrics["time_by_activity_s"]["waiting"]
+    assert waiting > 0.1 * 300 * 600.0  # the retries are exercised
+    assert _same(shared, simulate(scenario.replace({"mmdf.share_views": False})))

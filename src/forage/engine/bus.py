@@ -224,6 +224,23 @@ def target_view(p, messages, targets, t, r, step):
 
 
 @jit
+def known(p, messages, targets, t, r, step):
+    """True if robot ``r``'s table has target ``t`` as anything but UNKNOWN at ``step``: the same
+    answer as ``target_view(...)[0] != T_UNKNOWN``, found at the first message that settles it
+    (any detection, claim, pick-up or drop-off that reached r; releases and lost-marks change only
+    an entry that is already known)."""
+    m = targets[t].first_msg
+    while m != -1:
+        topic = messages[m].topic
+        if (
+            topic == DETECTED or topic == CLAIMED or topic == PICKED_UP or topic == DROPPED_OFF
+        ) and visible(p, messages, m, r, step):
+            return True
+        m = messages[m].next_same_target
+    return False
+
+
+@jit
 def sector_view(p, messages, robots, j, r, step):
     """Robot ``r``'s knowledge of robot ``j``'s sector at ``step``: (locked, bearing of its centre).
 

@@ -41,7 +41,7 @@ contract's entry points and the decision that ties them together.
 
 from __future__ import annotations
 
-from ...engine.bus import target_view, visible
+from ...engine.bus import known, visible
 from ...engine.codes import (
     BACKING,
     DETECTED,
@@ -54,7 +54,6 @@ from ...engine.codes import (
     PIVOT,
     ROLE_COLLECTOR,
     ROLE_SEARCHER,
-    T_UNKNOWN,
 )
 from ...engine.jit import jit
 from ...engine.rules import release_cargo
@@ -178,6 +177,7 @@ def decide(
         reports,
         shared.claimers,
         shared.sectors,
+        shared.listed,
         shared.locked,
         shared.arcs,
         shared.best,
@@ -204,9 +204,10 @@ def decide(
     # Algorithm 1, lines 1-3: report every target in view that the robot's table has UNKNOWN.
     for k in range(n_seen):
         t = seen[k]
-        if target_view(p, messages, targets, t, r, step)[0] == T_UNKNOWN:
+        if not known(p, messages, targets, t, r, step):
             x, y = believed_position(rob, targets[t])
             broadcast(p, c, board, targets, robots, DETECTED, r, t, x, y, step)
+            mem.reported_at = step
 
     mode = rob.mode
     if mode == SEARCH and mem.covering >= 0:  # covering for a dead robot: someone else got there?

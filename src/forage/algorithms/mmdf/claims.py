@@ -9,7 +9,7 @@ import math
 from ...engine.bus import presumed_dead, target_view, visible
 from ...engine.codes import T_CLAIMED, T_DETECTED
 from ...engine.jit import jit
-from .sectors import in_locked_arc, locked_sectors, sector_arcs
+from .sectors import free_arcs, in_locked_arc, locked_arcs
 
 
 @jit
@@ -137,8 +137,10 @@ def nearest_claimable(p, ap, board, targets, robots, r, step, px, py, respect_se
     best[0] = math.inf
     best[1] = -1.0
     best[4] = 0.0
-    n_locked = locked_sectors(p, ap, board, robots, r, step) if respect_sectors else 0
-    n_merged, n_free = sector_arcs(board.locked, n_locked, ap.sector_half, arcs)
+    if respect_sectors:
+        n_merged, n_free = locked_arcs(p, ap, board, robots, r, step)
+    else:
+        n_merged, n_free = free_arcs(board)
     split = arcs.shape[0] // 2
     rho = math.hypot(px, py)
     phi = math.atan2(py, px)

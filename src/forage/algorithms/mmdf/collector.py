@@ -25,7 +25,7 @@ from ...engine.jit import jit
 from ...engine.recording import log_event
 from .. import behaviours
 from .claims import claimable_view, nearest_claimable
-from .sectors import in_locked_arc, locked_sectors, sector_arcs, unlocks
+from .sectors import in_locked_arc, locked_arcs, unlocks
 from .state import GO_TO_HOME, GO_TO_TARGET, PARK, WAIT
 
 
@@ -148,6 +148,80 @@ def _first_published_after(c, messages, step):
 
 
 @jit
+def _note_latest(messages, tally_last, tally_other, m):
+    """(latest, latest from another sender) after message ``m``, given them before it."""
+    if tally_last == -1 or messages[tally_last].sender == messages[m].sender:
+        return m, tally_other
+    return m, tally_last
+
+
+@jit
+def _classify_log(p, c, board, step):
+    """Classify the log's messages that every robot but their senders has at ``step`` (perfect
+    communication: those published at or before step - latency): note the latest report
+    (``detected``) and the latest sector message that unlocks a sector, with the latest of each from
+    another sender. A sector message unlocks when its sender's previous one held a lock (claimed or
+    picked up): under perfect communication that previous one has reached whoever has this one, so
+    it is what :func:`sectors.unlocks` finds for every robot."""
+    messages = board.messages
+    tally = board.tally[0]
+    due = step - p.latency_steps
+    m = tally.classified
+    while m < c.messages and messages[m].step <= due:
+        msg = messages[m]
+        previous = msg.prev_same_sender
+        if msg.topic == DETECTED:
+            tally.report_last, tally.report_other = _note_latest(
+                messages, tally.report_last, tally.report_other, m
+            )
+        elif previous != -1 and (
+            messages[previous].topic == CLAIMED or messages[previous].topic == PICKED_UP
+        ):
+            tally.unlock_last, tally.unlock_other = _note_latest(
+                messages, tally.unlock_last, tally.unlock_other, m
+            )
+        m += 1
+    tally.classified = m
+
+
+@jit
+def _one_from_another(messages, last, other, first, r):
+    """True if a classified message of a kind whose latest is ``last`` (and latest from another
+    sender ``other``) lies at or after ``first`` and was sent by a robot other than ``r``."""
+    return last >= first and (messages[last].sender != r or other >= first)
+
+
+@jit
+def _news_since(p, ap, c, board, mem, r, step, first):
+    """What reached waiting robot ``r`` among the messages from ``first`` on, beyond what its last
+    attempt (at ``failed_at``) knew: (a sector message that may free a sector, new reports).
+
+    With perfect communication and ``mmdf.share_views``, every waiter has the same messages of
+    others, so the log is classified once for all of them (:func:`_classify_log`) and each asks
+    two questions in constant time (its own new reports: ``reported_at``). Otherwise each reads
+    the messages itself."""
+    messages = board.messages
+    if p.perfect_comms and ap.share_views:
+        _classify_log(p, c, board, step)
+        tally = board.tally[0]
+        unlocked = _one_from_another(messages, tally.unlock_last, tally.unlock_other, first, r)
+        fresh = mem.reported_at > mem.failed_at or _one_from_another(
+            messages, tally.report_last, tally.report_other, first, r
+        )
+        return unlocked, fresh
+    fresh = False
+    for m in range(first, c.messages):
+        msg = messages[m]
+        if not visible(p, messages, m, r, step) or (msg.sender == r and msg.step <= mem.failed_at):
+            continue
+        if msg.topic == DETECTED:
+            fresh = True
+        elif msg.topic != MARK_LOST and msg.sender != r and unlocks(p, messages, m, r, step):
+            return True, fresh
+    return False, fresh
+
+
+@jit
 def retry_claim(p, ap, c, robots, r, targets, board, events, mem, step):
     """A waiting collector's next attempt. Its last attempt found nothing claimable, and its table
     changes only with what it sees and what reaches it, so it looks at the messages it got since
@@ -157,16 +231,10 @@ def retry_claim(p, ap, c, robots, r, targets, board, events, mem, step):
     Same outcome as a full search every time, at a fraction of the cost when hundreds wait."""
     messages, best = board.messages, board.best
     first = _first_published_after(c, messages, mem.failed_at - p.latency_steps)
-    fresh = False
-    for m in range(first, c.messages):
-        msg = messages[m]
-        if not visible(p, messages, m, r, step) or (msg.sender == r and msg.step <= mem.failed_at):
-            continue
-        if msg.topic == DETECTED:
-            fresh = True
-        elif msg.topic != MARK_LOST and msg.sender != r and unlocks(p, messages, m, r, step):
-            claim_next(p, ap, c, robots, r, targets, board, events, mem, step)
-            return
+    unlocked, fresh = _news_since(p, ap, c, board, mem, r, step, first)
+    if unlocked:
+        claim_next(p, ap, c, robots, r, targets, board, events, mem, step)
+        return
     if fresh:  # the nearest claimable among the new reports
         rob = robots[r]
         n_merged = -1  # the locked arcs, computed once a new report passes the table check
@@ -182,8 +250,7 @@ def retry_claim(p, ap, c, robots, r, targets, board, events, mem, step):
             if not claimable or report != m:
                 continue
             if n_merged < 0:
-                n_locked = locked_sectors(p, ap, board, robots, r, step)
-                n_merged, _ = sector_arcs(board.locked, n_locked, ap.sector_half, board.arcs)
+                n_merged, _ = locked_arcs(p, ap, board, robots, r, step)
             if not in_locked_arc(board.arcs, n_merged, math.atan2(by, bx)):
                 d2 = (bx - rob.est_x) ** 2 + (by - rob.est_y) ** 2
                 if d2 < best[0] or (d2 == best[0] and msg.target < best[1]):

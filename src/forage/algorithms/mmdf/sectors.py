@@ -13,11 +13,38 @@ from ...engine.jit import jit
 
 
 @jit
+def _shares_sector_list(p, ap):
+    """True if every robot sees another's sector alike (perfect communication: only latency
+    matters; no takeover: no robot's own presumption of deaths), so the list of locked sectors is
+    built once per step and shared."""
+    return p.perfect_comms and not ap.takeover
+
+
+@jit
+def _list_sectors(p, board, robots, step):
+    """Build the shared list of locked sectors (owner, bearing) for ``step`` in ``sectors``, as any
+    robot sees them, and mark their owners in ``listed``; once a step."""
+    tally = board.tally[0]
+    if tally.sectors_step == step:
+        return
+    tally.n_sectors = 0
+    for k in range(tally.claimers):
+        j = board.claimers[k]
+        is_locked, bearing = sector_view(p, board.messages, robots, j, -1, step)
+        if is_locked:
+            board.sectors[tally.n_sectors, 0] = j
+            board.sectors[tally.n_sectors, 1] = bearing
+            board.listed[j] = step
+            tally.n_sectors += 1
+    tally.sectors_step = step
+
+
+@jit
 def locked_sectors(p, ap, board, robots, r, step):
     """Bearings of the sectors robot ``r`` knows to be claimed by others, in ``locked``; returns how
-    many. With perfect communication (no loss, no blackouts) every robot sees another's sector
-    alike (only latency matters), so the list is built once per step in ``sectors`` (owner,
-    bearing) and shared. With the failure takeover on, the sectors of robots presumed dead are free."""
+    many. When the list is shared (:func:`_shares_sector_list`) it is built once per step in
+    ``sectors`` (owner, bearing), its owners marked in ``listed``. With the failure takeover on,
+    the sectors of robots presumed dead are free."""
     messages, claimers, sectors, locked = (
         board.messages,
         board.claimers,
@@ -26,7 +53,7 @@ def locked_sectors(p, ap, board, robots, r, step):
     )
     tally = board.tally[0]
     n = 0
-    if not p.perfect_comms or ap.takeover:
+    if not _shares_sector_list(p, ap):
         for k in range(tally.claimers):
             j = claimers[k]
             if j != r and not (ap.takeover and presumed_dead(p, robots, j, r, step)):
@@ -35,21 +62,44 @@ def locked_sectors(p, ap, board, robots, r, step):
                     locked[n] = bearing
                     n += 1
         return n
-    if tally.sectors_step != step:
-        tally.n_sectors = 0
-        for k in range(tally.claimers):
-            j = claimers[k]
-            is_locked, bearing = sector_view(p, messages, robots, j, -1, step)  # as any other robot
-            if is_locked:
-                sectors[tally.n_sectors, 0] = j
-                sectors[tally.n_sectors, 1] = bearing
-                tally.n_sectors += 1
-        tally.sectors_step = step
+    _list_sectors(p, board, robots, step)
     for k in range(tally.n_sectors):
         if sectors[k, 0] != r:
             locked[n] = sectors[k, 1]
             n += 1
     return n
+
+
+@jit
+def locked_arcs(p, ap, board, robots, r, step):
+    """The circle of bearings split by the sectors robot ``r`` knows to be claimed by others
+    (:func:`locked_sectors`, :func:`sector_arcs`), in ``board.arcs``; returns (n_merged, n_free).
+
+    When the sector list is shared and ``mmdf.share_views`` is on, every robot owning none of its
+    sectors sees the same arcs: they are computed for the first such robot of a step and kept (a
+    sort of thousands of sectors, once a step instead of once a claim). A robot owning one of them
+    gets its own arcs, which replace the kept ones until the next such robot."""
+    tally = board.tally[0]
+    generic = False
+    if ap.share_views and _shares_sector_list(p, ap):
+        _list_sectors(p, board, robots, step)
+        generic = board.listed[r] != step
+        if generic and tally.arcs_step == step:
+            return tally.n_merged, tally.n_free
+    n_locked = locked_sectors(p, ap, board, robots, r, step)
+    n_merged, n_free = sector_arcs(board.locked, n_locked, ap.sector_half, board.arcs)
+    tally.arcs_step = step if generic else -1
+    tally.n_merged = n_merged
+    tally.n_free = n_free
+    return n_merged, n_free
+
+
+@jit
+def free_arcs(board):
+    """Split the circle of bearings by no sector at all (every bearing free), in ``board.arcs``;
+    returns (n_merged, n_free) = (0, 1). Replaces any arcs kept by :func:`locked_arcs`."""
+    board.tally[0].arcs_step = -1
+    return sector_arcs(board.locked, 0, 0.0, board.arcs)
 
 
 @jit

@@ -62,6 +62,11 @@ class Params(Section):
     wait_radius: float = param(
         1.5, "m", "a waiting collector keeps at least this far from (0, 0)", gt=0
     )
+    share_views: bool = param(
+        True,
+        "",
+        "with perfect communication, robots with the same view share its work (same results)",
+    )
 
     def check(self, scenario: Scenario) -> None:
         from .planning import search_spacing  # (planning reads this section: imported late)
@@ -79,6 +84,7 @@ PARAMS = np.dtype(
         ("claim_in_locked", b1),  # every target left in a locked sector: claim the nearest
         ("takeover", b1),  # failures.takeover: robots search the regions of dead searchers
         ("dropoff", i8),  # drop-off style (engine.codes DROP_*)
+        ("share_views", b1),  # share per-step work between robots with the same view
     ],
     align=True,
 )
@@ -92,6 +98,7 @@ MEMORY = np.dtype(
         ("deadline", i8),  # end of the randomized search for it
         ("retry_at", i8),  # next claim attempt while waiting
         ("failed_at", i8),  # step of the last claim attempt that found nothing claimable
+        ("reported_at", i8),  # step of its latest detection report (-1 = none yet)
         ("in_locked", b1),  # its claim lies in a sector claimed by another (nothing else was left)
         # m from the nest centre: the inner edge of its region (>= wait_radius)
         ("wait_distance", f8),
@@ -103,8 +110,28 @@ MEMORY = np.dtype(
     align=True,
 )
 
-# The shared list of locked sectors, recomputed once per step when no message is lost.
-TALLY = np.dtype([("claimers", i8), ("sectors_step", i8), ("n_sectors", i8)], align=True)
+# Counts and validity of what is shared: the list of locked sectors (recomputed once per step when
+# no message is lost), the arcs they split the circle into as seen by a robot owning none of them
+# (``arcs`` holds them while ``arcs_step`` is the current step), and the log's sector messages that
+# unlock a sector or report a target, classified up to message ``classified``: the latest of each
+# kind and the latest whose sender differs from that one's (enough to tell any robot whether one
+# from another robot lies beyond a given message).
+TALLY = np.dtype(
+    [
+        ("claimers", i8),
+        ("sectors_step", i8),
+        ("n_sectors", i8),
+        ("arcs_step", i8),
+        ("n_merged", i8),
+        ("n_free", i8),
+        ("classified", i8),
+        ("unlock_last", i8),
+        ("unlock_other", i8),
+        ("report_last", i8),
+        ("report_other", i8),
+    ],
+    align=True,
+)
 
 # State-machine states (robots.mode).
 SEARCH = 0  # searcher: follow the spiral
@@ -148,6 +175,7 @@ class Shared(NamedTuple):
 
     claimers: np.ndarray  # (N,) int64: robots that have published sector messages
     sectors: np.ndarray  # (N, 2) float64: locked sectors (owner, bearing) shared within a step
+    listed: np.ndarray  # (N,) int64: the step at which the robot's sector was last in ``sectors``
     locked: np.ndarray  # (N,) float64 scratch: bearings of the sectors locked for one robot
     arcs: np.ndarray  # (4 N + 4, 2) float64 scratch: locked and free bearing intervals
     best: np.ndarray  # (5,) float64 scratch: [d2, target, x, y, exists] of a search
@@ -161,6 +189,7 @@ class Board(NamedTuple):
     reports: tuple  # (report_heads, report_rings): the bus's polar index of located reports
     claimers: np.ndarray
     sectors: np.ndarray
+    listed: np.ndarray
     locked: np.ndarray
     arcs: np.ndarray
     best: np.ndarray
@@ -181,6 +210,7 @@ def parameters(scenario: Scenario) -> np.recarray:
         claim_in_locked=s.when_all_locked == "claim_nearest",
         takeover=scenario.failures.takeover,
         dropoff=DROPOFF_NAMES.index(s.dropoff),
+        share_views=s.share_views,
     )
 
 
@@ -192,6 +222,7 @@ def memory(scenario: Scenario, plan: Plan) -> np.recarray:
         MEMORY,
         claimed=-1,
         claim_step=-1,
+        reported_at=-1,
         searched_msg=-1,
         takeover_msg=-1,
         covering=-1,
@@ -207,8 +238,18 @@ def shared(scenario: Scenario, plan: Plan) -> Shared:
     return Shared(
         claimers=np.zeros(n, dtype=np.int64),
         sectors=np.zeros((n, 2)),
+        listed=np.full(n, -1, dtype=np.int64),
         locked=np.zeros(n),
         arcs=np.zeros((4 * scenario.robots.count + 4, 2)),
         best=np.zeros(5),
-        tally=records(1, TALLY, sectors_step=-1),
+        tally=records(
+            1,
+            TALLY,
+            sectors_step=-1,
+            arcs_step=-1,
+            unlock_last=-1,
+            unlock_other=-1,
+            report_last=-1,
+            report_other=-1,
+        ),
     )
