@@ -3,6 +3,7 @@
     python benchmarks/bench_engine.py            # everything (about 15 minutes on 2 cores)
     python benchmarks/bench_engine.py --quick    # the paper scenario, compile and start-up only
     python benchmarks/bench_engine.py --only scale-ddsa scale-mmdf
+    python benchmarks/bench_engine.py --only goal-10k threads memory   # issue 15's figures
 
 Prints a table per section and writes every figure to benchmarks/results/engine.json. Times are
 wall-clock seconds measured on this machine in one session: medians of repeats, and ratios of
@@ -12,6 +13,8 @@ medians measured side by side. They are figures to read, not assertions (the sui
 from __future__ import annotations
 
 import argparse
+import hashlib
+import json
 import os
 import statistics
 import subprocess
@@ -213,6 +216,168 @@ def bench_scaling(report: dict, algorithm: str) -> None:
         )
 
 
+TEN_THOUSAND = {**SWARM, "robots.count": 10_000, "duration": 600.0}
+
+
+def bench_goal_10k(report: dict, repeats: int) -> None:
+    """10,000 robots, 100,000 targets, 300 m, 600 simulated seconds, each algorithm (goal: at most
+    60 s, 10 x real time), median of ``repeats`` seeds."""
+    rows = {}
+    for algorithm in ALGORITHMS:
+        scenario = forage.Scenario().replace({**TEN_THOUSAND, "algorithm": algorithm})
+        forage.simulate(scenario.replace({"duration": 1.0}))  # load the compiled code first
+        times = [_engine_seconds(scenario.replace({"seed": k}))[0] for k in range(repeats)]
+        median = statistics.median(times)
+        rows[algorithm] = {
+            "median_s": median,
+            "runs_s": times,
+            "x_real_time": 600.0 / median,
+            "us_per_robot_step": 1e6 * median / (10_000 * 6000),
+        }
+    report["goal_10k"] = rows
+    print(
+        f"\n10,000 robots, 100,000 targets, 300 m, 600 s (goal: at most 60 s), median of {repeats}"
+    )
+    print(f"{'algorithm':<10}{'median s':>10}{'x real time':>13}{'us/robot-step':>15}")
+    for algorithm, row in rows.items():
+        print(
+            f"{algorithm:<10}{row['median_s']:>10.1f}{row['x_real_time']:>13.1f}"
+            f"{row['us_per_robot_step']:>15.3f}"
+        )
+
+
+def _state_digest(outcome) -> str:
+    world = outcome.world
+    return hashlib.sha256(world.robots.tobytes() + world.targets.tobytes()).hexdigest()[:12]
+
+
+def bench_threads(report: dict, repeats: int) -> None:
+    """One run on one thread and on two (the motion phase on Numba's threads): wall time and the
+    final state's digest (the same on any number of threads), at 100, 1,000 and 10,000 robots."""
+    from forage.assembly import assemble
+    from forage.engine import loop
+
+    rows = []
+    for algorithm in ("ddsa", "mmdf"):
+        for n, duration in ((100, 600.0), (1000, 600.0), (10_000, 120.0)):
+            scenario = forage.Scenario().replace(
+                {
+                    **SWARM,
+                    "algorithm": algorithm,
+                    "robots.count": n,
+                    "targets.count": 10 * n,
+                    "arena.size": 3.0 * n**0.5,
+                    "duration": duration,
+                }
+            )
+            for threads in (1, 2):  # compile both first
+                loop.run(assemble(scenario.replace({"duration": 1.0})).world, threads=threads)
+            walls: dict[int, list[float]] = {1: [], 2: []}
+            digests = set()
+            for _ in range(repeats):
+                for threads in (1, 2):  # in turns, so a slow spell falls on both
+                    outcome = loop.run(assemble(scenario).world, threads=threads)
+                    walls[threads].append(outcome.wall_time)
+                    digests.add(_state_digest(outcome))
+            one, two = statistics.median(walls[1]), statistics.median(walls[2])
+            rows.append(
+                {
+                    "algorithm": algorithm,
+                    "robots": n,
+                    "duration_s": duration,
+                    "one_thread_s": one,
+                    "two_threads_s": two,
+                    "speed_up": one / two,
+                    "same_results": len(digests) == 1,
+                }
+            )
+    report["threads"] = {"repeats": repeats, "rows": rows}
+    print(
+        f"\nOne thread against two (median of {repeats}; arena 3 m x sqrt(robots), 10 targets each)"
+    )
+    print(
+        f"{'algorithm':<10}{'robots':>8}{'sim s':>7}{'1 thread s':>12}{'2 threads s':>13}{'speed-up':>10}  same"
+    )
+    for row in rows:
+        print(
+            f"{row['algorithm']:<10}{row['robots']:>8}{row['duration_s']:>7.0f}"
+            f"{row['one_thread_s']:>12.2f}{row['two_threads_s']:>13.2f}{row['speed_up']:>10.2f}"
+            f"  {row['same_results']}"
+        )
+
+
+MEMORY_CASES = (  # (algorithm, robots, targets, arena m, simulated s)
+    ("ddsa", 1000, 100_000, 300.0, 60.0),
+    ("ddsa", 10_000, 100_000, 300.0, 60.0),
+    ("ddsa", 10_000, 1_000_000, 1000.0, 60.0),
+    ("ddsa", 100_000, 1_000_000, 1000.0, 120.0),
+    ("mmdf", 100_000, 1_000_000, 1000.0, 120.0),
+    ("cpfa", 100_000, 1_000_000, 1000.0, 120.0),
+)
+_MEASURE_MEMORY = """
+import json, resource, sys, time
+import forage
+def rss_mib():
+    for line in open("/proc/self/status"):
+        if line.startswith("VmRSS:"):
+            return int(line.split()[1]) / 1024
+scenario = forage.Scenario().replace(json.loads(sys.argv[1]))
+forage.simulate(scenario.replace({"robots.count": 10, "targets.count": 100, "duration": 1.0}))
+before = rss_mib()
+started = time.perf_counter()
+result = forage.simulate(scenario)
+wall = time.perf_counter() - started
+peak = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
+print(json.dumps({"before_mib": before, "peak_mib": peak, "wall_s": wall,
+                  "engine_s": result.metrics["wall_time_s"], "delivered": result.metrics["delivered"],
+                  "messages": result.metrics["messages_total"]}))
+"""
+
+
+def bench_memory(report: dict) -> None:
+    """Peak memory (resident set) against robots and targets, each case in a fresh interpreter,
+    trajectories off (``recording.rate = 0``): up to 100,000 robots with 1,000,000 targets."""
+    rows = []
+    for algorithm, robots, targets, arena, duration in MEMORY_CASES:
+        overrides = {
+            "algorithm": algorithm,
+            "robots.count": robots,
+            "targets.count": targets,
+            "arena.size": arena,
+            "duration": duration,
+            "recording.rate": 0.0,
+        }
+        done = subprocess.run(
+            [sys.executable, "-c", _MEASURE_MEMORY, json.dumps(overrides)],
+            check=True,
+            capture_output=True,
+            text=True,
+            timeout=7200,
+        )
+        figures = json.loads(done.stdout.strip().splitlines()[-1])
+        steps = robots * duration / 0.1
+        rows.append(
+            {
+                **overrides,
+                **figures,
+                "run_mib": figures["peak_mib"] - figures["before_mib"],
+                "us_per_robot_step": 1e6 * figures["engine_s"] / steps,
+            }
+        )
+    report["memory"] = rows
+    print("\nPeak memory (fresh interpreter; 'run' = peak less the interpreter with forage loaded)")
+    print(
+        f"{'algorithm':<10}{'robots':>9}{'targets':>11}{'arena m':>9}{'sim s':>7}"
+        f"{'peak MiB':>10}{'run MiB':>9}{'engine s':>10}{'us/robot-step':>15}"
+    )
+    for row in rows:
+        print(
+            f"{row['algorithm']:<10}{row['robots.count']:>9,}{row['targets.count']:>11,}"
+            f"{row['arena.size']:>9.0f}{row['duration']:>7.0f}{row['peak_mib']:>10.0f}"
+            f"{row['run_mib']:>9.0f}{row['engine_s']:>10.1f}{row['us_per_robot_step']:>15.3f}"
+        )
+
+
 NOISE_MODELS = {
     "GPS-like error 0.45 m": {"noise.gps_std": 0.45},
     "odometry drift 0.05 m/m^0.5": {"noise.odometry_drift": 0.05},
@@ -264,6 +429,9 @@ SECTIONS = {
     "startup": lambda report, args: bench_startup(report),
     **{f"scale-{a}": (lambda report, args, a=a: bench_swarm(report, a)) for a in ALGORITHMS},
     **{f"scaling-{a}": (lambda report, args, a=a: bench_scaling(report, a)) for a in ALGORITHMS},
+    "goal-10k": lambda report, args: bench_goal_10k(report, args.big_repeats),
+    "threads": lambda report, args: bench_threads(report, args.big_repeats),
+    "memory": lambda report, args: bench_memory(report),
 }
 
 
@@ -276,6 +444,12 @@ def main() -> None:
         "--only", nargs="+", choices=sorted(SECTIONS), help="run only these sections"
     )
     parser.add_argument("--repeats", type=int, default=15, help="runs per median (default 15)")
+    parser.add_argument(
+        "--big-repeats",
+        type=int,
+        default=3,
+        help="runs per median of the 10,000-robot and threads sections (default 3)",
+    )
     args = parser.parse_args()
     names = args.only or (["paper", "startup"] if args.quick else list(SECTIONS))
     if "plain" in names and "paper" not in names:

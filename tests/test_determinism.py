@@ -21,6 +21,7 @@ from forage.assembly import assemble
 from forage.engine import loop
 from forage.engine.jit import jit_disabled, source_fingerprint
 from forage.engine.state import algorithm_tag
+from forage.errors import ConfigError
 
 SHORT = {"arena.size": 6.0, "targets.count": 40, "duration": 400.0, "robots.count": 3}
 TABLES = ("targets", "robots", "trajectory", "events", "messages")
@@ -184,3 +185,26 @@ def test_sharing_the_work_of_robots_with_the_same_view_changes_no_result(errors)
     waiting = shared.metrics["time_by_activity_s"]["waiting"]
     assert waiting > 0.1 * 300 * 600.0  # the retries are exercised
     assert _same(shared, simulate(scenario.replace({"mmdf.share_views": False})))
+
+
+def test_two_threads_give_the_same_run_as_one():
+    """The threaded loop (``forage run --threads 2``: motion, contacts and neighbour lists on two
+    threads) gives the same tables as the single-threaded one, in a crowd with every error model."""
+    scenario = Scenario().replace(
+        {
+            **CROWD,
+            **EVERY_ERROR_MODEL,
+            "algorithm": "ddsa",
+            "robots.count": 200,
+            "arena.size": 15.0,
+            "duration": 30.0,
+        }
+    )
+    one = simulate(scenario)
+    assert one.metrics["contacts"]["total"] > 100  # the contact passes are exercised
+    assert _same(one, simulate(scenario, threads=2))
+
+
+def test_threads_beyond_the_cpus_are_refused():
+    with pytest.raises(ConfigError, match="threads must be between 1 and"):
+        simulate(Scenario().replace(SHORT), threads=0)

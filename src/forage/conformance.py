@@ -14,6 +14,7 @@ from __future__ import annotations
 from typing import Any
 
 import numpy as np
+from scipy.spatial import cKDTree
 
 from .assembly import assemble
 from .engine import codes, loop
@@ -53,11 +54,10 @@ def _world_rules(scenario: Scenario, problems: list[str]):
         if np.any(np.abs(rob.x) > reach + 1e-9) or np.any(np.abs(rob.y) > reach + 1e-9):
             problems.append(f"step {step}: a robot left the arena")
         xy = np.stack([rob.x, rob.y], axis=1)
-        if len(xy) > 1:
-            d = np.hypot(*(xy[:, None] - xy[None]).transpose(2, 0, 1))
-            d[np.diag_indices(len(xy))] = np.inf
-            if d.min() < diameter - 1e-9:
-                problems.append(f"step {step}: robots overlap ({d.min():.4f} m apart)")
+        pairs = cKDTree(xy).query_pairs(diameter - 1e-9, output_type="ndarray")
+        if len(pairs):
+            closest = np.hypot(*(xy[pairs[:, 0]] - xy[pairs[:, 1]]).T).min()
+            problems.append(f"step {step}: robots overlap ({closest:.4f} m apart)")
         delivered = int(world.counters[0].delivered)
         if delivered < state["delivered"]:
             problems.append(f"step {step}: the delivered count went down")

@@ -46,6 +46,7 @@ def simulate(
     *,
     layout: Layout | str | Path | None = None,
     progress: Callable[[float], None] | None = None,
+    threads: int = 1,
     **overrides: Any,
 ) -> Result:
     """Run one simulation and return its :class:`Result`.
@@ -56,6 +57,9 @@ def simulate(
             a layout file or packaged layout name (``"swarmathon2017/round3"``): the alias of
             ``targets.layout_file`` (with ``targets.distribution = "file"``).
         progress: called with the simulated time (s) reached, about every simulated minute.
+        threads: threads for the motion phase (Numba's; at most the CPUs). The results are the same
+            on any number; one is the default because, on 2 cores, two were measured no faster
+            (docs/benchmarks.md).
         **overrides: parameter changes, see :func:`resolve`.
 
     Raises:
@@ -77,5 +81,6 @@ def simulate(
         run_of.world,
         progress=None if progress is None else (lambda step: progress(step * scenario.dt)),
         chunk_steps=int(round(60.0 / scenario.dt)),
+        threads=threads,
     )
     return build_result(scenario, run_of.plan, run_of.layout.groups, outcome)

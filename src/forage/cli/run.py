@@ -57,6 +57,13 @@ def register(commands: argparse._SubParsersAction) -> None:
     )
     run.add_argument("--json", action="store_true", help="print the metrics as one JSON object")
     run.add_argument("--quiet", action="store_true", help="no progress bar")
+    run.add_argument(
+        "--threads",
+        type=int,
+        default=1,
+        metavar="N",
+        help="threads for the motion phase (default 1; same results on any number)",
+    )
     run.set_defaults(handler=cmd_run)
 
     plan = commands.add_parser(
@@ -135,7 +142,12 @@ def cmd_run(args: argparse.Namespace) -> int:
     with progress_bar(
         scenario.duration, "simulated s", f"{scenario.algorithm} run", args.quiet or args.json
     ) as bar:
-        result = simulate(scenario, layout=layout, progress=lambda t: bar.update(t - bar.n))
+        result = simulate(
+            scenario,
+            layout=layout,
+            threads=args.threads,
+            progress=lambda t: bar.update(t - bar.n),
+        )
     if args.out:
         result.save(args.out, replace=args.force)
     if args.json:

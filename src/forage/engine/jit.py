@@ -28,6 +28,7 @@ import functools
 import hashlib
 import importlib.util
 import os
+import types
 from collections.abc import Callable
 from importlib.metadata import entry_points
 from pathlib import Path
@@ -111,13 +112,12 @@ class SerialisedCache(FunctionCache):
             super()._save_overload(sig, data)
 
 
-def _njit(func: F, *, python_callable: bool) -> F:
+def _njit(func: F, *, python_callable: bool, **options: object) -> F:
     previous = numba.config.CACHE_DIR
     numba.config.CACHE_DIR = cache_dir()
     try:
-        dispatcher = numba.njit(
-            cache=True, nogil=True, _nrt=False, no_cpython_wrapper=not python_callable
-        )(func)
+        options = {"_nrt": False, "no_cpython_wrapper": not python_callable, **options}
+        dispatcher = numba.njit(cache=True, nogil=True, **options)(func)
         if isinstance(dispatcher, numba.core.dispatcher.Dispatcher):  # not NUMBA_DISABLE_JIT=1
             dispatcher._cache = SerialisedCache(func)
         return dispatcher  # type: ignore[no-any-return]
@@ -129,6 +129,60 @@ def entry(func: F) -> F:
     """Compile ``func`` like :func:`jit`, with the wrapper that lets Python call it: for the few
     functions the Python driver calls (``engine/loop.py``)."""
     return _njit(func, python_callable=True)
+
+
+#: The Python source of every :func:`phase`, by the id of its compiled dispatcher, and the
+#: threaded twins made so far, by the id of their source.
+_PHASE_SOURCES: dict[int, Callable[..., object]] = {}
+_TWINS: dict[int, Callable[..., object]] = {}
+
+
+def phase(func: F) -> F:
+    """Like :func:`jit`, for a function that loops over robots with ``prange`` (or calls a phase):
+    compiled as it is for the single-threaded loop, where ``prange`` is a plain ``range``, with a
+    twin for the threaded one (:func:`threaded_entry`) whose loops run on Numba's threads. Each
+    iteration of such a loop must touch only its own robot's state (and add to integer totals):
+    the results are then the same on any number of threads."""
+    dispatcher = _jit(func)
+    _PHASE_SOURCES[id(dispatcher)] = func
+    return dispatcher
+
+
+def _threaded_twin(func: Callable[..., object], *, python_callable: bool) -> Callable[..., object]:
+    """``func`` compiled with Numba's runtime (which the threads' scheduling needs) and, if it has
+    ``prange`` loops, the parallel transformation, calling the twins of the phases it calls. It
+    is a copy of ``func`` named ``<name>_threaded`` (so that the disk cache keeps the two
+    compilations apart) whose globals name those twins in place of the phases."""
+    if id(func) in _TWINS:
+        return _TWINS[id(func)]
+    names = dict(func.__globals__)
+    copy = types.FunctionType(
+        func.__code__, names, f"{func.__name__}_threaded", func.__defaults__, func.__closure__
+    )
+    copy.__qualname__ = f"{func.__qualname__}_threaded"
+    copy.__doc__ = func.__doc__
+    copy.__module__ = func.__module__
+    parallel = "prange" in func.__code__.co_names  # (else it only calls twins)
+    twin = _njit(copy, python_callable=python_callable, parallel=parallel, _nrt=True)
+    _TWINS[id(func)] = twin  # before its callees' twins, which may call it back
+    for name in func.__code__.co_names:
+        source = _PHASE_SOURCES.get(id(names.get(name)))
+        if source is not None:
+            names[name] = _threaded_twin(source, python_callable=False)
+    return twin
+
+
+def threaded_entry(func: F) -> F:
+    """The threaded twin of the entry ``func`` (see :func:`entry` and :func:`phase`): the phases it
+    calls run their ``prange`` loops on Numba's threads (``numba.set_num_threads``); everything
+    else runs as in ``func``. Made on its first call (when every module it reaches is complete),
+    and compiled then."""
+
+    @functools.wraps(func)
+    def call(*args: object) -> object:
+        return _threaded_twin(func, python_callable=True)(*args)
+
+    return call  # type: ignore[return-value]
 
 
 #: Names of the compiled functions that Python code has called through :func:`jit`'s fallback
@@ -147,7 +201,11 @@ def jit(func: F) -> F:
     machine-code entry called from Python would crash the interpreter); the disk cache only ever
     holds the wrapper-less one.
     """
-    dispatcher = _njit(func, python_callable=False)
+    return _jit(func)
+
+
+def _jit(func: F, **options: object) -> F:
+    dispatcher = _njit(func, python_callable=False, **options)
     if not isinstance(dispatcher, numba.core.dispatcher.Dispatcher):  # NUMBA_DISABLE_JIT=1
         return dispatcher
     wrapped: list[Callable[..., object]] = []

@@ -21,14 +21,17 @@ import time
 from collections.abc import Callable
 from dataclasses import dataclass
 
+import numba
 import numpy as np
+from numba import prange
 from numba.core import types
 from numba.extending import overload
 
+from ..errors import ConfigError
 from .bus import advance_window
 from .codes import ACT_DEAD, EV_DETECTED, FINISHED, GHOST, NEEDS_SPACE, RUNNING
 from .geometry import in_trapezoid
-from .jit import entry, jit
+from .jit import entry, jit, phase, threaded_entry
 from .physics import command, count_contacts, integrate, localise, resolve_contacts, start_estimates
 from .recording import log_event, sample_trajectories
 from .rng import uniform
@@ -174,19 +177,21 @@ def _sense_and_decide(p, c, w, step):
         rob.activity_steps[rob.activity] += 1
 
 
-@jit
+@phase
 def _move(p, c, w, step):
     """Motion for all robots: controllers, kinematics, contacts, estimates, then the robot hash and
-    neighbour lists for the next step, and the contacts that began."""
+    neighbour lists for the next step, and the contacts that began. Every robot loop here but the
+    hash's counting sort runs on threads in ``run_steps_threaded``."""
     robots = w.robots
-    for r in range(robots.shape[0]):
-        command(p, robots[r])
-        integrate(p, robots[r])
-    resolve_contacts(p, robots, w.near, w.n_near, w.bodies, w.shift, w.contact_lists)
-    for r in range(robots.shape[0]):
-        localise(p, robots[r], step)
+    params = w.params  # loops on threads read the record in its array (see jit.phase)
+    for r in prange(robots.shape[0]):
+        command(params[0], robots[r])
+        integrate(params[0], robots[r])
+    resolve_contacts(params, robots, w.near, w.n_near, w.bodies, w.shift, w.contact_lists)
+    for r in prange(robots.shape[0]):
+        localise(params[0], robots[r], step)
     prepare_hash(w)
-    count_contacts(p, robots, w.near, w.n_near, c.contact_tally)
+    count_contacts(params, robots, w.near, w.n_near, c.contact_tally)
 
 
 @entry
@@ -195,8 +200,7 @@ def move(w):
     _move(w.params[0], w.counters[0], w, 0)
 
 
-@entry
-def run_steps(w, first, last, message_room, event_room):
+def _run_steps(w, first, last, message_room, event_room):
     """Run steps ``first`` .. ``last - 1`` of the World ``w``; returns (next step, RUNNING |
     FINISHED | NEEDS_SPACE). Stops early when the message log has fewer than ``message_room`` free
     rows, the event log fewer than ``event_room`` (the most one step can use), or the target table
@@ -224,13 +228,17 @@ def run_steps(w, first, last, message_room, event_room):
     return last, RUNNING
 
 
-@jit
+run_steps = entry(_run_steps)
+run_steps_threaded = threaded_entry(_run_steps)  # the motion phase on Numba's threads
+
+
+@phase
 def prepare_hash(w):
     """Build the robot hash and neighbour lists from the robots' current positions."""
     p = w.params[0]
     build_robot_grid(p, w.robots, w.robot_buckets, w.robot_order, w.slot_xy, w.slot_cells)
     find_neighbours(
-        p, w.robots, w.robot_buckets, w.robot_order, w.slot_xy, w.slot_cells, w.near, w.n_near
+        w.params, w.robot_buckets, w.robot_order, w.slot_xy, w.slot_cells, w.near, w.n_near
     )
 
 
@@ -264,6 +272,7 @@ def run(
     progress: Callable[[int], None] | None = None,
     chunk_steps: int = 0,
     inspect: Callable[[World, int], None] | None = None,
+    threads: int = 1,
 ) -> Outcome:
     """Drive the compiled loop to the end of the run.
 
@@ -272,7 +281,18 @@ def run(
         chunk_steps: steps per chunk when ``progress`` is given (0 = one chunk).
         inspect: called with the World (as it is now: logs may have been grown) and the step just
             simulated, after every step (the run then goes one step per chunk: for tests and tools).
+        threads: threads of the motion phase (1: the single-threaded loop). The results are the
+            same for any number (see ``jit.phase``).
     """
+    if not 1 <= threads <= numba.config.NUMBA_NUM_THREADS:
+        raise ConfigError(
+            f"threads must be between 1 and {numba.config.NUMBA_NUM_THREADS} (the CPUs), "
+            f"got {threads}"
+        )
+    steps_of = run_steps
+    if threads > 1:
+        numba.set_num_threads(threads)
+        steps_of = run_steps_threaded
     if inspect is not None:
         chunk_steps = 1
     p = world.params[0]
@@ -289,7 +309,7 @@ def run(
         while step < n_steps:
             chunked = (progress is not None or inspect is not None) and chunk_steps > 0
             stop = min(n_steps, step + chunk_steps) if chunked else n_steps
-            step, status = run_steps(world, step, stop, message_room, event_room)
+            step, status = steps_of(world, step, stop, message_room, event_room)
             if status == NEEDS_SPACE:
                 world = world._replace(
                     messages=grown(world.messages, 2 * len(world.messages) + message_room),

@@ -13,9 +13,11 @@ from __future__ import annotations
 
 import math
 
+from numba import prange
+
 from .codes import BACK, DRIVE, PIVOT, STOP
 from .geometry import clamp, wrap_angle
-from .jit import jit
+from .jit import jit, phase
 from .rng import normal_pair
 from .state import MAX_TOUCHING
 
@@ -186,22 +188,25 @@ def _contact_shift(p, bodies, near, n_near, r):
     return sx, sy, overlapping
 
 
-@jit
-def resolve_contacts(p, robots, near, n_near, bodies, shift, lists):
+@phase
+def resolve_contacts(params, robots, near, n_near, bodies, shift, lists):
     """Remove every overlap created by this step's motion (see the module docstring).
 
-    ``near``, ``n_near``: the neighbour lists of the start of the step (robots moved less than the
-    list radius since). Scratch space: ``bodies`` (N, 4) float64, compact copies of each robot's
-    (x, y, start_x, start_y) in m (neighbours are met in no particular order and whole robot
-    records are large); ``shift`` (N, 2) float64, the corrections; ``lists`` (N, 3) int64, the
-    robots to examine in a pass, those found overlapping, and marks.
+    ``params``: the engine's (1,) PARAMS. ``near``, ``n_near``: the neighbour lists of the start
+    of the step (robots moved less than the list radius since). Scratch space: ``bodies`` (N, 4)
+    float64, compact copies of each robot's (x, y, start_x, start_y) in m (neighbours are met in
+    no particular order and whole robot records are large); ``shift`` (N, 2) float64, the
+    corrections; ``lists`` (N, 4) int64, the robots to examine in a pass, those found overlapping,
+    marks, and whether each examined robot overlaps. The passes' examinations run on threads in
+    the threaded loop; compacting their findings stays serial (the same order on any threads).
 
     The first pass examines every robot; a later pass only the robots that overlapped in the pass
     before and their neighbours: any other robot saw nothing move about it, overlapped nothing and
     would again. The corrections are therefore those of passes over every robot, to the bit.
     """
+    p = params[0]
     n = robots.shape[0]
-    examine, found, marks = lists[:, 0], lists[:, 1], lists[:, 2]
+    examine, found, marks, overlaps = lists[:, 0], lists[:, 1], lists[:, 2], lists[:, 3]
     for r in range(n):
         rob = robots[r]
         _clamp_to_walls(p, rob)
@@ -214,14 +219,16 @@ def resolve_contacts(p, robots, near, n_near, bodies, shift, lists):
     n_examine = n
     n_found = 0
     for attempt in range(_CONTACT_PASSES):
+        for i in prange(n_examine):  # one Jacobi pass: each robot reads the pass's start only
+            r = examine[i]
+            sx, sy, overlapping = _contact_shift(params[0], bodies, near, n_near, r)
+            shift[r, 0] = sx
+            shift[r, 1] = sy
+            overlaps[i] = overlapping
         n_found = 0
         for i in range(n_examine):
-            r = examine[i]
-            sx, sy, overlapping = _contact_shift(p, bodies, near, n_near, r)
-            if overlapping:
-                shift[r, 0] = sx
-                shift[r, 1] = sy
-                found[n_found] = r
+            if overlaps[i]:
+                found[n_found] = examine[i]
                 n_found += 1
         if n_found == 0:
             break
@@ -296,67 +303,92 @@ def _restore_overlapping(p, bodies, near, n_near, suspects, marks):
         first = later
 
 
-@jit
-def count_contacts(p, robots, near, n_near, tally):
+@phase
+def count_contacts(params, robots, near, n_near, tally):
     """Count the contacts that began this step and remember who touches whom for the next step.
 
     A robot-robot contact begins when two robots touch that did not touch at the end of the last
     step; a wall contact when a robot touches a wall it did not touch. Per robot, every contact it is
     part of counts; ``tally`` (4,) counts each once: [robot pairs, of which within nest_area_radius
     (pair midpoint), walls, of which within nest_area_radius]. The neighbour lists must be current.
+    ``params``: the engine's (1,) PARAMS.
     """
-    n = robots.shape[0]
+    pairs = 0
+    pairs_in_nest = 0
+    walls = 0
+    walls_in_nest = 0
+    for r in prange(robots.shape[0]):
+        fresh = _contacts_of(params[0], robots, near, n_near, r)
+        pairs += fresh[0]
+        pairs_in_nest += fresh[1]
+        walls += fresh[2]
+        walls_in_nest += fresh[3]
+    tally[0] += pairs
+    tally[1] += pairs_in_nest
+    tally[2] += walls
+    tally[3] += walls_in_nest
+
+
+@jit
+def _contacts_of(p, robots, near, n_near, r):
+    """Robot ``r``'s part of :func:`count_contacts`: its own counters and touching list updated;
+    returns the contacts that began, each counted by one robot: (robot pairs, of which in the nest
+    area, walls, of which in the nest area)."""
     touch2 = (2.0 * p.radius + _TOUCH_SLACK) ** 2
     wall = p.reach - _TOUCH_SLACK
     nest2 = p.nest_area_radius * p.nest_area_radius
-    for r in range(n):
-        rob = robots[r]
-        in_nest_area = rob.x * rob.x + rob.y * rob.y <= nest2
-        walls = 0
-        if rob.x <= -wall:
-            walls |= 1
-        if rob.x >= wall:
-            walls |= 2
-        if rob.y <= -wall:
-            walls |= 4
-        if rob.y >= wall:
-            walls |= 8
-        fresh_walls = walls & ~rob.wall_touch
-        while fresh_walls:
-            if fresh_walls & 1:
-                rob.wall_contacts += 1
-                tally[2] += 1
-                if in_nest_area:
-                    rob.nest_contacts += 1
-                    tally[3] += 1
-            fresh_walls >>= 1
-        rob.wall_touch = walls
-        slot = 0
-        for k in range(n_near[r]):
-            j = near[r, k]
-            dx = robots[j].x - rob.x
-            dy = robots[j].y - rob.y
-            if dx * dx + dy * dy > touch2:
-                continue
-            known = False
-            for q in range(MAX_TOUCHING):
-                if rob.touching[q] == j:
-                    known = True
-            if not known:
-                rob.robot_contacts += 1
-                mx = rob.x + 0.5 * dx
-                my = rob.y + 0.5 * dy
-                pair_in_nest = mx * mx + my * my <= nest2
-                if pair_in_nest:
-                    rob.nest_contacts += 1
-                if r < j:
-                    tally[0] += 1
-                    if pair_in_nest:
-                        tally[1] += 1
-            if slot < MAX_TOUCHING:
-                rob.touching_now[slot] = j
-                slot += 1
+    pairs = 0
+    pairs_in_nest = 0
+    wall_count = 0
+    walls_in_nest = 0
+    rob = robots[r]
+    in_nest_area = rob.x * rob.x + rob.y * rob.y <= nest2
+    walls = 0
+    if rob.x <= -wall:
+        walls |= 1
+    if rob.x >= wall:
+        walls |= 2
+    if rob.y <= -wall:
+        walls |= 4
+    if rob.y >= wall:
+        walls |= 8
+    fresh_walls = walls & ~rob.wall_touch
+    while fresh_walls:
+        if fresh_walls & 1:
+            rob.wall_contacts += 1
+            wall_count += 1
+            if in_nest_area:
+                rob.nest_contacts += 1
+                walls_in_nest += 1
+        fresh_walls >>= 1
+    rob.wall_touch = walls
+    slot = 0
+    for k in range(n_near[r]):
+        j = near[r, k]
+        dx = robots[j].x - rob.x
+        dy = robots[j].y - rob.y
+        if dx * dx + dy * dy > touch2:
+            continue
+        known = False
         for q in range(MAX_TOUCHING):
-            rob.touching[q] = -1
-            if q < slot:
-                rob.touching[q] = rob.touching_now[q]
+            if rob.touching[q] == j:
+                known = True
+        if not known:
+            rob.robot_contacts += 1
+            mx = rob.x + 0.5 * dx
+            my = rob.y + 0.5 * dy
+            pair_in_nest = mx * mx + my * my <= nest2
+            if pair_in_nest:
+                rob.nest_contacts += 1
+            if r < j:
+                pairs += 1
+                if pair_in_nest:
+                    pairs_in_nest += 1
+        if slot < MAX_TOUCHING:
+            rob.touching_now[slot] = j
+            slot += 1
+    for q in range(MAX_TOUCHING):
+        rob.touching[q] = -1
+        if q < slot:
+            rob.touching[q] = rob.touching_now[q]
+    return pairs, pairs_in_nest, wall_count, walls_in_nest

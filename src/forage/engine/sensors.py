@@ -9,6 +9,8 @@ from __future__ import annotations
 
 import math
 
+from numba import prange
+
 from .geometry import (
     in_trapezoid,
     ray_hits_disc,
@@ -16,7 +18,7 @@ from .geometry import (
     segment_meets_trapezoid,
     to_robot_frame,
 )
-from .jit import jit
+from .jit import jit, phase
 
 SONAR_LEFT = 1
 SONAR_CENTRE = 2
@@ -63,23 +65,28 @@ def build_robot_grid(p, robots, buckets, order, slot_xy, slot_cells):
     buckets[0] = 0
 
 
-@jit
-def find_neighbours(p, robots, buckets, order, slot_xy, slot_cells, near, n_near):
+@phase
+def find_neighbours(params, buckets, order, slot_xy, slot_cells, near, n_near):
     """For every robot, the other robots within ``p.robot_cell`` of it (true positions, as hashed
     by :func:`build_robot_grid`): their ids in ``near[r, :n_near[r]]``. Everything that interacts
     within one step (sonar rays that can fire, contacts) is among them. ``near`` is (N, K) with K
-    large enough for the densest packing of discs (see ``state.neighbour_capacity``)."""
-    cell2 = p.robot_cell * p.robot_cell
-    for r in range(robots.shape[0]):
-        rob = robots[r]
-        x = rob.x
-        y = rob.y
+    large enough for the densest packing of discs (see ``state.neighbour_capacity``).
+
+    ``params``: the engine's (1,) PARAMS. Robots are taken in the hash's order, so that robots of
+    one cell, which scan the same nine buckets, follow each other (the buckets stay in cache); each
+    list is in the order of the scan.
+    """
+    cell2 = params[0].robot_cell * params[0].robot_cell
+    for slot in prange(order.shape[0]):
+        r = order[slot]
+        x = slot_xy[slot, 0]
+        y = slot_xy[slot, 1]
         count = 0
         for dx in range(-1, 2):
             for dy in range(-1, 2):
-                cx = rob.cell_x + dx
-                cy = rob.cell_y + dy
-                b = _bucket(p, cx, cy)
+                cx = slot_cells[slot, 0] + dx
+                cy = slot_cells[slot, 1] + dy
+                b = _bucket(params[0], cx, cy)
                 for k in range(buckets[b], buckets[b + 1]):
                     if slot_cells[k, 0] == cx and slot_cells[k, 1] == cy:
                         if (slot_xy[k, 0] - x) ** 2 + (slot_xy[k, 1] - y) ** 2 <= cell2:

@@ -219,5 +219,5 @@ def initial_world(
         n_near=np.zeros(n, dtype=np.int64),
         bodies=np.zeros((n, 4)),
         shift=np.zeros((n, 2)),
-        contact_lists=np.zeros((n, 3), dtype=np.int64),
+        contact_lists=np.zeros((n, 4), dtype=np.int64),
     )

@@ -275,7 +275,7 @@ class World(NamedTuple):
     n_near: np.ndarray  # (N,) int64: how many
     bodies: np.ndarray  # (N, 4) float64 scratch: positions and start positions (m) for contacts
     shift: np.ndarray  # (N, 2) float64 scratch: contact corrections
-    contact_lists: np.ndarray  # (N, 3) int64 scratch: robots examined, overlapping, marks
+    contact_lists: np.ndarray  # (N, 4) int64 scratch: robots examined, overlapping, marks, flags
 
 
 def algorithm_tag(module_name: str) -> np.dtype:
