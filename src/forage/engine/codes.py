@@ -18,6 +18,7 @@ STOP = 0  # stand still
 DRIVE = 1  # waypoint controller (paper eq. 2): turn in place if far off heading, else drive
 PIVOT = 2  # rotation pivot controller: rotate in place to face the goal, then DRIVE
 BACK = 3  # drive straight backwards at handling.dropoff_reverse_speed (leaving the nest)
+VELOCITY = 4  # (v, w) set directly by the decision, within the limits (a robot driven from outside)
 
 # Timed actions: while one lasts the robot neither senses nor decides; its motion goes on as it was
 # set when the action began (standing still, driving on, or backing away).

@@ -1,8 +1,8 @@
 """The ``jit`` decorator every compiled function of forage uses (``entry`` for those Python calls).
 
 It is ``numba.njit(cache=True)`` with one difference: the on-disk cache lives in a folder named after a
-fingerprint of the compiled sources (forage's ``engine/`` and ``algorithms/``, and the modules of
-algorithms installed from other packages) and of the Numba version.
+fingerprint of the compiled sources (forage's ``engine/``, ``algorithms/`` and ``env/``, and the
+modules of algorithms installed from other packages) and of the Numba version.
 Numba invalidates a cached function only when its *own* file changes, yet our functions inline
 callees from other modules; a fingerprinted folder makes every edit start from a clean cache, so a
 stale machine-code cache can never be mistaken for the current code.
@@ -40,14 +40,14 @@ from numba.core.caching import FunctionCache
 F = TypeVar("F", bound=Callable[..., object])
 
 _PACKAGE_ROOT = Path(__file__).resolve().parent.parent
-_COMPILED_PACKAGES = ("engine", "algorithms")
+_COMPILED_PACKAGES = ("engine", "algorithms", "env")
 _ALGORITHM_GROUP = "forage.algorithms"  # algorithms.registry.GROUP (not imported: no cycle)
 
 
 def _compiled_sources() -> dict[str, Path]:
     """Every source file whose compiled code lands in the cache, by its name within its package:
-    forage's engine and algorithms, and the modules (or packages) of the algorithms installed from
-    other packages."""
+    forage's engine, algorithms and learning interface (``env``), and the modules (or packages) of
+    the algorithms installed from other packages."""
     root = _PACKAGE_ROOT.parent
     sources = {
         str(path.relative_to(root)): path
@@ -111,12 +111,12 @@ class SerialisedCache(FunctionCache):
             super()._save_overload(sig, data)
 
 
-def _njit(func: F, *, python_callable: bool) -> F:
+def _njit(func: F, *, python_callable: bool, runtime: bool = False) -> F:
     previous = numba.config.CACHE_DIR
     numba.config.CACHE_DIR = cache_dir()
     try:
         dispatcher = numba.njit(
-            cache=True, nogil=True, _nrt=False, no_cpython_wrapper=not python_callable
+            cache=True, nogil=True, _nrt=runtime, no_cpython_wrapper=not python_callable
         )(func)
         if isinstance(dispatcher, numba.core.dispatcher.Dispatcher):  # not NUMBA_DISABLE_JIT=1
             dispatcher._cache = SerialisedCache(func)
@@ -129,6 +129,13 @@ def entry(func: F) -> F:
     """Compile ``func`` like :func:`jit`, with the wrapper that lets Python call it: for the few
     functions the Python driver calls (``engine/loop.py``)."""
     return _njit(func, python_callable=True)
+
+
+def batch_entry(func: F) -> F:
+    """Like :func:`entry`, with Numba's reference-counting runtime: for the few functions that
+    take a ``numba.typed.List`` of Worlds (``forage.env``: many worlds stepped in one call), which
+    needs it. They only index the list and hand each World to runtime-free code."""
+    return _njit(func, python_callable=True, runtime=True)
 
 
 #: Names of the compiled functions that Python code has called through :func:`jit`'s fallback

@@ -248,6 +248,28 @@ def finish(w):
     sample_trajectories(w.counters[0], w.trajectory, w.robots)
 
 
+def rooms(world: World) -> tuple[int, int]:
+    """The free rows ``run_steps`` must see in the message and event logs before a step (the most
+    one step can use): (message_room, event_room). An algorithm that publishes nothing gets no
+    message log."""
+    event_room = len(world.robots) * (int(world.params[0].cam_max) + 8) + 16
+    return (event_room if len(world.messages) > 0 else 0), event_room
+
+
+def with_room(world: World) -> World:
+    """The World with its message and event logs (and, with false detections, its target table)
+    grown, for a ``run_steps`` that stopped with NEEDS_SPACE."""
+    message_room, event_room = rooms(world)
+    ghosts = world.params[0].false_detection_rate > 0
+    return world._replace(
+        messages=grown(world.messages, 2 * len(world.messages) + message_room),
+        events=grown(world.events, 2 * len(world.events) + event_room),
+        targets=grown(world.targets, 2 * len(world.targets) + GHOSTS_PER_FRAME * len(world.robots))
+        if ghosts
+        else world.targets,
+    )
+
+
 @dataclass
 class Outcome:
     """The World after the run, and how the run went."""
@@ -275,11 +297,8 @@ def run(
     if inspect is not None:
         chunk_steps = 1
     p = world.params[0]
-    n = len(world.robots)
     n_steps = int(p.n_steps)
-    event_room = n * (int(p.cam_max) + 8) + 16
-    uses_bus = len(world.messages) > 0  # an algorithm that publishes nothing gets no log
-    message_room = event_room if uses_bus else 0
+    message_room, event_room = rooms(world)
     started = time.perf_counter()
     step = 0
     status = RUNNING
@@ -290,13 +309,7 @@ def run(
             stop = min(n_steps, step + chunk_steps) if chunked else n_steps
             step, status = run_steps(world, step, stop, message_room, event_room)
             if status == NEEDS_SPACE:
-                world = world._replace(
-                    messages=grown(world.messages, 2 * len(world.messages) + message_room),
-                    events=grown(world.events, 2 * len(world.events) + event_room),
-                    targets=grown(world.targets, 2 * len(world.targets) + GHOSTS_PER_FRAME * n)
-                    if p.false_detection_rate > 0
-                    else world.targets,
-                )
+                world = with_room(world)
                 continue
             if progress is not None:
                 progress(step)

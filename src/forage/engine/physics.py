@@ -13,7 +13,7 @@ from __future__ import annotations
 
 import math
 
-from .codes import BACK, DRIVE, PIVOT, STOP
+from .codes import BACK, DRIVE, PIVOT, STOP, VELOCITY
 from .geometry import clamp, wrap_angle
 from .jit import jit
 from .rng import normal_pair
@@ -41,8 +41,11 @@ def command(p, rob):
     ``heading_tolerance``, else drive at the robot's ``cruise`` speed (the cruise speed, unless a
     handling routine slows it) with w = heading_gain * error (limited). PIVOT rotates in place until
     facing the goal within ``pivot_tolerance``, then becomes DRIVE. BACK drives straight backwards
-    at ``reverse_speed``.
+    at ``reverse_speed``. VELOCITY keeps the command the decision set (a robot driven from outside,
+    ``forage.env``, which keeps it within the platform's limits).
     """
+    if rob.motion == VELOCITY:
+        return
     if rob.motion == STOP:
         rob.v = 0.0
         rob.w = 0.0

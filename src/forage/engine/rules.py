@@ -96,6 +96,30 @@ def place_on_ground(p, targets, target_grid, t, x, y):
 
 
 @jit
+def target_in_reach(p, rob, targets, target_grid):
+    """The target on the ground nearest robot ``rob``'s gripper point within ``pickup_radius`` of
+    it (what the gripper can take now), or -1."""
+    gx, gy = gripper_position(p, rob)
+    best = -1
+    best_d2 = p.pickup_radius * p.pickup_radius
+    g = p.grid_n
+    ix0 = max(0, int((gx - p.pickup_radius + p.arena_half) / p.grid_size))
+    ix1 = min(g - 1, int((gx + p.pickup_radius + p.arena_half) / p.grid_size))
+    iy0 = max(0, int((gy - p.pickup_radius + p.arena_half) / p.grid_size))
+    iy1 = min(g - 1, int((gy + p.pickup_radius + p.arena_half) / p.grid_size))
+    for iy in range(iy0, iy1 + 1):
+        for ix in range(ix0, ix1 + 1):
+            t = target_grid[iy * g + ix]
+            while t != -1:
+                d2 = (targets[t].x - gx) ** 2 + (targets[t].y - gy) ** 2
+                if d2 <= best_d2 and (best == -1 or d2 < best_d2 or t < best):
+                    best = t
+                    best_d2 = d2
+                t = targets[t].grid_next
+    return best
+
+
+@jit
 def take_target(p, c, rob, r, cargo, targets, target_grid, events, t, step):
     """Robot ``r`` takes target ``t`` off the ground into its cargo and stands still for the grasp
     (a PICKING action of ``pickup_steps``)."""

@@ -169,6 +169,23 @@ def sees_home(p, x, y, theta):
 
 # ------------------------------------------------------------------------------------------- sonar
 @jit
+def ray_range(p, robots, near, n_near, r, angle):
+    """Range (m) of a sonar ray of robot ``r`` at heading ``angle`` (rad, world frame), from its
+    centre to the nearest wall or neighbour's disc, at most ``sonar_range``."""
+    x = robots[r].x
+    y = robots[r].y
+    dx = math.cos(angle)
+    dy = math.sin(angle)
+    d = min(p.sonar_range, ray_to_walls(x, y, dx, dy, p.arena_half))
+    for i in range(n_near[r]):
+        j = near[r, i]
+        hit = ray_hits_disc(x, y, dx, dy, robots[j].x, robots[j].y, p.radius)
+        if 0.0 <= hit < d:
+            d = hit
+    return d
+
+
+@jit
 def sonar(p, robots, near, n_near, r):
     """The three sonar rays of robot ``r``: (bitmask of rays nearer than the trigger distance,
     nearest range over the rays in m). Rays start at the robot centre and stop at walls and at the
@@ -176,9 +193,8 @@ def sonar(p, robots, near, n_near, r):
     x = robots[r].x
     y = robots[r].y
     theta = robots[r].theta
-    count = n_near[r]
     wall_margin = p.arena_half - p.sonar_trigger
-    if count == 0 and abs(x) < wall_margin and abs(y) < wall_margin:
+    if n_near[r] == 0 and abs(x) < wall_margin and abs(y) < wall_margin:
         return 0, p.sonar_range  # nothing within the trigger distance: no ray can fire
     mask = 0
     nearest = p.sonar_range
@@ -189,15 +205,52 @@ def sonar(p, robots, near, n_near, r):
             angle, bit = theta, SONAR_CENTRE
         else:
             angle, bit = theta - p.sonar_side, SONAR_RIGHT
-        dx = math.cos(angle)
-        dy = math.sin(angle)
-        d = min(p.sonar_range, ray_to_walls(x, y, dx, dy, p.arena_half))
-        for i in range(count):
-            j = near[r, i]
-            hit = ray_hits_disc(x, y, dx, dy, robots[j].x, robots[j].y, p.radius)
-            if 0.0 <= hit < d:
-                d = hit
+        d = ray_range(p, robots, near, n_near, r, angle)
         if d < p.sonar_trigger:
             mask |= bit
         nearest = min(nearest, d)
     return mask, nearest
+
+
+_SCAN_ALL_BELOW = 64  # robots: fewer than this, a full sonar range scan tests every robot
+
+
+@jit
+def sonar_ranges(p, robots, buckets, order, r, out, at):
+    """The range (m) of each of robot ``r``'s three sonar rays (left, centre, right) over the
+    whole ``sonar_range`` (walls and every robot's disc, not only its neighbours), into
+    ``out[at : at + 3]``. Uses the robot hash (``buckets``, ``order``) in crowds."""
+    x = robots[r].x
+    y = robots[r].y
+    theta = robots[r].theta
+    dxs = (math.cos(theta + p.sonar_side), math.cos(theta), math.cos(theta - p.sonar_side))
+    dys = (math.sin(theta + p.sonar_side), math.sin(theta), math.sin(theta - p.sonar_side))
+    for k in range(3):
+        out[at + k] = min(p.sonar_range, ray_to_walls(x, y, dxs[k], dys[k], p.arena_half))
+    n = robots.shape[0]
+    if n < _SCAN_ALL_BELOW:
+        for j in range(n):
+            if j != r:
+                _rays_meet_disc(p, x, y, dxs, dys, robots[j].x, robots[j].y, out, at)
+        return
+    reach = p.sonar_range + p.radius
+    cx0 = int(math.floor((x - reach) / p.robot_cell))
+    cx1 = int(math.floor((x + reach) / p.robot_cell))
+    cy0 = int(math.floor((y - reach) / p.robot_cell))
+    cy1 = int(math.floor((y + reach) / p.robot_cell))
+    for cx in range(cx0, cx1 + 1):
+        for cy in range(cy0, cy1 + 1):
+            b = _bucket(p, cx, cy)
+            for slot in range(buckets[b], buckets[b + 1]):
+                j = order[slot]
+                other = robots[j]
+                if j != r and other.cell_x == cx and other.cell_y == cy:
+                    _rays_meet_disc(p, x, y, dxs, dys, other.x, other.y, out, at)
+
+
+@jit
+def _rays_meet_disc(p, x, y, dxs, dys, cx, cy, out, at):
+    for k in range(3):
+        hit = ray_hits_disc(x, y, dxs[k], dys[k], cx, cy, p.radius)
+        if 0.0 <= hit < out[at + k]:
+            out[at + k] = hit
