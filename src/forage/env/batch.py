@@ -15,7 +15,9 @@ scenario's duration reached: *truncated*) is not stepped again until it is reset
 
 from __future__ import annotations
 
+from collections.abc import Mapping
 from dataclasses import dataclass
+from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -112,10 +114,12 @@ class WorldBatch:
     """``num_worlds`` worlds of ``scenario``, stepped together (see the module docstring).
 
     Args:
-        scenario: any scenario; its algorithm drives the robots ``options.scripted`` names.
+        scenario: any scenario, or the path of a scenario file (default: the defaults); its
+            algorithm drives the robots ``options.scripted`` names.
         num_worlds: how many worlds.
-        options: the interface's options (``controlled.Params``; default: all robots are the
-            policy's, automatic pick-up, team reward, no shaping, 4 targets in view, no messages).
+        options: the interface's options (``controlled.Params`` or a dict of them; default: all
+            robots are the policy's, automatic pick-up, team reward, no shaping, 4 targets in
+            view, no messages).
 
     Attributes:
         obs: (num_worlds, A, D) float32: every policy robot's latest observation (written in place).
@@ -125,11 +129,22 @@ class WorldBatch:
     """
 
     def __init__(
-        self, scenario: Scenario, num_worlds: int = 1, options: controlled.Params | None = None
+        self,
+        scenario: Scenario | str | Path | None = None,
+        num_worlds: int = 1,
+        options: controlled.Params | Mapping[str, Any] | None = None,
     ):
         if num_worlds < 1:
             raise ConfigError(f"num_worlds must be >= 1, got {num_worlds}")
-        self.options = options if options is not None else controlled.Params()
+        if options is None:
+            options = controlled.Params()
+        elif not isinstance(options, controlled.Params):
+            options = controlled.Params.from_dict(options)
+        self.options = options
+        if scenario is None:
+            scenario = Scenario()
+        elif not isinstance(scenario, Scenario):
+            scenario = Scenario.load(scenario)
         # Trajectories are not recorded: observations are the record.
         self.scenario = scenario.replace({"recording.rate": 0.0})
         n = self.scenario.robots.count

@@ -5,7 +5,8 @@ One float32 row per policy robot, in this order (shapes use k = ``camera_targets
 =============================  =====  ===============================================================
 component                      unit   meaning
 =============================  =====  ===============================================================
-``est_x``, ``est_y``           m      its position estimate (its belief; the error models apply)
+``est_x``, ``est_y``           m      its position estimate (its belief; the error models apply),
+                                      clipped to the arena
 ``cos_heading``,               1      its heading estimate
 ``sin_heading``
 ``target{i}_seen``             0/1    k slots, nearest first: a target on the ground in its camera
@@ -21,10 +22,10 @@ component                      unit   meaning
 ``nest_sin_bearing``                  estimate
 ``nest_in_view``               0/1    home tags in its camera's view
 ``received_{topic}``           count  only with ``messages``: messages of each topic (engine.codes
-                                      TOPIC_NAMES) that reached it during the step
+                                      TOPIC_NAMES) that reached it during the step (at most 255)
 ``report_seen``,               0/1,   only with ``messages``: the latest report of resources it
 ``report_ahead``,              m      received (a detected target, a pheromone), relative to its
-``report_left``                       pose estimate
+``report_left``                       pose estimate (within the arena's diagonal)
 =============================  =====  ===============================================================
 
 The camera slots apply ``noise.detection_probability`` (drawn from the robot's own error-model
@@ -39,7 +40,7 @@ import numpy as np
 
 from ..engine.bus import visible
 from ..engine.codes import DETECTED, N_TOPICS, NO_ACTION, PHEROMONE, TOPIC_NAMES
-from ..engine.geometry import to_robot_frame
+from ..engine.geometry import clamp, to_robot_frame
 from ..engine.jit import jit
 from ..engine.rng import uniform
 from ..engine.sensors import camera, sees_home, sonar_ranges
@@ -50,6 +51,7 @@ SONAR = 3
 CARGO = 2
 NEST = 4
 MESSAGES = N_TOPICS + 3
+MAX_COUNT = 255.0  # message counts saturate here
 
 
 def observation_names(camera_targets: int, messages: bool) -> list[str]:
@@ -66,22 +68,22 @@ def observation_names(camera_targets: int, messages: bool) -> list[str]:
 
 
 def observation_bounds(scenario, camera_targets: int, messages: bool):
-    """(low, high), each (D,) float32: the range of every component (unbounded where the error
-    models can take it anywhere: estimates, and what messages report)."""
-    inf = np.inf
+    """(low, high), each (D,) float32: the range of every component."""
+    half = scenario.arena.size / 2
+    diagonal = 2.0 * math.sqrt(2.0) * half
     cam = scenario.camera
-    low = [-inf, -inf, -1.0, -1.0]
-    high = [inf, inf, 1.0, 1.0]
+    low = [-half, -half, -1.0, -1.0]
+    high = [half, half, 1.0, 1.0]
     for _ in range(camera_targets):
         low += [0.0, 0.0, -cam.far_half_width]
         high += [1.0, cam.far, cam.far_half_width]
     low += [0.0, 0.0, 0.0, 0.0, 0.0]
     high += [scenario.sonar.range] * 3 + [float(scenario.handling.capacity), 1.0]
     low += [0.0, -1.0, -1.0, 0.0]
-    high += [inf, 1.0, 1.0, 1.0]
+    high += [math.sqrt(2.0) * half, 1.0, 1.0, 1.0]
     if messages:
-        low += [0.0] * N_TOPICS + [0.0, -inf, -inf]
-        high += [inf] * N_TOPICS + [1.0, inf, inf]
+        low += [0.0] * N_TOPICS + [0.0, -diagonal, -diagonal]
+        high += [MAX_COUNT] * N_TOPICS + [1.0, diagonal, diagonal]
     return np.asarray(low, dtype=np.float32), np.asarray(high, dtype=np.float32)
 
 
@@ -115,9 +117,16 @@ def _messages(p, c, w, rob, r, out, at, step):
         msg = w.messages[m]
         if msg.sender == r or msg.topic >= N_TOPICS or not visible(p, w.messages, m, r, step):
             continue
-        out[at + msg.topic] += 1.0
+        out[at + msg.topic] = min(out[at + msg.topic] + 1.0, MAX_COUNT)
         if msg.topic == DETECTED or msg.topic == PHEROMONE:
-            ahead, left = to_robot_frame(rob.est_x, rob.est_y, rob.est_theta, msg.x, msg.y)
+            half = p.arena_half
+            ahead, left = to_robot_frame(
+                clamp(rob.est_x, -half, half),
+                clamp(rob.est_y, -half, half),
+                rob.est_theta,
+                clamp(msg.x, -half, half),
+                clamp(msg.y, -half, half),
+            )
             out[at + N_TOPICS] = 1.0
             out[at + N_TOPICS + 1] = ahead
             out[at + N_TOPICS + 2] = left
@@ -136,8 +145,10 @@ def observe(w, policy_index, out, step):
         r = policy_index[a]
         rob = w.robots[r]
         row = out[a]
-        row[0] = rob.est_x
-        row[1] = rob.est_y
+        x = clamp(rob.est_x, -p.arena_half, p.arena_half)
+        y = clamp(rob.est_y, -p.arena_half, p.arena_half)
+        row[0] = x
+        row[1] = y
         row[2] = math.cos(rob.est_theta)
         row[3] = math.sin(rob.est_theta)
         at = _camera_slots(p, w, rob, row, POSE, k)
@@ -145,8 +156,8 @@ def observe(w, policy_index, out, step):
         row[at + 3] = rob.n_carried
         row[at + 4] = 1.0 if rob.action != NO_ACTION else 0.0
         at += SONAR + CARGO
-        bearing = math.atan2(-rob.est_y, -rob.est_x) - rob.est_theta
-        row[at] = math.hypot(rob.est_x, rob.est_y)
+        bearing = math.atan2(-y, -x) - rob.est_theta
+        row[at] = math.hypot(x, y)
         row[at + 1] = math.cos(bearing)
         row[at + 2] = math.sin(bearing)
         row[at + 3] = 1.0 if sees_home(p, rob.x, rob.y, rob.theta) else 0.0
