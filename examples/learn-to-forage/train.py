@@ -17,14 +17,17 @@ from __future__ import annotations
 import argparse
 import json
 import time
+from functools import partial
 from pathlib import Path
 
 import numpy as np
+from scipy.stats import rankdata
 
 from forage import Scenario
 from forage.env import WorldBatch
 
 HIDDEN = 16
+FORWARD_BIAS = 1.0  # initial output bias of v: tanh(1) = 76 % of the cruise speed
 SHAPING = {"pickup_reward": 0.2}
 
 
@@ -63,12 +66,12 @@ class Policy:
         return np.tanh(np.einsum("pah,pho->pao", hidden, w2) + b2[:, None]) * self.limits
 
     def initial(self, rng: np.random.Generator) -> np.ndarray:
-        parts = []
-        for shape in self.shapes:
-            fan_in = shape[0] if len(shape) == 2 else 1
-            std = 1.0 / np.sqrt(fan_in) if len(shape) == 2 else 0.0
-            parts.append((rng.standard_normal(shape) * std).ravel())
-        return np.concatenate(parts)
+        """Random weights (1 / sqrt(fan-in)); the output bias sets robots driving ahead (a policy
+        that stands still finds nothing, and ES would get no signal)."""
+        w1 = rng.standard_normal(self.shapes[0]) / np.sqrt(self.d)
+        w2 = rng.standard_normal(self.shapes[2]) / np.sqrt(HIDDEN)
+        b2 = np.array([FORWARD_BIAS, 0.0])
+        return np.concatenate([w1.ravel(), np.zeros(HIDDEN), w2.ravel(), b2])
 
 
 def run_episodes(batch: WorldBatch, seeds: np.ndarray, act) -> tuple[np.ndarray, np.ndarray]:
@@ -129,8 +132,8 @@ def train(
         weights = policy.unpack(candidates)
         world_seed = int(rng.integers(2**31))
         seeds = np.full(population + 1, world_seed)
-        fitness, delivered = run_episodes(batch, seeds, lambda obs: policy.act(weights, obs))
-        ranks = np.argsort(np.argsort(fitness[:population])) / (population - 1) - 0.5
+        fitness, delivered = run_episodes(batch, seeds, partial(policy.act, weights))
+        ranks = rankdata(fitness[:population]) / population - 0.5  # ties share their rank
         gradient = (ranks[:pairs] - ranks[pairs:]) @ noise / (population * sigma)
         m = 0.9 * m + 0.1 * gradient
         v = 0.999 * v + 0.001 * gradient**2
@@ -165,7 +168,10 @@ def plot_curve(curve: list[dict], random_mean: float, trained_mean: float, path:
     ax.plot(generations[4:], smooth, color="C0", label="same, 5-generation mean")
     ax.axhline(random_mean, color="C3", linestyle="--", label=f"random policy ({random_mean:.2f})")
     ax.axhline(
-        trained_mean, color="C2", linestyle=":", label=f"trained, held-out seeds ({trained_mean:.2f})"
+        trained_mean,
+        color="C2",
+        linestyle=":",
+        label=f"trained, held-out seeds ({trained_mean:.2f})",
     )
     ax.set_xlabel("generation (32 episodes each)")
     ax.set_ylabel("targets delivered per episode")

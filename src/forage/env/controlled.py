@@ -95,6 +95,7 @@ class Params(Section):
             raise ConfigError(f"controlled.scripted names a robot twice: {list(robots)}")
         object.__setattr__(self, "scripted", tuple(sorted(robots)))
 
+
 PARAMS = np.dtype(
     [
         ("explicit", np.bool_),  # explicit pick-up and drop-off (else automatic)

@@ -101,7 +101,13 @@ class ForageEnv(gymnasium.Env):
         terminated, truncated = self.batch.step(np.asarray(action)[None])
         self._ended = bool(terminated[0] or truncated[0])
         reward = float(world_reward(self.batch)[0])
-        return self.batch.obs[0].copy(), reward, bool(terminated[0]), bool(truncated[0]), self._info()
+        return (
+            self.batch.obs[0].copy(),
+            reward,
+            bool(terminated[0]),
+            bool(truncated[0]),
+            self._info(),
+        )
 
     def _info(self) -> dict[str, Any]:
         return {
