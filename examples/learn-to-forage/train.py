@@ -74,26 +74,12 @@ class Policy:
         return np.concatenate([w1.ravel(), np.zeros(HIDDEN), w2.ravel(), b2])
 
 
-def run_episodes(batch: WorldBatch, seeds: np.ndarray, act) -> tuple[np.ndarray, np.ndarray]:
-    """One episode in each world (world k with seed ``seeds[k]``), actions from ``act(obs)``;
-    returns (rewards summed over the episode, deliveries), each (num_worlds,)."""
-    for k, seed in enumerate(seeds):
-        batch.reset_world(k, int(seed))
-    total = np.zeros(batch.num_worlds)
-    running = np.ones(batch.num_worlds, dtype=bool)
-    while running.any():
-        terminated, truncated = batch.step(act(batch.obs))
-        total += batch.rewards[:, 0] * running
-        running &= ~(terminated | truncated)
-    return total, batch.delivered()
-
-
 def random_deliveries(seeds: np.ndarray, rng: np.random.Generator) -> np.ndarray:
     """Deliveries of a random policy (uniform actions within the limits, drawn every step)."""
     batch = WorldBatch(make_scenario(), len(seeds))
     low, high = batch.spaces.action_low, batch.spaces.action_high
     shape = (len(seeds), batch.n_agents, len(low))
-    return run_episodes(batch, seeds, lambda obs: rng.uniform(low, high, size=shape))[1]
+    return batch.episodes(seeds, lambda obs: rng.uniform(low, high, size=shape))[1]
 
 
 def policy_deliveries(theta: np.ndarray, seeds: np.ndarray) -> np.ndarray:
@@ -101,7 +87,7 @@ def policy_deliveries(theta: np.ndarray, seeds: np.ndarray) -> np.ndarray:
     batch = WorldBatch(make_scenario(), len(seeds))
     policy = Policy(batch)
     weights = policy.unpack(np.repeat(theta[None], len(seeds), axis=0))
-    return run_episodes(batch, seeds, lambda obs: policy.act(weights, obs))[1]
+    return batch.episodes(seeds, lambda obs: policy.act(weights, obs))[1]
 
 
 def train(
@@ -132,7 +118,7 @@ def train(
         weights = policy.unpack(candidates)
         world_seed = int(rng.integers(2**31))
         seeds = np.full(population + 1, world_seed)
-        fitness, delivered = run_episodes(batch, seeds, partial(policy.act, weights))
+        fitness, delivered = batch.episodes(seeds, partial(policy.act, weights))
         ranks = rankdata(fitness[:population]) / population - 0.5  # ties share their rank
         gradient = (ranks[:pairs] - ranks[pairs:]) @ noise / (population * sigma)
         m = 0.9 * m + 0.1 * gradient

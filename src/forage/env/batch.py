@@ -15,7 +15,7 @@ scenario's duration reached: *truncated*) is not stepped again until it is reset
 
 from __future__ import annotations
 
-from collections.abc import Mapping
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -266,6 +266,32 @@ class WorldBatch:
         truncated = running & ~terminated & (self.steps >= self._n_steps)
         self._status[terminated | truncated] = ENDED
         return terminated, truncated
+
+    def episodes(
+        self, seeds: Sequence[int], act: Callable[[np.ndarray], np.ndarray]
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """One whole episode in each world, world k with seed ``seeds[k]`` (the world of
+        ``forage run --seed seeds[k]``), the policy robots' actions ``act(obs)`` for observations
+        (num_worlds, A, D). Returns (each world's return, :meth:`team_rewards` summed over the
+        episode, and its deliveries, every robot's), each (num_worlds,)."""
+        if len(seeds) != self.num_worlds:
+            raise ConfigError(f"episodes needs {self.num_worlds} seeds, got {len(seeds)}")
+        for k, seed in enumerate(seeds):
+            self.reset_world(k, int(seed))
+        returns = np.zeros(self.num_worlds)
+        running = np.ones(self.num_worlds, dtype=np.bool_)
+        while running.any():
+            terminated, truncated = self.step(act(self.obs))
+            returns += self.team_rewards() * running
+            running &= ~(terminated | truncated)
+        return returns, self.delivered()
+
+    def team_rewards(self) -> np.ndarray:
+        """(num_worlds,) the latest step's reward of each world's policy robots as a team: the
+        team reward, or the sum of the individual ones."""
+        if self.options.reward == "team":
+            return self.rewards[:, 0].copy()
+        return self.rewards.sum(axis=1)
 
     def delivered(self) -> np.ndarray:
         """(num_worlds,) int64: targets delivered in each world's episode so far (every robot's)."""

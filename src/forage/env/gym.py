@@ -60,13 +60,6 @@ def team_boxes(batch: WorldBatch) -> tuple[spaces.Box, spaces.Box]:
     )
 
 
-def world_reward(batch: WorldBatch) -> np.ndarray:
-    """(num_worlds,) the step's reward of each world's team of policy robots."""
-    if batch.options.reward == "team":
-        return batch.rewards[:, 0].copy()
-    return batch.rewards.sum(axis=1)
-
-
 class ForageEnv(gymnasium.Env):
     """One world of ``scenario`` as a Gymnasium environment (see the module docstring).
 
@@ -100,7 +93,7 @@ class ForageEnv(gymnasium.Env):
             raise ConfigError("the episode has ended: call reset() first")
         terminated, truncated = self.batch.step(np.asarray(action)[None])
         self._ended = bool(terminated[0] or truncated[0])
-        reward = float(world_reward(self.batch)[0])
+        reward = float(self.batch.team_rewards()[0])
         return (
             self.batch.obs[0].copy(),
             reward,
@@ -176,7 +169,7 @@ class ForageVectorEnv(VectorEnv):
         self, actions: Any
     ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, dict[str, Any]]:
         terminated, truncated = self.batch.step(actions)
-        rewards = world_reward(self.batch)
+        rewards = self.batch.team_rewards()
         infos: dict[str, Any] = {
             "delivered": self.batch.delivered(),
             "agent_rewards": self.batch.rewards.copy(),
