@@ -3,7 +3,7 @@ own virtual environment (PyTorch CPU and VMAS, never a dependency of forage).
 
     python vmas_discovery.py AGENTS TARGETS SEMIDIM NUM_ENVS SECONDS
 
-Steps ``NUM_ENVS`` environments with uniform random continuous actions for about ``SECONDS`` after
+PyTorch runs on one thread (forage too). Targets do not respawn (forage's delivered targets are gone too). Steps ``NUM_ENVS`` environments with uniform random continuous actions for about ``SECONDS`` after
 a few warm-up steps, in repeats of equal length, and prints one JSON line: the agent-steps per
 second of each repeat and the set-up time.
 """
@@ -21,6 +21,9 @@ import vmas
 def main() -> None:
     agents, targets, semidim, num_envs, seconds = sys.argv[1:6]
     agents, targets, num_envs = int(agents), int(targets), int(num_envs)
+    # One thread, as forage: on this machine PyTorch's second thread costs ~10 ms per operation
+    # (torch.cos of 30,000 numbers: 26 us on one thread, 10 ms on two; docs/benchmarks.md).
+    torch.set_num_threads(1)
     started = time.perf_counter()
     env = vmas.make_env(
         "discovery",
@@ -32,6 +35,9 @@ def main() -> None:
         n_targets=targets,
         x_semidim=float(semidim),
         y_semidim=float(semidim),
+        # Discovered targets are gone, as delivered ones are in forage (VMAS's default respawns
+        # every target, every step, by rejection sampling: most of its step time here).
+        targets_respawn=False,
     )
     env.reset()
     setup = time.perf_counter() - started

@@ -65,21 +65,20 @@ def _step_world(w, actions, step, policy_index, obs, rewards, message_room, even
 
 
 @batch_entry
-def _step_worlds(worlds, todo, actions, steps, status, policy_index, obs, rewards, rooms):
-    """Step every world ``k`` with ``todo[k]`` (then cleared): see :func:`_step_world`."""
+def _step_worlds(
+    worlds, todo, actions, steps, status, policy_index, obs, rewards, delivered, rooms
+):
+    """Step every world ``k`` with ``todo[k]`` (then cleared): see :func:`_step_world`;
+    ``delivered[k]`` is then its count of targets delivered."""
     for k in range(len(worlds)):
         if not todo[k]:
             continue
         todo[k] = False
+        w = worlds[k]
         steps[k], status[k] = _step_world(
-            worlds[k], actions[k], steps[k], policy_index, obs[k], rewards[k], rooms[0], rooms[1]
+            w, actions[k], steps[k], policy_index, obs[k], rewards[k], rooms[0], rooms[1]
         )
-
-
-@batch_entry
-def _delivered(worlds, out):
-    for k in range(len(worlds)):
-        out[k] = worlds[k].counters[0].delivered
+        delivered[k] = w.counters[0].delivered
 
 
 @entry
@@ -147,11 +146,8 @@ class WorldBatch:
             scenario = Scenario.load(scenario)
         # Trajectories are not recorded: observations are the record.
         self.scenario = scenario.replace({"recording.rate": 0.0})
-        n = self.scenario.robots.count
-        scripted = set(self.options.scripted)
-        if max(scripted, default=0) > n:
-            raise ConfigError(f"controlled.scripted names robot {max(scripted)}; there are {n}")
-        self.policy_index = np.array([r for r in range(n) if r + 1 not in scripted], np.int64)
+        policy = controlled.policy_robots(self.options, self.scenario.robots.count)
+        self.policy_index = np.flatnonzero(policy).astype(np.int64)
         if len(self.policy_index) == 0:
             raise ConfigError("controlled.scripted names every robot: the policy drives none")
         self.num_worlds = num_worlds
@@ -174,6 +170,7 @@ class WorldBatch:
         self.rewards = np.zeros((num_worlds, agents))
         self.steps = np.zeros(num_worlds, dtype=np.int64)
         self.seeds = np.zeros(num_worlds, dtype=np.int64)
+        self._delivered = np.zeros(num_worlds, dtype=np.int64)
         self._status = np.full(num_worlds, ENDED, dtype=np.int64)
         self._todo = np.zeros(num_worlds, dtype=np.bool_)
         self._actions = np.zeros((num_worlds, agents, self.action_size))
@@ -215,6 +212,7 @@ class WorldBatch:
             self._worlds[k] = w
         self.steps[k] = 0
         self.seeds[k] = seed
+        self._delivered[k] = 0
         self.rewards[k] = 0.0
         self._status[k] = RUNNING
         return self.obs[k]
@@ -253,6 +251,7 @@ class WorldBatch:
                 self.policy_index,
                 self.obs,
                 self.rewards,
+                self._delivered,
                 self._rooms,
             )
             short = np.flatnonzero(self._status == NEEDS_SPACE)
@@ -295,6 +294,4 @@ class WorldBatch:
 
     def delivered(self) -> np.ndarray:
         """(num_worlds,) int64: targets delivered in each world's episode so far (every robot's)."""
-        out = np.zeros(self.num_worlds, dtype=np.int64)
-        _delivered(self._worlds, out)
-        return out
+        return self._delivered.copy()

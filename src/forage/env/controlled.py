@@ -175,17 +175,23 @@ def parameters(options: Params) -> np.recarray:
     )
 
 
-def parts(options: Params, inner: Parts, n_robots: int) -> Parts:
-    """This module's share of a World whose robots ``options.scripted`` run the algorithm whose
-    parts are ``inner`` (as ``contract.parts_of`` built them) and the others the policy."""
+def policy_robots(options: Params, n_robots: int) -> np.ndarray:
+    """(N,) bool: which of ``n_robots`` robots the policy drives (those ``options.scripted``
+    does not name)."""
     policy = np.ones(n_robots, dtype=np.bool_)
     for robot in options.scripted:
         if robot > n_robots:
             raise ConfigError(f"controlled.scripted names robot {robot}; robots.count = {n_robots}")
         policy[robot - 1] = False
+    return policy
+
+
+def parts(options: Params, inner: Parts, n_robots: int) -> Parts:
+    """This module's share of a World whose robots ``options.scripted`` run the algorithm whose
+    parts are ``inner`` (as ``contract.parts_of`` built them) and the others the policy."""
     shared = Shared(
         actions=np.zeros((n_robots, 3)),
-        policy=policy,
+        policy=policy_robots(options, n_robots),
         algorithm=inner.tag,
         algorithm_params=inner.params,
         memory=inner.memory,
