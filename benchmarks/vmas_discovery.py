@@ -3,9 +3,10 @@ own virtual environment (PyTorch CPU and VMAS, never a dependency of forage).
 
     python vmas_discovery.py AGENTS TARGETS SEMIDIM NUM_ENVS SECONDS
 
-PyTorch runs on one thread (forage too). Targets do not respawn (forage's delivered targets are gone too). Steps ``NUM_ENVS`` environments with uniform random continuous actions for about ``SECONDS`` after
-a few warm-up steps, in repeats of equal length, and prints one JSON line: the agent-steps per
-second of each repeat and the set-up time.
+PyTorch runs on one thread (forage too); targets do not respawn (forage's delivered targets are
+gone too). Steps ``NUM_ENVS`` environments with uniform random continuous actions for about
+``SECONDS`` after a few warm-up steps, in 5 repeats of equal length, and prints one JSON line: the
+agent-steps per second of each repeat and the set-up time.
 """
 
 from __future__ import annotations

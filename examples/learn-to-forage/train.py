@@ -162,7 +162,7 @@ def plot_curve(curve: list[dict], random_mean: float, trained_mean: float, path:
     ax.set_xlabel("generation (32 episodes each)")
     ax.set_ylabel("targets delivered per episode")
     ax.set_title("ES on a tiny MLP: 3 robots, 40 targets, 6 m, 120 s")
-    ax.legend(fontsize=8, loc="upper left")
+    ax.legend(fontsize=8, loc="center right")
     fig.tight_layout()
     path.parent.mkdir(parents=True, exist_ok=True)
     fig.savefig(path, dpi=120)
