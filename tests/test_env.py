@@ -17,9 +17,10 @@ from gymnasium.utils.env_checker import check_env
 from pettingzoo.test import parallel_api_test
 
 import forage
+from conftest import publish
 from forage.algorithms.contract import parts_of
 from forage.assembly import assemble
-from forage.engine import loop
+from forage.engine import codes, loop
 from forage.env import (
     EnvOptions,
     ForageEnv,
@@ -197,6 +198,22 @@ def test_a_wall_and_a_robot_ahead_show_in_the_sonar():
     w.robots.x[1], w.robots.y[1] = -1.0, 0.0  # robot 2 west of robot 1, facing it
     batch.step(np.zeros((1, 3, 2)))
     assert batch.obs[0, 1, at["sonar_centre"]] == pytest.approx(2.308 - 0.17, abs=1e-6)
+
+
+def test_messages_received_are_summarised():
+    batch = WorldBatch(small(algorithm="cpfa"), 1, {"scripted": [2, 3], "messages": True})
+    batch.reset_world(0, 0)
+    batch.step(np.zeros((1, 1, 2)))  # step 0
+    publish(batch.world(0), codes.DETECTED, 1, 5, 0, x=2.0, y=0.5)  # robot 2, at step 0
+    batch.step(np.zeros((1, 1, 2)))  # step 1: what was published at step 0 arrives
+    at = names(batch)
+    row = batch.obs[0, 0]  # robot 1, at (1.308, 0) facing -x
+    assert row[at["received_detected"]] == 1.0
+    assert row[at["report_seen"]] == 1.0
+    assert row[at["report_ahead"]] == pytest.approx(1.308 - 2.0, abs=1e-6)
+    assert row[at["report_left"]] == pytest.approx(-0.5, abs=1e-6)
+    batch.step(np.zeros((1, 1, 2)))
+    assert batch.obs[0, 0, at["received_detected"]] == 0.0  # it arrived once
 
 
 # ------------------------------------------------------------------------------- actions

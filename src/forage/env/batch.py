@@ -109,6 +109,15 @@ class Spaces:
     action_high: np.ndarray
 
 
+def options_of(options: controlled.Params | Mapping[str, Any] | None) -> controlled.Params:
+    """The interface's options from themselves, a dict of them, or None (the defaults)."""
+    if options is None:
+        return controlled.Params()
+    if isinstance(options, controlled.Params):
+        return options
+    return controlled.Params.from_dict(options)  # type: ignore[return-value]
+
+
 class WorldBatch:
     """``num_worlds`` worlds of ``scenario``, stepped together (see the module docstring).
 
@@ -135,11 +144,7 @@ class WorldBatch:
     ):
         if num_worlds < 1:
             raise ConfigError(f"num_worlds must be >= 1, got {num_worlds}")
-        if options is None:
-            options = controlled.Params()
-        elif not isinstance(options, controlled.Params):
-            options = controlled.Params.from_dict(options)
-        self.options = options
+        self.options = options_of(options)
         if scenario is None:
             scenario = Scenario()
         elif not isinstance(scenario, Scenario):
