@@ -3,7 +3,7 @@ on forage's batched worlds with NumPy alone (OpenAI-style ES: antithetic samplin
 fitness, Adam), then compared with a random policy on held-out seeds.
 
     python examples/learn-to-forage/train.py                    # ~1 min on 2 cores
-    python examples/learn-to-forage/train.py --generations 60 --figure docs/figures/learning_curve.png
+    python examples/learn-to-forage/train.py --figure docs/figures/learning_curve.png --baselines
 
 The world is forage's own (3 robots, 40 targets in a 6 m arena, 2 simulated minutes); the policy
 sees each robot's observation (``forage.env.observe``) scaled by the space's bounds and outputs
@@ -23,7 +23,7 @@ from pathlib import Path
 import numpy as np
 from scipy.stats import rankdata
 
-from forage import Scenario
+from forage import Scenario, simulate
 from forage.env import WorldBatch
 
 HIDDEN = 16
@@ -88,6 +88,14 @@ def policy_deliveries(theta: np.ndarray, seeds: np.ndarray) -> np.ndarray:
     policy = Policy(batch)
     weights = policy.unpack(np.repeat(theta[None], len(seeds), axis=0))
     return batch.episodes(seeds, lambda obs: policy.act(weights, obs))[1]
+
+
+def baseline_deliveries(algorithm: str, seeds: np.ndarray) -> np.ndarray:
+    """Deliveries of a scripted algorithm (``forage run``) in the worlds of ``seeds``: the same
+    layouts and starts as the environment's ``reset(seed=...)``."""
+    scenario = make_scenario().replace({"algorithm": algorithm, "recording.rate": 0.0})
+    runs = [simulate(scenario, seed=int(seed)) for seed in seeds]
+    return np.array([run.metrics["delivered"] for run in runs])
 
 
 def train(
@@ -176,6 +184,9 @@ def main() -> None:
     parser.add_argument("--evaluate", type=int, default=32, help="held-out seeds to compare on")
     parser.add_argument("--figure", type=Path, help="write the learning curve here (PNG)")
     parser.add_argument("--json", type=Path, help="write the curve and the comparison here")
+    parser.add_argument(
+        "--baselines", action="store_true", help="compare with DDSA, MMDF and CPFA on the seeds"
+    )
     args = parser.parse_args()
     started = time.perf_counter()
     theta, curve = train(args.generations, seed=args.seed)
@@ -186,17 +197,17 @@ def main() -> None:
         f"held-out seeds: trained policy delivers {trained.mean():.2f} per episode, "
         f"random policy {random.mean():.2f} ({time.perf_counter() - started:.0f} s in all)"
     )
+    comparison = {"trained": trained.tolist(), "random": random.tolist()}
+    if args.baselines:
+        for algorithm in ("ddsa", "mmdf", "cpfa"):
+            comparison[algorithm] = baseline_deliveries(algorithm, held_out).tolist()
+            print(f"{algorithm}: {np.mean(comparison[algorithm]):.2f} per episode")
     if args.figure:
         plot_curve(curve, float(random.mean()), float(trained.mean()), args.figure)
     if args.json:
         args.json.write_text(
             json.dumps(
-                {
-                    "curve": curve,
-                    "trained": trained.tolist(),
-                    "random": random.tolist(),
-                    "seconds": time.perf_counter() - started,
-                },
+                {"curve": curve, **comparison, "seconds": time.perf_counter() - started},
                 indent=1,
             )
         )
