@@ -167,10 +167,10 @@ def plot_curve(curve: list[dict], random_mean: float, trained_mean: float, path:
         linestyle=":",
         label=f"trained, held-out seeds ({trained_mean:.2f})",
     )
-    ax.set_xlabel("generation (32 episodes each)")
+    ax.set_xlabel("generation (33 episodes each)")
     ax.set_ylabel("targets delivered per episode")
     ax.set_title("ES on a tiny MLP: 3 robots, 40 targets, 6 m, 120 s")
-    ax.legend(fontsize=8, loc="center right")
+    ax.legend(fontsize=8, loc="lower right", bbox_to_anchor=(1.0, 0.06))
     fig.tight_layout()
     path.parent.mkdir(parents=True, exist_ok=True)
     fig.savefig(path, dpi=120)
