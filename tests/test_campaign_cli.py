@@ -7,7 +7,7 @@ import socket
 import pandas as pd
 import pytest
 
-from forage.campaign import RunStore
+from forage.campaign import RunStore, executors
 from forage.cli import main
 
 CAMPAIGN = """
@@ -95,16 +95,16 @@ ERROR_CASES = {
         lambda tmp: ["--config", write(tmp, '[campaign]\nalgorithms = ["x"]')],
         "'x'",
     ),
-    "zero workers": (lambda tmp: ["--workers", "0"], "--workers must be >= 1"),
-    "workers not a number": (lambda tmp: ["--workers", "two"], "invalid int value"),
+    "zero workers": (lambda tmp: ["--workers", "0"], "--workers: must be a whole number >= 1"),
+    "workers not a number": (lambda tmp: ["--workers", "two"], "--workers: must be a whole number"),
     "unknown executor": (lambda tmp: ["--executor", "slurm"], "invalid choice"),
     "scheduler without dask": (
         lambda tmp: ["--scheduler", "tcp://127.0.0.1:1"],
-        "needs the dask executor",
+        "--scheduler needs the dask executor",
     ),
     "scheduler and workers": (
         lambda tmp: ["--executor", "dask", "--scheduler", "tcp://127.0.0.1:1", "--workers", "2"],
-        "workers cannot be set",
+        "--workers cannot be combined with --scheduler",
     ),
     "no scheduler there": (
         lambda tmp: ["--executor", "dask", "--scheduler", f"tcp://127.0.0.1:{unused_port()}"],
@@ -116,7 +116,7 @@ ERROR_CASES = {
 
 @pytest.mark.parametrize("case", list(ERROR_CASES))
 def test_every_mistake_is_one_error_line_and_status_2(case, config, tmp_path, capsys, monkeypatch):
-    monkeypatch.setenv("DASK_DISTRIBUTED__COMM__TIMEOUTS__CONNECT", "1s")
+    monkeypatch.setattr(executors, "DASK_CONNECT_TIMEOUT_S", 1.0)
     arguments, expected = ERROR_CASES[case]
     argv = [
         "campaign",

@@ -9,8 +9,9 @@ import sys
 import pytest
 
 from conftest import MAPS
-from forage import Result
+from forage import Result, Scenario
 from forage.cli import build_parser, main
+from forage.scenario import parameter_names
 
 FORAGE = [sys.executable, "-m", "forage"]
 
@@ -84,9 +85,9 @@ def test_config_file_then_flags_then_set(tmp_path, capsys):
     assert (data["algorithm"], data["robots"], data["duration_s"]) == ("mmdf", 2, 120.0)
 
 
-def test_run_with_a_world_layout(capsys):
-    world = MAPS / "round1_random.world"
-    assert main(["run", "--layout", str(world), "--duration", "60", "--json"]) == 0
+@pytest.mark.parametrize("layout", [str(MAPS / "round1_random.world"), "swarmathon2017/round1"])
+def test_run_with_a_world_layout(capsys, layout):
+    assert main(["run", "--layout", layout, "--duration", "60", "--json"]) == 0
     assert json.loads(capsys.readouterr().out)["targets"] == 128
 
 
@@ -112,6 +113,7 @@ def test_plan_json_format(capsys):
         (["run", "--distribution", "spiral"], "targets.distribution must be one of"),
         (["run", "--config", "/no/such.toml"], "no such file"),
         (["run", "--layout", "/no/such.csv"], "no such layout file"),
+        (["run", "--layout", "swarmathon2017/round6"], "no such packaged layout"),
         (["run", "--set", "robots.colour=red"], "unknown parameter 'robots.colour'"),
         (["run", "--set", "robots.count"], "--set expects KEY=VALUE"),
         (["run", "--layout", str(MAPS / "round3_4clusters.world")], "outside the arena"),
@@ -122,7 +124,10 @@ def test_plan_json_format(capsys):
         (["run", "--bogus"], "unrecognized arguments"),
         (["plan", "--algorithm", "ddsa"], "required"),
         (["plan", "--algorithm", "nope", "--robots", "2"], "unknown algorithm"),
-        (["run", "--out", "/proc/forage-cannot-write", "--duration", "10"], "cannot write results"),
+        (
+            ["run", "--out", "/proc/forage-cannot-write", "--duration", "10"],
+            "cannot write the result",
+        ),
         ([], "required"),
     ],
 )
@@ -145,3 +150,22 @@ def test_malformed_files_are_errors(tmp_path):
     ):
         done = subprocess.run([*FORAGE, "run", *args], capture_output=True, text=True)
         assert done.returncode == 2 and done.stderr.startswith("error:") and message in done.stderr
+
+
+def test_params_toml_is_a_commented_scenario_file(tmp_path, capsys):
+    config = tmp_path / "mine.toml"
+    Scenario().replace({"algorithm": "mmdf", "failures.schedule": [[1, 60.0]]}).save(config)
+    assert main(["params", "--toml", "--config", str(config)]) == 0
+    text = capsys.readouterr().out
+    copy = tmp_path / "copy.toml"
+    copy.write_text(text)
+    assert Scenario.load(copy) == Scenario.load(config)
+    assignments = [line for line in text.splitlines() if " = " in line and line[0] not in "#["]
+    assert len(assignments) == len(parameter_names())
+    assert all("  # " in line for line in assignments)
+    assert 'algorithm = "mmdf"  # algorithm name' in text and "one of: cpfa, ddsa, mmdf" in text
+    assert (
+        "size = 15.0  # m; side of the square arena (walls on all four sides); > 0 and <= 100000"
+        in text
+    )
+    assert "seed = 0  # seed of the run" in text and "< 9223372036854775808" in text

@@ -200,6 +200,50 @@ def test_a_wall_and_a_robot_ahead_show_in_the_sonar():
     assert batch.obs[0, 1, at["sonar_centre"]] == pytest.approx(2.308 - 0.17, abs=1e-6)
 
 
+def _sonar_by_scanning_every_robot(scenario, robots, r):
+    """Robot r's three sonar ranges from walls and every other robot's disc (plain NumPy)."""
+    half = scenario.arena.size / 2
+    side = math.radians(scenario.sonar.side_angle_deg)
+    x, y, theta = robots.x[r], robots.y[r], robots.theta[r]
+    others = np.arange(len(robots)) != r
+    cx, cy = robots.x[others], robots.y[others]
+    ranges = []
+    for angle in (theta + side, theta, theta - side):
+        dx, dy = math.cos(angle), math.sin(angle)
+        walls = [
+            (math.copysign(half, u) - origin) / u
+            for u, origin in ((dx, x), (dy, y))
+            if abs(u) > 1e-12
+        ]
+        d = min(scenario.sonar.range, max(min(walls), 0.0))
+        along = (cx - x) * dx + (cy - y) * dy
+        perp2 = (cx - x) ** 2 + (cy - y) ** 2 - along**2
+        r2 = scenario.robots.radius**2
+        hit = (along > 0) & (perp2 <= r2)
+        if hit.any():
+            d = min(d, max(0.0, float(np.min(along[hit] - np.sqrt(r2 - perp2[hit])))))
+        ranges.append(d)
+    return ranges
+
+
+def test_the_sonar_in_a_crowd_sees_every_robot_in_range():
+    """With 100 robots (the robot hash's branch) the rays find what scanning every robot finds."""
+    scenario = small(**{"robots.count": 100, "arena.size": 12.0, "targets.count": 10})
+    batch = WorldBatch(scenario, 1)
+    batch.reset_world(0, 3)
+    rng = np.random.default_rng(2)
+    at = names(batch)["sonar_left"]
+    for _ in range(30):
+        batch.step(rng.uniform(batch.spaces.action_low, batch.spaces.action_high, (1, 100, 2)))
+    robots = batch.world(0).robots
+    short = 0
+    for r in range(100):
+        expected = _sonar_by_scanning_every_robot(scenario, robots, r)
+        np.testing.assert_allclose(batch.obs[0, r, at : at + 3], expected, rtol=1e-6, atol=1e-6)
+        short += sum(d < scenario.sonar.range for d in expected)
+    assert short > 50  # the rays did meet robots and walls
+
+
 def test_messages_received_are_summarised():
     batch = WorldBatch(small(algorithm="cpfa"), 1, {"scripted": [2, 3], "messages": True})
     batch.reset_world(0, 0)

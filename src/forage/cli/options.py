@@ -3,7 +3,9 @@
 from __future__ import annotations
 
 import argparse
+import contextlib
 import json
+import logging
 import sys
 import tomllib
 from pathlib import Path
@@ -46,7 +48,8 @@ def add_scenario_options(parser: argparse.ArgumentParser, *, with_layout: bool =
         group.add_argument(
             "--layout",
             metavar="FILE",
-            help="targets from a CSV (x, y columns) or Gazebo .world file",
+            help="targets from a CSV (x, y columns) or Gazebo .world file, or a packaged map: "
+            "swarmathon2017/round1 .. round5 (the 2017 competition rounds)",
         )
     group.add_argument(
         "--set",
@@ -60,10 +63,22 @@ def add_scenario_options(parser: argparse.ArgumentParser, *, with_layout: bool =
 EXECUTORS = ("local", "dask")  # as forage.campaign.executors; not imported here, to start quickly
 
 
+def _worker_count(text: str) -> int:
+    """--workers: a whole number >= 1 (argparse names the option in its error)."""
+    try:
+        value = int(text)
+    except ValueError:
+        value = 0
+    if value < 1:
+        raise argparse.ArgumentTypeError(f"must be a whole number >= 1, got {text!r}")
+    return value
+
+
 def add_execution_options(parser: argparse.ArgumentParser) -> None:
-    """--workers, --executor and --scheduler: where a batch of runs executes."""
+    """--workers, --executor and --scheduler: where a batch of runs executes (check them with
+    :func:`prepare_execution`)."""
     parser.add_argument(
-        "--workers", type=int, metavar="N", help="worker processes (default: every CPU)"
+        "--workers", type=_worker_count, metavar="N", help="worker processes (default: every CPU)"
     )
     parser.add_argument(
         "--executor",
@@ -76,12 +91,32 @@ def add_execution_options(parser: argparse.ArgumentParser) -> None:
     )
 
 
+def prepare_execution(args: argparse.Namespace) -> None:
+    """Raise ConfigError, naming the options, if --executor, --scheduler and --workers clash. With
+    Dask, its own log messages are turned off: a lost scheduler or worker ends the command with
+    forage's one ``error:`` line instead of pages of Dask's tracebacks."""
+    if args.scheduler is not None and args.executor != "dask":
+        raise ConfigError("--scheduler needs the dask executor (--executor dask)")
+    if args.scheduler is not None and args.workers is not None:
+        raise ConfigError(
+            "--workers cannot be combined with --scheduler (an existing cluster has its workers)"
+        )
+    if args.executor == "dask":
+        with contextlib.suppress(ImportError):  # (the executor says what to install)
+            import distributed  # noqa: F401  (it sets its loggers' levels: set them after)
+        for name in list(logging.root.manager.loggerDict):
+            if name.partition(".")[0] == "distributed":
+                logging.getLogger(name).setLevel(logging.CRITICAL)
+
+
 def parse_value(text: str) -> Any:
     """A --set value: a TOML value if it parses as one, else the bare string."""
     try:
         return tomllib.loads(f"v = {text}")["v"]
     except tomllib.TOMLDecodeError:
         return text
+    except RecursionError:
+        raise ConfigError(f"--set value nested too deeply: {text[:40]}...") from None
 
 
 def set_overrides(items: list[str]) -> dict[str, Any]:
@@ -107,9 +142,15 @@ def scenario_from_args(args: argparse.Namespace) -> Scenario:
             raise ConfigError(
                 "--targets cannot be combined with --layout (the layout file decides the count)"
             )
-        if not Path(args.layout).is_file():
+        from ..layouts import is_packaged_name, layout_path
+
+        if is_packaged_name(args.layout):
+            layout = args.layout
+        elif layout_path(args.layout).is_file():
+            layout = str(Path(args.layout).resolve())
+        else:
             raise ConfigError(f"{args.layout}: no such layout file")
-        set_dotted(data, "targets.layout_file", str(Path(args.layout).resolve()))
+        set_dotted(data, "targets.layout_file", layout)
         set_dotted(data, "targets.distribution", "file")
     for key, value in set_overrides(args.set).items():
         set_dotted(data, key, value)
@@ -119,3 +160,22 @@ def scenario_from_args(args: argparse.Namespace) -> Scenario:
 def print_json(data: Any) -> None:
     json.dump(data, sys.stdout, indent=2, default=str)
     sys.stdout.write("\n")
+
+
+def add_figure_options(parser: argparse.ArgumentParser) -> None:
+    """--format and --dpi of the figures a command writes."""
+    from ..viewer.style import FIGURE_FORMATS  # not ..plots: no matplotlib to build the parser
+
+    parser.add_argument(
+        "--format",
+        choices=FIGURE_FORMATS,
+        default="png",
+        help="file format of the figures (default: png)",
+    )
+    parser.add_argument(
+        "--dpi",
+        type=int,
+        default=150,
+        metavar="N",
+        help="dots per inch of the figures (default 150)",
+    )

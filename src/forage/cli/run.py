@@ -5,9 +5,11 @@ from __future__ import annotations
 import argparse
 import math
 import sys
+from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 from ..algorithms.registry import algorithm_names, get_algorithm
+from ..errors import ConfigError
 from ..scenario import Scenario
 from .options import add_scenario_options, print_json, scenario_from_args, set_overrides
 
@@ -47,7 +49,12 @@ def register(commands: argparse._SubParsersAction) -> None:
         "the result folder (Parquet tables, JSON scenario and metrics).",
     )
     add_scenario_options(run)
-    run.add_argument("--out", metavar="DIR", help="write the result folder here")
+    run.add_argument(
+        "--out", metavar="DIR", help="write the result folder here (a new or empty folder)"
+    )
+    run.add_argument(
+        "--force", action="store_true", help="with --out: replace a result already there, whole"
+    )
     run.add_argument("--json", action="store_true", help="print the metrics as one JSON object")
     run.add_argument("--quiet", action="store_true", help="no progress bar")
     run.set_defaults(handler=cmd_run)
@@ -89,7 +96,11 @@ def register(commands: argparse._SubParsersAction) -> None:
     params.add_argument(
         "--config", metavar="FILE.toml", help="show this scenario's values instead of the defaults"
     )
-    params.add_argument("--toml", action="store_true", help="print as a TOML scenario file to edit")
+    params.add_argument(
+        "--toml",
+        action="store_true",
+        help="print as a TOML scenario file to edit (comments give units, meaning and ranges)",
+    )
     params.set_defaults(handler=cmd_params)
 
     algorithms = commands.add_parser(
@@ -101,11 +112,17 @@ def register(commands: argparse._SubParsersAction) -> None:
 # ------------------------------------------------------------------------------------------- run
 def cmd_run(args: argparse.Namespace) -> int:
     from ..assembly import layout_for
+    from ..io import check_folder
     from ..layouts import outside_margins
     from ..progress import progress_bar
+    from ..results import is_result_folder
     from ..simulation import simulate
 
     scenario = scenario_from_args(args)
+    if args.out:  # refused before the run, not after it
+        check_folder(Path(args.out), replace=args.force, replaceable=is_result_folder)
+    elif args.force:
+        raise ConfigError("--force needs --out (the result folder to replace)")
     layout = layout_for(scenario)
     if scenario.targets.distribution == "file":
         stray = outside_margins(layout, scenario)
@@ -120,7 +137,7 @@ def cmd_run(args: argparse.Namespace) -> int:
     ) as bar:
         result = simulate(scenario, layout=layout, progress=lambda t: bar.update(t - bar.n))
     if args.out:
-        result.save(args.out)
+        result.save(args.out, replace=args.force)
     if args.json:
         print_json({key: result.metrics[key] for key in JSON_KEYS})
     else:
@@ -206,7 +223,7 @@ def cmd_plan(args: argparse.Namespace) -> int:
 # ---------------------------------------------------------------------------------------- params
 def cmd_params(args: argparse.Namespace) -> int:
     scenario = Scenario.load(args.config) if args.config else Scenario()
-    print(scenario.to_toml() if args.toml else scenario.describe())
+    print(scenario.to_toml(comments=True) if args.toml else scenario.describe())
     return 0
 
 

@@ -152,7 +152,9 @@ def observe(w, policy_index, out, step):
         row[2] = math.cos(rob.est_theta)
         row[3] = math.sin(rob.est_theta)
         at = _camera_slots(p, w, rob, row, POSE, k)
-        sonar_ranges(p, w.robots, w.robot_buckets, w.robot_order, r, row, at)
+        sonar_ranges(
+            p, w.robots, w.robot_buckets, w.robot_order, w.slot_xy, w.slot_cells, r, row, at
+        )
         row[at + 3] = rob.n_carried
         row[at + 4] = 1.0 if rob.action != NO_ACTION else 0.0
         at += SONAR + CARGO

@@ -11,7 +11,7 @@ import numpy as np
 from ...engine.setup import start_poses
 from ...scenario import CameraParams, Scenario
 from ..contract import Plan
-from .state import NAME
+from .state import Params
 
 
 def partition_sides(arena_size: float, n_robots: int) -> np.ndarray:
@@ -113,7 +113,7 @@ def inner_corner_inset(camera: CameraParams) -> float:
 
 def search_spacing(scenario: Scenario) -> float:
     """``mmdf.search_spacing`` in metres: the camera's swath (:func:`camera_swath`) by default."""
-    spacing = scenario.section(NAME).search_spacing
+    spacing = scenario.section(Params).search_spacing
     return camera_swath(scenario.camera) if spacing == "swath" else float(spacing)
 
 

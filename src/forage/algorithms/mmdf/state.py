@@ -17,6 +17,7 @@ from ...engine.codes import (
     DROPOFF_NAMES,
 )
 from ...engine.state import records
+from ...limits import check_search_passes
 from ...scenario import Scenario, Section, param
 from ..contract import Plan
 
@@ -61,6 +62,11 @@ class Params(Section):
     wait_radius: float = param(
         1.5, "m", "a waiting collector keeps at least this far from (0, 0)", gt=0
     )
+
+    def check(self, scenario: Scenario) -> None:
+        from .planning import search_spacing  # (planning reads this section: imported late)
+
+        check_search_passes("mmdf.search_spacing", search_spacing(scenario), scenario.arena.size)
 
 
 PARAMS = np.dtype(
@@ -163,7 +169,7 @@ class Board(NamedTuple):
 
 def parameters(scenario: Scenario) -> np.recarray:
     """MMDF's compiled parameters, (1,) ``PARAMS``, in loop units."""
-    s = scenario.section(NAME)
+    s = scenario.section(Params)
     return records(
         1,
         PARAMS,
@@ -191,7 +197,7 @@ def memory(scenario: Scenario, plan: Plan) -> np.recarray:
         covering=-1,
     )
     inner = np.array([region[1] for region in plan.regions or []], dtype=np.float64)
-    memory.wait_distance = np.maximum(inner, scenario.section(NAME).wait_radius)
+    memory.wait_distance = np.maximum(inner, scenario.section(Params).wait_radius)
     return memory
 
 
