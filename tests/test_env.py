@@ -116,7 +116,7 @@ def test_same_seed_same_episode_and_another_seed_another():
 
 def test_scripted_robots_run_as_forage_run():
     """Every robot scripted through the controlled algorithm: the run of `forage run`."""
-    for algorithm in ("ddsa", "cpfa"):
+    for algorithm in ("ddsa", "cpfa", "mmdf"):
         scenario = small(algorithm=algorithm, duration=120.0, seed=4)
         reference = loop.run(assemble(scenario).world)
         run = assemble(scenario)
