@@ -183,7 +183,13 @@ def test_contacts_match_the_plain_rule_in_a_jam():
         )
         restored_somewhere |= restored > 0
         physics.resolve_contacts(
-            p, rob, world.near, world.n_near, world.bodies, world.shift, world.contact_lists
+            world.params,
+            rob,
+            world.near,
+            world.n_near,
+            world.bodies,
+            world.shift,
+            world.contact_lists,
         )
         assert np.array_equal(rob.x, expected_x) and np.array_equal(rob.y, expected_y), trial
     assert restored_somewhere  # the jams did reach the last resort

@@ -1,8 +1,8 @@
 """The ``jit`` decorator every compiled function of forage uses (``entry`` for those Python calls).
 
 It is ``numba.njit(cache=True)`` with one difference: the on-disk cache lives in a folder named after a
-fingerprint of the compiled sources (forage's ``engine/`` and ``algorithms/``, and the modules of
-algorithms installed from other packages) and of the Numba version.
+fingerprint of the compiled sources (forage's ``engine/``, ``algorithms/`` and ``env/``, and the
+modules of algorithms installed from other packages) and of the Numba version.
 Numba invalidates a cached function only when its *own* file changes, yet our functions inline
 callees from other modules; a fingerprinted folder makes every edit start from a clean cache, so a
 stale machine-code cache can never be mistaken for the current code.
@@ -41,14 +41,14 @@ from numba.core.caching import FunctionCache
 F = TypeVar("F", bound=Callable[..., object])
 
 _PACKAGE_ROOT = Path(__file__).resolve().parent.parent
-_COMPILED_PACKAGES = ("engine", "algorithms")
+_COMPILED_PACKAGES = ("engine", "algorithms", "env")
 _ALGORITHM_GROUP = "forage.algorithms"  # algorithms.registry.GROUP (not imported: no cycle)
 
 
 def _compiled_sources() -> dict[str, Path]:
     """Every source file whose compiled code lands in the cache, by its name within its package:
-    forage's engine and algorithms, and the modules (or packages) of the algorithms installed from
-    other packages."""
+    forage's engine, algorithms and learning interface (``env``), and the modules (or packages) of
+    the algorithms installed from other packages."""
     root = _PACKAGE_ROOT.parent
     sources = {
         str(path.relative_to(root)): path
@@ -183,6 +183,13 @@ def threaded_entry(func: F) -> F:
         return _threaded_twin(func, python_callable=True)(*args)
 
     return call  # type: ignore[return-value]
+
+
+def batch_entry(func: F) -> F:
+    """Like :func:`entry`, with Numba's reference-counting runtime: for the few functions that
+    take a ``numba.typed.List`` of Worlds (``forage.env``: many worlds stepped in one call), which
+    needs it. They only index the list and hand each World to runtime-free code."""
+    return _njit(func, python_callable=True, _nrt=True)
 
 
 #: Names of the compiled functions that Python code has called through :func:`jit`'s fallback
