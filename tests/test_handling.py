@@ -278,3 +278,18 @@ def test_ddsa_is_unaffected_by_the_mmdf_only_readings():
 @pytest.mark.parametrize("name", algorithm_names())
 def test_conformance(name):
     check_algorithm(name)
+
+
+def test_conformance_at_ten_thousand_robots():
+    """The world's rules hold at every step of a 10,000-robot crowd (2.8 robots per m^2 in a 60 m
+    arena: DDSA's spirals pack them about the nest)."""
+    crowd = Scenario().replace(
+        {
+            "robots.count": 10_000,
+            "targets.count": 20_000,
+            "arena.size": 60.0,
+            "duration": 60.0,
+            "recording.rate": 0.5,
+        }
+    )
+    check_algorithm("ddsa", crowd)
