@@ -21,6 +21,7 @@ from forage.assembly import assemble
 from forage.engine import loop
 from forage.engine.jit import jit_disabled, source_fingerprint
 from forage.engine.state import algorithm_tag
+from forage.errors import ConfigError
 
 SHORT = {"arena.size": 6.0, "targets.count": 40, "duration": 400.0, "robots.count": 3}
 TABLES = ("targets", "robots", "trajectory", "events", "messages")
@@ -148,3 +149,62 @@ def test_processes_take_turns_to_save_compiled_code(tmp_path):
     assert out.strip() == "42"
     (index,) = folder.rglob("*.nbi")
     assert index.stat().st_mtime >= released - 0.1
+
+
+# A crowd whose collectors wait a lot (every target left in a claimed sector): 300 robots.
+CROWD = {
+    "algorithm": "mmdf",
+    "robots.count": 300,
+    "targets.count": 1500,
+    "arena.size": 30.0,
+    "duration": 600.0,
+    "recording.rate": 0.2,
+    "seed": 4,
+    "mmdf.when_all_locked": "wait",
+}
+SENSING_ERRORS = {  # every error model that keeps communication perfect (where views are shared)
+    "noise.gps_std": 0.2,
+    "noise.odometry_drift": 0.05,
+    "noise.detection_probability": 0.9,
+    "noise.false_detection_rate": 0.001,
+    "comms.latency": 0.5,
+}
+
+
+@pytest.mark.parametrize(
+    "errors",
+    [SENSING_ERRORS, {**SENSING_ERRORS, "comms.loss": 0.1}],
+    ids=["perfect-comms", "lossy"],
+)
+def test_sharing_the_work_of_robots_with_the_same_view_changes_no_result(errors):
+    """``mmdf.share_views`` (the locked arcs kept for a step, the log classified once for every
+    waiting collector) gives the same tables as each robot doing its own work, in a crowd where
+    collectors wait, claim and retry by the thousand."""
+    scenario = Scenario().replace({**CROWD, **errors})
+    shared = simulate(scenario)
+    waiting = shared.metrics["time_by_activity_s"]["waiting"]
+    assert waiting > 0.1 * 300 * 600.0  # the retries are exercised
+    assert _same(shared, simulate(scenario.replace({"mmdf.share_views": False})))
+
+
+def test_two_threads_give_the_same_run_as_one():
+    """The threaded loop (``forage run --threads 2``: motion, contacts and neighbour lists on two
+    threads) gives the same tables as the single-threaded one, in a crowd with every error model."""
+    scenario = Scenario().replace(
+        {
+            **CROWD,
+            **EVERY_ERROR_MODEL,
+            "algorithm": "ddsa",
+            "robots.count": 200,
+            "arena.size": 15.0,
+            "duration": 30.0,
+        }
+    )
+    one = simulate(scenario)
+    assert one.metrics["contacts"]["total"] > 100  # the contact passes are exercised
+    assert _same(one, simulate(scenario, threads=2))
+
+
+def test_threads_beyond_the_cpus_are_refused():
+    with pytest.raises(ConfigError, match="threads must be between 1 and"):
+        simulate(Scenario().replace(SHORT), threads=0)

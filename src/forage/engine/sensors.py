@@ -9,6 +9,8 @@ from __future__ import annotations
 
 import math
 
+from numba import prange
+
 from .arena import ray_to_segments, wall_within
 from .geometry import (
     in_trapezoid,
@@ -17,7 +19,7 @@ from .geometry import (
     segment_meets_trapezoid,
     to_robot_frame,
 )
-from .jit import jit
+from .jit import jit, phase
 
 SONAR_LEFT = 1
 SONAR_CENTRE = 2
@@ -64,23 +66,28 @@ def build_robot_grid(p, robots, buckets, order, slot_xy, slot_cells):
     buckets[0] = 0
 
 
-@jit
-def find_neighbours(p, robots, buckets, order, slot_xy, slot_cells, near, n_near):
+@phase
+def find_neighbours(params, buckets, order, slot_xy, slot_cells, near, n_near):
     """For every robot, the other robots within ``p.robot_cell`` of it (true positions, as hashed
     by :func:`build_robot_grid`): their ids in ``near[r, :n_near[r]]``. Everything that interacts
     within one step (sonar rays that can fire, contacts) is among them. ``near`` is (N, K) with K
-    large enough for the densest packing of discs (see ``state.neighbour_capacity``)."""
-    cell2 = p.robot_cell * p.robot_cell
-    for r in range(robots.shape[0]):
-        rob = robots[r]
-        x = rob.x
-        y = rob.y
+    large enough for the densest packing of discs (see ``state.neighbour_capacity``).
+
+    ``params``: the engine's (1,) PARAMS. Robots are taken in the hash's order, so that robots of
+    one cell, which scan the same nine buckets, follow each other (the buckets stay in cache); each
+    list is in the order of the scan.
+    """
+    cell2 = params[0].robot_cell * params[0].robot_cell
+    for slot in prange(order.shape[0]):
+        r = order[slot]
+        x = slot_xy[slot, 0]
+        y = slot_xy[slot, 1]
         count = 0
         for dx in range(-1, 2):
             for dy in range(-1, 2):
-                cx = rob.cell_x + dx
-                cy = rob.cell_y + dy
-                b = _bucket(p, cx, cy)
+                cx = slot_cells[slot, 0] + dx
+                cy = slot_cells[slot, 1] + dy
+                b = _bucket(params[0], cx, cy)
                 for k in range(buckets[b], buckets[b + 1]):
                     if slot_cells[k, 0] == cx and slot_cells[k, 1] == cy:
                         if (slot_xy[k, 0] - x) ** 2 + (slot_xy[k, 1] - y) ** 2 <= cell2:
@@ -207,6 +214,36 @@ def sees_home(p, x, y, theta):
 
 # ------------------------------------------------------------------------------------------- sonar
 @jit
+def _wall_range(p, x, y, dx, dy):
+    """Range (m) along the unit ray (dx, dy) from (x, y) to the nearest wall (the square's, the
+    boundary's or an obstacle's), at most ``sonar_range``."""
+    d = p.sonar_range
+    if p.square_walls:
+        d = min(d, ray_to_walls(x, y, dx, dy, p.arena_half))
+    if p.n_walls > 0:
+        d = ray_to_segments(p, x, y, dx, dy, d)
+    return d
+
+
+@jit
+def ray_range(p, robots, near, n_near, r, angle):
+    """Range (m) of a sonar ray of robot ``r`` at heading ``angle`` (rad, world frame), from its
+    centre to the nearest wall (the square's, the boundary's or an obstacle's) or neighbour's disc,
+    at most ``sonar_range``."""
+    x = robots[r].x
+    y = robots[r].y
+    dx = math.cos(angle)
+    dy = math.sin(angle)
+    d = _wall_range(p, x, y, dx, dy)
+    for i in range(n_near[r]):
+        j = near[r, i]
+        hit = ray_hits_disc(x, y, dx, dy, robots[j].x, robots[j].y, p.radius)
+        if 0.0 <= hit < d:
+            d = hit
+    return d
+
+
+@jit
 def sonar(p, robots, near, n_near, r):
     """The three sonar rays of robot ``r``: (bitmask of rays nearer than the trigger distance,
     nearest range over the rays in m). Rays start at the robot centre and stop at walls and at the
@@ -214,12 +251,11 @@ def sonar(p, robots, near, n_near, r):
     x = robots[r].x
     y = robots[r].y
     theta = robots[r].theta
-    count = n_near[r]
     wall_margin = p.arena_half - p.sonar_trigger
     walls_far = not p.square_walls or (abs(x) < wall_margin and abs(y) < wall_margin)
     if p.n_walls > 0 and walls_far:
         walls_far = not wall_within(p, x, y, p.sonar_trigger)
-    if count == 0 and walls_far:
+    if n_near[r] == 0 and walls_far:
         return 0, p.sonar_range  # nothing within the trigger distance: no ray can fire
     mask = 0
     nearest = p.sonar_range
@@ -230,19 +266,53 @@ def sonar(p, robots, near, n_near, r):
             angle, bit = theta, SONAR_CENTRE
         else:
             angle, bit = theta - p.sonar_side, SONAR_RIGHT
-        dx = math.cos(angle)
-        dy = math.sin(angle)
-        d = p.sonar_range
-        if p.square_walls:
-            d = min(d, ray_to_walls(x, y, dx, dy, p.arena_half))
-        if p.n_walls > 0:
-            d = ray_to_segments(p, x, y, dx, dy, d)
-        for i in range(count):
-            j = near[r, i]
-            hit = ray_hits_disc(x, y, dx, dy, robots[j].x, robots[j].y, p.radius)
-            if 0.0 <= hit < d:
-                d = hit
+        d = ray_range(p, robots, near, n_near, r, angle)
         if d < p.sonar_trigger:
             mask |= bit
         nearest = min(nearest, d)
     return mask, nearest
+
+
+_SCAN_ALL_BELOW = 64  # robots: fewer than this, a full sonar range scan tests every robot
+
+
+@jit
+def sonar_ranges(p, robots, buckets, order, slot_xy, slot_cells, r, out, at):
+    """The range (m) of each of robot ``r``'s three sonar rays (left, centre, right) over the
+    whole ``sonar_range`` (walls and every robot's disc, not only its neighbours), into
+    ``out[at : at + 3]``. Uses the robot hash in crowds (``buckets``, ``order`` and its compact
+    copies ``slot_xy``, ``slot_cells``, as :func:`build_robot_grid` left them)."""
+    x = robots[r].x
+    y = robots[r].y
+    theta = robots[r].theta
+    dxs = (math.cos(theta + p.sonar_side), math.cos(theta), math.cos(theta - p.sonar_side))
+    dys = (math.sin(theta + p.sonar_side), math.sin(theta), math.sin(theta - p.sonar_side))
+    for k in range(3):
+        out[at + k] = _wall_range(p, x, y, dxs[k], dys[k])
+    n = robots.shape[0]
+    if n < _SCAN_ALL_BELOW:
+        for j in range(n):
+            if j != r:
+                _rays_meet_disc(p, x, y, dxs, dys, robots[j].x, robots[j].y, out, at)
+        return
+    reach = p.sonar_range + p.radius
+    cx0 = int(math.floor((x - reach) / p.robot_cell))
+    cx1 = int(math.floor((x + reach) / p.robot_cell))
+    cy0 = int(math.floor((y - reach) / p.robot_cell))
+    cy1 = int(math.floor((y + reach) / p.robot_cell))
+    for cx in range(cx0, cx1 + 1):
+        for cy in range(cy0, cy1 + 1):
+            b = _bucket(p, cx, cy)
+            for slot in range(buckets[b], buckets[b + 1]):
+                if slot_cells[slot, 0] == cx and slot_cells[slot, 1] == cy and order[slot] != r:
+                    ox = slot_xy[slot, 0]
+                    oy = slot_xy[slot, 1]
+                    _rays_meet_disc(p, x, y, dxs, dys, ox, oy, out, at)
+
+
+@jit
+def _rays_meet_disc(p, x, y, dxs, dys, cx, cy, out, at):
+    for k in range(3):
+        hit = ray_hits_disc(x, y, dxs[k], dys[k], cx, cy, p.radius)
+        if 0.0 <= hit < out[at + k]:
+            out[at + k] = hit
