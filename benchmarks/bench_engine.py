@@ -216,34 +216,36 @@ def bench_scaling(report: dict, algorithm: str) -> None:
         )
 
 
-TEN_THOUSAND = {**SWARM, "robots.count": 10_000, "duration": 600.0}
-
-
-def bench_goal_10k(report: dict, repeats: int) -> None:
-    """10,000 robots, 100,000 targets, 300 m, 600 simulated seconds, each algorithm (goal: at most
-    60 s, 10 x real time), median of ``repeats`` seeds."""
-    rows = {}
-    for algorithm in ALGORITHMS:
-        scenario = forage.Scenario().replace({**TEN_THOUSAND, "algorithm": algorithm})
-        forage.simulate(scenario.replace({"duration": 1.0}))  # load the compiled code first
-        times = [_engine_seconds(scenario.replace({"seed": k}))[0] for k in range(repeats)]
-        median = statistics.median(times)
-        rows[algorithm] = {
-            "median_s": median,
-            "runs_s": times,
-            "x_real_time": 600.0 / median,
-            "us_per_robot_step": 1e6 * median / (10_000 * 6000),
-        }
-    report["goal_10k"] = rows
-    print(
-        f"\n10,000 robots, 100,000 targets, 300 m, 600 s (goal: at most 60 s), median of {repeats}"
-    )
-    print(f"{'algorithm':<10}{'median s':>10}{'x real time':>13}{'us/robot-step':>15}")
-    for algorithm, row in rows.items():
+def bench_goal_10k(report: dict, repeats: int, sizes: tuple[int, ...]) -> None:
+    """``sizes`` robots (10,000, and 1,000 for the cost per robot-step it is compared with), 100,000
+    targets, 300 m, 600 simulated seconds, each algorithm (goal at 10,000: at most 60 s, 10 x real
+    time; the cost per robot-step at most 1.5 x that at 1,000), median of ``repeats`` seeds."""
+    for n in sizes:
+        rows = {}
+        for algorithm in ALGORITHMS:
+            scenario = forage.Scenario().replace(
+                {**SWARM, "robots.count": n, "duration": 600.0, "algorithm": algorithm}
+            )
+            forage.simulate(scenario.replace({"duration": 1.0}))  # load the compiled code first
+            times = [_engine_seconds(scenario.replace({"seed": k}))[0] for k in range(repeats)]
+            median = statistics.median(times)
+            rows[algorithm] = {
+                "median_s": median,
+                "runs_s": times,
+                "x_real_time": 600.0 / median,
+                "us_per_robot_step": 1e6 * median / (n * 6000),
+            }
+        report[f"goal_{n // 1000}k"] = rows
         print(
-            f"{algorithm:<10}{row['median_s']:>10.1f}{row['x_real_time']:>13.1f}"
-            f"{row['us_per_robot_step']:>15.3f}"
+            f"\n{n:,} robots, 100,000 targets, 300 m, 600 s (goal at 10,000: at most 60 s), "
+            f"median of {repeats}"
         )
+        print(f"{'algorithm':<10}{'median s':>10}{'x real time':>13}{'us/robot-step':>15}")
+        for algorithm, row in rows.items():
+            print(
+                f"{algorithm:<10}{row['median_s']:>10.1f}{row['x_real_time']:>13.1f}"
+                f"{row['us_per_robot_step']:>15.3f}"
+            )
 
 
 def _state_digest(outcome) -> str:
@@ -429,7 +431,7 @@ SECTIONS = {
     "startup": lambda report, args: bench_startup(report),
     **{f"scale-{a}": (lambda report, args, a=a: bench_swarm(report, a)) for a in ALGORITHMS},
     **{f"scaling-{a}": (lambda report, args, a=a: bench_scaling(report, a)) for a in ALGORITHMS},
-    "goal-10k": lambda report, args: bench_goal_10k(report, args.big_repeats),
+    "goal-10k": lambda report, args: bench_goal_10k(report, args.big_repeats, args.swarm_sizes),
     "threads": lambda report, args: bench_threads(report, args.big_repeats),
     "memory": lambda report, args: bench_memory(report),
 }
@@ -449,6 +451,13 @@ def main() -> None:
         type=int,
         default=3,
         help="runs per median of the 10,000-robot and threads sections (default 3)",
+    )
+    parser.add_argument(
+        "--swarm-sizes",
+        type=lambda text: tuple(int(n) for n in text.split(",")),
+        default=(1000, 10_000),
+        metavar="N,N",
+        help="robot counts of the goal-10k section (default 1000,10000)",
     )
     args = parser.parse_args()
     names = args.only or (["paper", "startup"] if args.quick else list(SECTIONS))
