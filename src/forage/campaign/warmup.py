@@ -80,7 +80,8 @@ def engine_cached(algorithms: Collection[str]) -> bool:
     from numba.core.caching import _CacheLocator
 
     folder = Path(cache_dir()) / _CacheLocator.get_suitable_cache_subpath(loop.__file__)
-    return len(list(folder.glob("loop.run_steps-*.nbc"))) >= len(algorithms)
+    name = loop.run_steps.py_func.__qualname__  # type: ignore[attr-defined]  # names the files
+    return len(list(folder.glob(f"loop.{name}-*.nbc"))) >= len(algorithms)
 
 
 def warm_up(algorithm: str) -> None:
