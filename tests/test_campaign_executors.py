@@ -91,13 +91,14 @@ def test_dask_cluster_matches_in_process(sweep, in_process, tmp_path):
 RESUMABLE = """
 [campaign]
 name = "resumable"
-replicates = 12
+replicates = 24
 seed = 3
 [base]
 recording.rate = 0.0
 [grid]
 targets.distribution = ["uniform", "clustered"]
-"""  # 48 paper-scenario runs (3 robots, 256 targets, one hour): a few seconds on two workers
+"""  # 96 paper-scenario runs (3 robots, 256 targets, one hour): a few seconds on two workers,
+# enough that a signal sent after the sixth is stored lands before the last (on a loaded machine)
 
 
 @pytest.fixture(scope="module")
