@@ -91,14 +91,18 @@ def test_dask_cluster_matches_in_process(sweep, in_process, tmp_path):
 RESUMABLE = """
 [campaign]
 name = "resumable"
-replicates = 24
+replicates = 12
 seed = 3
 [base]
 recording.rate = 0.0
+robots.count = 10
+targets.count = 600
+arena.size = 25.0
 [grid]
 targets.distribution = ["uniform", "clustered"]
-"""  # 96 paper-scenario runs (3 robots, 256 targets, one hour): a few seconds on two workers,
-# enough that a signal sent after the sixth is stored lands before the last (on a loaded machine)
+"""  # 48 runs of 10 robots (about 0.13 s each): 3 s on two workers. Runs as short as the paper's
+# (0.035 s) finish faster than the campaign stores them on a loaded machine, and a signal sent after
+# the sixth is stored found every run done.
 
 
 @pytest.fixture(scope="module")
