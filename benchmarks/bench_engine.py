@@ -1,6 +1,6 @@
 """Engine benchmarks: speed of one run, compile and start-up times, scale, and scaling curves.
 
-    python benchmarks/bench_engine.py            # everything (about 15 minutes on 2 cores)
+    python benchmarks/bench_engine.py            # everything (about 70 minutes on 2 cores)
     python benchmarks/bench_engine.py --quick    # the paper scenario, compile and start-up only
     python benchmarks/bench_engine.py --only scale-ddsa scale-mmdf
     python benchmarks/bench_engine.py --only arenas   # several nests and obstacles (issue 16)
