@@ -100,9 +100,8 @@ targets.count = 600
 arena.size = 25.0
 [grid]
 targets.distribution = ["uniform", "clustered"]
-"""  # 48 runs of 10 robots (about 0.13 s each): 3 s on two workers. Runs as short as the paper's
-# (0.035 s) finish faster than the campaign stores them on a loaded machine, and a signal sent after
-# the sixth is stored found every run done.
+"""  # 48 runs of 10 robots (about 0.13 s each, 3 s on two workers): long enough that a signal sent
+# once six are stored lands before the last is (with paper-scenario runs, 0.035 s, it once did not)
 
 
 @pytest.fixture(scope="module")
@@ -111,6 +110,13 @@ def resumable(tmp_path_factory):
     (folder / "campaign.toml").write_text(RESUMABLE)
     clean = run_campaign(folder / "campaign.toml", folder / "clean", workers=2, progress=False)
     return folder / "campaign.toml", clean
+
+
+def _default_interrupt() -> None:
+    """In the child before it runs forage: Ctrl-C's default action back. The tests may run with
+    SIGINT ignored (a background job of a non-interactive shell, e.g. ``.ci/run &``), an ignored
+    signal stays ignored across exec, and Python then installs no KeyboardInterrupt handler."""
+    signal.signal(signal.SIGINT, signal.SIG_DFL)
 
 
 @pytest.mark.parametrize("stop", [signal.SIGKILL, signal.SIGINT, signal.SIGTERM])
@@ -130,7 +136,13 @@ def test_killed_campaign_resumes_to_the_same_tables(resumable, tmp_path, stop):
         "2",
         "--quiet",
     ]
-    process = subprocess.Popen(command, start_new_session=True, stderr=subprocess.PIPE, text=True)
+    process = subprocess.Popen(
+        command,
+        start_new_session=True,
+        stderr=subprocess.PIPE,
+        text=True,
+        preexec_fn=_default_interrupt,
+    )
     try:
         deadline = time.monotonic() + 120
         while len(list((store / "runs").glob("*.parquet"))) < 6:
