@@ -58,8 +58,8 @@ def simulate(
             ``targets.layout_file`` (with ``targets.distribution = "file"``).
         progress: called with the simulated time (s) reached, about every simulated minute.
         threads: threads for the motion phase (Numba's; at most the CPUs). The results are the same
-            on any number; one is the default because, on 2 cores, two were measured no faster
-            (docs/benchmarks.md).
+            on any number. Two paid 5-22% from 1,000 robots on a quiet 2-core machine and cost
+            below that, or when the other core is busy (docs/benchmarks.md): one is the default.
         **overrides: parameter changes, see :func:`resolve`.
 
     Raises:
