@@ -143,7 +143,7 @@ def phase(func: F) -> F:
     twin for the threaded one (:func:`threaded_entry`) whose loops run on Numba's threads. Each
     iteration of such a loop must touch only its own robot's state (and add to integer totals):
     the results are then the same on any number of threads."""
-    dispatcher = _jit(func)
+    dispatcher = jit(func)
     _PHASE_SOURCES[id(dispatcher)] = func
     return dispatcher
 
@@ -208,11 +208,7 @@ def jit(func: F) -> F:
     machine-code entry called from Python would crash the interpreter); the disk cache only ever
     holds the wrapper-less one.
     """
-    return _jit(func)
-
-
-def _jit(func: F, **options: object) -> F:
-    dispatcher = _njit(func, python_callable=False, **options)
+    dispatcher = _njit(func, python_callable=False)
     if not isinstance(dispatcher, numba.core.dispatcher.Dispatcher):  # NUMBA_DISABLE_JIT=1
         return dispatcher
     wrapped: list[Callable[..., object]] = []

@@ -173,9 +173,19 @@ def nearest_claimable(p, ap, board, targets, robots, r, step, px, py, respect_se
             if window < 0.0:
                 ring += 1 - 2 * direction
                 continue
-            if window >= math.pi:
-                for k in range(n_free):
-                    lo, hi = arcs[split + k, 0], arcs[split + k, 1]
+            for turn in range(-1, 2):  # the window, unwrapped into [-pi, pi]
+                if window >= math.pi:  # any bearing will do: every free arc, once
+                    if turn != 0:
+                        continue
+                    a, b = -math.pi, math.pi
+                else:
+                    a = max(-math.pi, phi - window + 2.0 * math.pi * turn)
+                    b = min(math.pi, phi + window + 2.0 * math.pi * turn)
+                    if a > b:
+                        continue
+                k = _first_arc_ending_after(arcs, split, n_free, a)
+                while k < n_free and arcs[split + k, 0] <= b:
+                    lo, hi = max(a, arcs[split + k, 0]), min(b, arcs[split + k, 1])
                     _scan_arc(
                         p,
                         ap,
@@ -192,32 +202,7 @@ def nearest_claimable(p, ap, board, targets, robots, r, step, px, py, respect_se
                         n_merged,
                         False,
                     )
-            else:
-                for turn in range(-1, 2):  # the window, unwrapped into [-pi, pi]
-                    a = max(-math.pi, phi - window + 2.0 * math.pi * turn)
-                    b = min(math.pi, phi + window + 2.0 * math.pi * turn)
-                    if a > b:
-                        continue
-                    k = _first_arc_ending_after(arcs, split, n_free, a)
-                    while k < n_free and arcs[split + k, 0] <= b:
-                        lo, hi = max(a, arcs[split + k, 0]), min(b, arcs[split + k, 1])
-                        _scan_arc(
-                            p,
-                            ap,
-                            board,
-                            targets,
-                            robots,
-                            r,
-                            step,
-                            ring,
-                            lo,
-                            hi,
-                            px,
-                            py,
-                            n_merged,
-                            False,
-                        )
-                        k += 1
+                    k += 1
             ring += 1 - 2 * direction
     if best[1] < 0 and best[4] == 0.0:
         for ring in range(p.n_rings):
