@@ -5,11 +5,13 @@ A :class:`Result` holds pandas tables (robots numbered 1..N, targets 0..M-1, tim
 * ``targets``: one row per target: position, cluster, detection, first claim, pick-up and delivery
   times and robots;
 * ``robots``: one row per robot: distance driven, contacts, obstacle events, pick-ups, deliveries,
-  time per activity, final role and mode, its nest, and its round trips (``trips``: drop-offs that
+  time per activity (role) and its time budget (``budget_*_s``: travelling, avoiding, held,
+  picking up, dropping off, waiting), metres of search legs passed over unswept, final role and mode, its nest, and its round trips (``trips``: drop-offs that
   delivered after an earlier drop-off; the distance driven on them and the targets they delivered);
-* ``trajectory``: true and believed poses, mode, role, load and timed action (``action``: 0 none,
-  1 picking up, 2 dropping off, 3 backing away, plus 4 while side-stepping an obstacle) of every robot, sampled
-  at ``recording.rate``;
+* ``trajectory``: true and believed poses, mode, role, load, timed action (``action``: 0 none,
+  1 picking up, 2 dropping off, 3 backing away, plus 4 during an obstacle episode) and time-budget
+  activity (``budget``: ``engine.codes.BUDGET_NAMES`` index, -1 dead) of every robot, sampled at
+  ``recording.rate``;
 * ``events``: every target state change (detected, claimed, unclaimed, picked_up, delivered,
   marked_lost) with its time and robot;
 * ``messages``: the bus log (MMDF): time, topic, sender, target, position;
@@ -215,6 +217,9 @@ def build_result(scenario: Scenario, plan: Plan, layout_groups: np.ndarray, outc
     activity = {
         f"{name}_s": rb.activity_steps[:, k] * dt for k, name in enumerate(codes.ACTIVITY_NAMES)
     }
+    budget = {
+        f"budget_{name}_s": rb.budget_steps[:, k] * dt for k, name in enumerate(codes.BUDGET_NAMES)
+    }
     robots = pd.DataFrame(
         {
             "id": np.arange(1, len(rb) + 1),
@@ -229,6 +234,8 @@ def build_result(scenario: Scenario, plan: Plan, layout_groups: np.ndarray, outc
             "pickups": rb.pickups,
             "deliveries": rb.deliveries,
             **activity,
+            **budget,
+            "search_skipped_m": rb.skipped,
             "died_at_s": _times(np.where(rb.alive, -1, rb.death_step), dt),
             "final_role": [codes.ROLE_NAMES[k] for k in rb.role],
             "final_mode": [module.MODE_NAMES[k] for k in rb.mode],
@@ -258,6 +265,7 @@ def build_result(scenario: Scenario, plan: Plan, layout_groups: np.ndarray, outc
             "role": samples.role.ravel(),
             "carried": samples.carried.ravel(),
             "action": samples.action.ravel(),
+            "budget": samples.budget.ravel(),
         }
     )
     ev = w.events[: int(c.events)]
@@ -313,6 +321,7 @@ def _metrics(result: Result, outcome: Any) -> dict[str, Any]:
     nest_obstacle = int(rb["nest_area_obstacle_events"].sum())
     published = {codes.TOPIC_NAMES[k]: int(c.published[k]) for k in range(codes.N_TOPICS)}
     activity = {name: float(rb[f"{name}_s"].sum()) for name in codes.ACTIVITY_NAMES}
+    budget = {name: float(rb[f"budget_{name}_s"].sum()) for name in codes.BUDGET_NAMES}
     return {
         "algorithm": s.algorithm,
         "distribution": s.targets.distribution,
@@ -345,6 +354,7 @@ def _metrics(result: Result, outcome: Any) -> dict[str, Any]:
         "messages": published,
         "messages_total": int(sum(published.values())),
         "time_by_activity_s": activity,
+        "time_budget_s": budget,
         "distance_m": float(rb["distance_m"].sum()),
         "robot_deaths": int(c.deaths),
         "false_detections": int(c.ghosts),
@@ -354,6 +364,7 @@ def _metrics(result: Result, outcome: Any) -> dict[str, Any]:
         "plan_skipped_m": None
         if result.plan.skipped_m is None
         else float(sum(result.plan.skipped_m)),
+        "search_skipped_m": float(rb["search_skipped_m"].sum()),
         "steps": outcome.steps,
         "finished_early": outcome.finished_early,
         "wall_time_s": outcome.wall_time,

@@ -273,7 +273,17 @@ class RobotParams(Section):
         1.308, "m", "distance of the first ring of start poses from (0, 0)", gt=0
     )
     start_spacing: float = param(
-        0.5, "m", "spacing of further start rings and of robots on them", gt=0
+        1.0,
+        "m",
+        "spacing of further start rings and of robots on them (centre to centre)",
+        gt=0,
+    )
+    contacts: str = param(
+        "push",
+        "",
+        "hard contacts: 'push' (rigid bodies of equal mass: a driving robot pushes one in its way, "
+        "as in Gazebo) or 'hold' (a robot that stood still is never moved)",
+        choices=("push", "hold"),
     )
     speed: float = param(0.3, "m/s", "cruise speed (plausible 0.15-0.5)", gt=0)
     turn_rate: float = param(1.0, "rad/s", "maximum |omega| (plausible 0.5-3)", gt=0)
@@ -345,6 +355,30 @@ class AvoidanceParams(Section):
         True,
         "",
         "robots not carrying treat the nest as an obstacle when its tags are in view (Swarmathon)",
+    )
+    during_dropoff: bool = param(
+        True,
+        "",
+        "obstacle handling stays on from the first sight of home tags while carrying until the "
+        "drop-off ends (DDSA-ROS; off: the refactored base code's drop-off state disables it)",
+    )
+    ignore_centre_after_pickup: bool = param(
+        True,
+        "",
+        "after a pick-up the centre sonar ray is ignored until it reads beyond the trigger "
+        "distance (the base code: the cube blocks it)",
+    )
+    rotate_clear_time: float = param(
+        0.5,
+        "s",
+        "rotate response: keep rotating until no ray has read under the trigger this long",
+        ge=0,
+    )
+    rotate_forward: float = param(
+        0.5,
+        "m",
+        "rotate response: once clear, a waypoint this far straight ahead (0: resume at once)",
+        ge=0,
     )
 
 

@@ -21,6 +21,8 @@ import math
 
 from ..engine.arena import free_point, nest_at, nest_distance
 from ..engine.codes import (
+    AVOID_ROTATE,
+    AVOID_SIDESTEP,
     BACK,
     BACKING,
     DRIVE,
@@ -139,71 +141,319 @@ def pop_waypoint(rob):
         rob.wp_next += 1
 
 
+# ------------------------------------------------------------------------- sweeping a search path
+@jit
+def _leg(rob, waypoints):
+    """The leg robot ``rob`` sweeps: (x0, y0, ux, uy, length) of the line from the waypoint
+    before its goal waypoint to it (m; unit direction); length 0 when the goal waypoint is the
+    first of its traversal (``wp_start``: driven to, not swept) or the stack is empty."""
+    k = rob.wp_next
+    if k <= rob.wp_start or k >= rob.wp_end:
+        return 0.0, 0.0, 1.0, 0.0, 0.0
+    x0 = waypoints[k - 1, 0]
+    y0 = waypoints[k - 1, 1]
+    dx = waypoints[k, 0] - x0
+    dy = waypoints[k, 1] - y0
+    length = math.hypot(dx, dy)
+    if length < 1e-9:
+        return x0, y0, 1.0, 0.0, 0.0
+    return x0, y0, dx / length, dy / length, length
+
+
+@jit
+def _next_leg(rob):
+    """The goal waypoint is done with: pop it and start the next leg, nothing of it seen yet."""
+    pop_waypoint(rob)
+    rob.leg_seen = 0.0
+    rob.leg_rejoin = -1.0
+
+
+@jit
+def _track(p, rob, x0, y0, ux, uy, length):
+    """Extend how far along the leg the camera has covered: while the robot is on the leg (within
+    the goal tolerance of its line) and faces along it, its footprint reaches ``cam_far`` ahead."""
+    along = (rob.est_x - x0) * ux + (rob.est_y - y0) * uy
+    across = (rob.est_x - x0) * -uy + (rob.est_y - y0) * ux
+    if abs(across) > p.goal_tolerance or along < -p.goal_tolerance or along > length:
+        return
+    facing = math.cos(rob.est_theta) * ux + math.sin(rob.est_theta) * uy
+    if facing < math.cos(p.heading_tolerance):
+        return
+    rob.leg_seen = max(rob.leg_seen, min(length, along + p.cam_far))
+
+
+@jit
+def _rejoin(p, rob, x0, y0, ux, uy, along):
+    """Drive back to the point ``along`` (m) the leg, from where the sweep goes on."""
+    rob.leg_rejoin = along
+    set_goal(p, rob, x0 + along * ux, y0 + along * uy, DRIVE)
+
+
+@jit
+def _advance(p, rob, waypoints):
+    """The robot gave up its goal (a waypoint or a point it was driving back to): go on one
+    camera depth (``cam_far - cam_near``) further along the leg than it has covered or was driving
+    back to, adding to ``rob.skipped`` whatever of the leg that leaves unseen; past the leg's end,
+    on to the next leg. False if no waypoint is left."""
+    x0, y0, ux, uy, length = _leg(rob, waypoints)
+    if length == 0.0:  # its traversal's first waypoint cannot be reached: sweep on from the next
+        _next_leg(rob)
+        x0, y0, ux, uy, length = _leg(rob, waypoints)
+        if rob.wp_next >= rob.wp_end:
+            return False
+    depth = p.cam_far - p.cam_near
+    target = max(rob.leg_seen - p.cam_near, rob.leg_rejoin) + depth
+    target = max(target, 0.0)
+    if target + p.cam_near >= length:
+        rob.skipped += max(0.0, length - rob.leg_seen)
+        _next_leg(rob)
+        if rob.wp_next >= rob.wp_end:
+            return False
+        x0, y0, ux, uy, length = _leg(rob, waypoints)
+        _rejoin(p, rob, x0, y0, ux, uy, 0.0)
+        return True
+    rob.skipped += max(0.0, target + p.cam_near - rob.leg_seen)
+    rob.leg_seen = max(rob.leg_seen, target + p.cam_near)
+    _rejoin(p, rob, x0, y0, ux, uy, target)
+    return True
+
+
+@jit
+def sweep_waypoints(p, robots, r, near, n_near, response, waypoints):
+    """One step of robot ``r`` sweeping its waypoint stack as a search path, leaving no part of a
+    leg unseen (``mmdf``'s searchers): False once the stack is empty, else True (the step is
+    spent).
+
+    Obstacles are handled as :func:`handle_obstacles` does, with ``response``. An obstacle episode
+    takes the robot off its leg, so when it ends the robot drives back to the point of the leg up
+    to which its camera had covered it (``leg_seen`` less the footprint's near edge) and turns to
+    face the waypoint there, rather than cutting across to the waypoint. A goal given up after
+    ``give_up_after`` episodes (the waypoint, or the point it was driving back to) is passed by one
+    camera depth further along the leg (:func:`_advance`), which leaves nothing unseen the first
+    time; what a blockage that lasts makes the robot pass over is added to ``rob.skipped`` (m)."""
+    rob = robots[r]
+    was_avoiding = rob.avoiding
+    if handle_obstacles(p, robots, r, near, n_near, response):
+        return True
+    if rob.wp_next >= rob.wp_end:
+        return False
+    x0, y0, ux, uy, length = _leg(rob, waypoints)
+    if was_avoiding and length > 0.0 and rob.leg_rejoin < 0.0:  # back to where the sweep stopped
+        back = min(length, max(0.0, rob.leg_seen - p.cam_near))
+        bx = x0 + back * ux
+        by = y0 + back * uy
+        if math.hypot(bx - rob.est_x, by - rob.est_y) >= p.goal_tolerance:
+            _rejoin(p, rob, x0, y0, ux, uy, back)
+            return True
+    if rob.leg_rejoin >= 0.0:
+        if goal_reached(p, rob):
+            rob.leg_rejoin = -1.0
+            head_for_waypoint(p, rob, waypoints, PIVOT)  # face the waypoint: sweep on from here
+        elif gave_up_goal(p, rob):
+            return _advance(p, rob, waypoints)
+        return True
+    if length > 0.0:
+        _track(p, rob, x0, y0, ux, uy, length)
+    if goal_reached(p, rob):
+        _next_leg(rob)
+        return head_for_waypoint(p, rob, waypoints, PIVOT)
+    if gave_up_goal(p, rob):
+        return _advance(p, rob, waypoints)
+    return True
+
+
+@jit
+def begin_traversal(p, rob, waypoints, first, end, motion):
+    """Make rows ``first`` .. ``end - 1`` of the waypoints the robot's stack, a fresh traversal
+    (its first waypoint driven to, the legs after it swept), and head for the first; False if
+    there are none."""
+    rob.wp_next = first
+    rob.wp_end = end
+    rob.wp_start = first
+    rob.leg_seen = 0.0
+    rob.leg_rejoin = -1.0
+    return head_for_waypoint(p, rob, waypoints, motion)
+
+
 # ------------------------------------------------------------------------------- obstacle handling
 @jit
-def handle_obstacles(p, robots, r, near, n_near):
-    """Obstacle handling for one step of robot ``r``: True while it side-steps (the algorithm's own
-    navigation is then suspended), False when it may navigate.
+def in_drop_off(rob):
+    """True from the first sight of home tags while carrying until the cargo is released (the base
+    code's drop-off state; the timed actions that follow are never decisions)."""
+    return rob.n_carried > 0 and rob.home_phase != HOME_DRIVE
+
+
+@jit
+def handle_obstacles(p, robots, r, near, n_near, response=AVOID_SIDESTEP):
+    """Obstacle handling for one step of robot ``r``: True while an obstacle episode lasts (the
+    algorithm's own navigation is then suspended), False when it may navigate.
 
     An Obstacle Detection event needs a robot driving to a goal (not turning in place: a robot
     pivoting at a corner by a wall drives into nothing), a sonar ray interrupted nearer than the
     trigger distance, and that obstacle nearer than the goal. A robot held in place by contacts for
     ``stall_timeout`` while driving (which no sonar ray may show: robots jammed side by side) gets
     the same event, as if blocked straight ahead; so does a robot not carrying that drives at the
-    nest with its tags in view (``avoidance.nest_is_obstacle``, see :func:`_nest_ahead`). Each
-    event sets a new side step from where the robot is, except while it is turning in place (toward
-    its side step: re-planning then, each time its turning sonar sweeps past an obstacle, would
-    leave it spinning in a crowd). An episode ends when a side step is reached or
-    ``sidestep_timeout`` after it began. Its first event is counted (and, within
-    ``nest_area_radius`` of the nest centre, counted as a nest-area event). ``near``, ``n_near``
-    are the neighbour lists the sonar looks at.
+    nest with its tags in view (``avoidance.nest_is_obstacle``, see :func:`_nest_ahead`). After a
+    pick-up the centre ray is ignored until it reads beyond the trigger distance
+    (``avoidance.ignore_centre_after_pickup``), and during a drop-off (:func:`in_drop_off`) there
+    are no events unless ``avoidance.during_dropoff``: the Swarmathon base code's rules.
+
+    ``response`` is the algorithm's (``codes.AVOID_*``): the paper's side step
+    (:func:`_side_step`) or the base code's rotation (:func:`_rotate_away`). An episode's first
+    event is counted (and, within ``nest_area_radius`` of the nest centre, counted as a nest-area
+    event). ``near``, ``n_near`` are the neighbour lists the sonar looks at.
     """
     rob = robots[r]
     if rob.motion == STOP:
         return False
-    sonar_mask, sonar_range = sonar(p, robots, near, n_near, r)
-    if p.stall_steps > 0 and rob.stalled >= p.stall_steps:
-        sonar_mask |= SONAR_CENTRE
-        sonar_range = 0.0
+    if not p.avoid_in_dropoff and in_drop_off(rob):
+        if rob.avoiding:
+            _end_episode(rob)
         rob.stalled = 0
-    driving = rob.v > 0.0  # last step's command
-    if p.nest_obstacle and rob.n_carried == 0 and driving:
+        return False
+    mask, nearest, nest = _obstacle_reading(p, robots, r, near, n_near)
+    if response == AVOID_ROTATE:
+        return _rotate_away(p, rob, mask, nearest, nest)
+    return _side_step(p, rob, mask, nearest)
+
+
+@jit
+def _obstacle_reading(p, robots, r, near, n_near):
+    """What robot ``r`` reads as obstacles this step: (side bits, distance in m, whether the
+    nearest is a nest): the sonar (its centre ray ignored after a pick-up until it reads clear), a
+    stall as a blocked centre, the nest ahead as an obstacle to a robot not carrying."""
+    rob = robots[r]
+    mask, nearest = sonar(p, robots, near, n_near, r)
+    if rob.ignore_centre:
+        if mask & SONAR_CENTRE:
+            mask &= ~SONAR_CENTRE
+            if mask == 0:
+                nearest = p.sonar_range
+        else:
+            rob.ignore_centre = False
+    if p.stall_steps > 0 and rob.stalled >= p.stall_steps:
+        mask |= SONAR_CENTRE
+        nearest = 0.0
+        rob.stalled = 0
+    nest = False
+    if p.nest_obstacle and rob.n_carried == 0 and rob.v > 0.0:
         nest_mask, nest_range = _nest_ahead(p, rob)
-        if nest_mask != 0 and nest_range < sonar_range:
-            sonar_mask |= nest_mask
-            sonar_range = nest_range
-    if sonar_mask != 0 and sonar_range < distance_to_goal(rob) and driving:
+        if nest_mask != 0 and nest_range < nearest:
+            mask |= nest_mask
+            nearest = nest_range
+            nest = True
+    return mask, nearest, nest
+
+
+@jit
+def _begin_episode(p, rob):
+    """An obstacle episode begins: save the goal (the oldest entry of the stack) and count it."""
+    rob.avoiding = True
+    rob.rotating = False
+    rob.resume_x = rob.goal_x
+    rob.resume_y = rob.goal_y
+    rob.resume_motion = rob.motion
+    rob.sidestep_left = p.sidestep_steps
+    rob.goal_episodes += 1
+    rob.obstacle_events += 1
+    if nest_distance(p, rob.x, rob.y) <= p.nest_area_radius:
+        rob.nest_obstacle_events += 1
+
+
+@jit
+def _end_episode(rob):
+    """The episode is over: resume the oldest saved goal."""
+    rob.avoiding = False
+    rob.rotating = False
+    rob.goal_x = rob.resume_x
+    rob.goal_y = rob.resume_y
+    rob.motion = rob.resume_motion
+
+
+@jit
+def _side_step(p, rob, mask, nearest):
+    """The paper's response (section II): on each event a new side step from where the robot is,
+    except while it is turning in place toward its side step (re-planning then, each time its
+    turning sonar sweeps past an obstacle, would leave it spinning in a crowd). The episode ends
+    when a side step is reached or ``sidestep_timeout`` after it began."""
+    driving = rob.v > 0.0  # last step's command
+    if mask != 0 and nearest < distance_to_goal(rob) and driving:
         if not rob.avoiding:
-            rob.avoiding = True
-            rob.resume_x = rob.goal_x
-            rob.resume_y = rob.goal_y
-            rob.resume_motion = rob.motion
-            rob.sidestep_left = p.sidestep_steps
-            rob.goal_episodes += 1
-            rob.obstacle_events += 1
-            if nest_distance(p, rob.x, rob.y) <= p.nest_area_radius:
-                rob.nest_obstacle_events += 1
+            _begin_episode(p, rob)
         # Side-step away from the obstacle: to the right unless only the right ray is blocked.
         turn = -p.sidestep_angle
-        if (sonar_mask & SONAR_RIGHT) and not (sonar_mask & SONAR_LEFT):
+        if (mask & SONAR_RIGHT) and not (mask & SONAR_LEFT):
             turn = p.sidestep_angle
-        heading = rob.est_theta + turn
-        limit = p.reach - _GOAL_MARGIN
-        rob.goal_x = clamp(rob.est_x + p.sidestep_distance * math.cos(heading), -limit, limit)
-        rob.goal_y = clamp(rob.est_y + p.sidestep_distance * math.sin(heading), -limit, limit)
-        if p.n_walls > 0:
-            _free_goal(p, rob)
-        rob.motion = DRIVE
+        _goal_ahead(p, rob, rob.est_theta + turn, p.sidestep_distance)
     if rob.avoiding:
         rob.sidestep_left -= 1
         if goal_reached(p, rob) or rob.sidestep_left <= 0:
-            rob.avoiding = False
-            rob.goal_x = rob.resume_x
-            rob.goal_y = rob.resume_y
-            rob.motion = rob.resume_motion
+            _end_episode(rob)
             return False
         return True
     return False
+
+
+@jit
+def _rotate_away(p, rob, mask, nearest, nest):
+    """The Swarmathon base code's response (``ObstacleController``, SwarmBaseCode-ROS @0ee11c3): on
+    an event the robot rotates in place (clockwise; away from the side of the nest for the nest)
+    until no ray has read under the trigger distance for ``rotate_clear_time``, then drives to a
+    waypoint ``rotate_forward`` straight ahead; an event on the way rotates it again. The episode
+    ends at that waypoint (or ``sidestep_timeout`` after the robot began driving to it)."""
+    if rob.avoiding and rob.rotating:
+        if mask != 0 and nearest < math.hypot(rob.resume_x - rob.est_x, rob.resume_y - rob.est_y):
+            rob.clear_steps = 0
+        else:
+            rob.clear_steps += 1
+        if rob.clear_steps >= p.rotate_clear_steps:
+            if p.rotate_forward <= 0.0:
+                _end_episode(rob)
+                return False
+            rob.rotating = False
+            rob.sidestep_left = p.sidestep_steps
+            _goal_ahead(p, rob, rob.est_theta, p.rotate_forward)
+        else:
+            _spin(rob)
+        return True
+    if mask != 0 and nearest < distance_to_goal(rob) and rob.v > 0.0:
+        if not rob.avoiding:
+            _begin_episode(p, rob)
+        rob.rotating = True
+        rob.clear_steps = 0
+        # Physical obstacles: always the same way (-K_angular); the nest: away from its side.
+        rob.rotate_dir = 1.0 if nest and (mask & SONAR_RIGHT) else -1.0
+        _spin(rob)
+        return True
+    if rob.avoiding:
+        rob.sidestep_left -= 1
+        if goal_reached(p, rob) or rob.sidestep_left <= 0:
+            _end_episode(rob)
+            return False
+        return True
+    return False
+
+
+@jit
+def _spin(rob):
+    """Turn in place in the episode's direction (toward a heading a right angle round, re-set
+    each step, so that it turns at the full turn rate)."""
+    heading = rob.est_theta + rob.rotate_dir * 0.5 * math.pi
+    rob.goal_x = rob.est_x + 100.0 * math.cos(heading)
+    rob.goal_y = rob.est_y + 100.0 * math.sin(heading)
+    rob.motion = PIVOT
+
+
+@jit
+def _goal_ahead(p, rob, heading, distance):
+    """Drive to the point ``distance`` (m) from the robot along ``heading`` (rad), clipped to
+    where its centre can go."""
+    limit = p.reach - _GOAL_MARGIN
+    rob.goal_x = clamp(rob.est_x + distance * math.cos(heading), -limit, limit)
+    rob.goal_y = clamp(rob.est_y + distance * math.sin(heading), -limit, limit)
+    if p.n_walls > 0:
+        _free_goal(p, rob)
+    rob.motion = DRIVE
 
 
 @jit

@@ -47,7 +47,7 @@ from typing import Any, NoReturn, Protocol
 
 import numpy as np
 
-from ..engine.codes import N_ACTIVITIES
+from ..engine.codes import AVOID_NAMES, N_ACTIVITIES
 from ..engine.state import NO_RECORD, algorithm_tag, records
 from ..errors import ConfigError
 
@@ -76,6 +76,20 @@ DECIDE_ARGUMENTS: tuple[tuple[str, str], ...] = (
 )
 START_ARGUMENTS = ("p", "ap", "robots", "waypoints", "memory", "shared")
 FINISHED_ARGUMENTS = ("rob",)
+
+
+def obstacle_response_param(default: str, source: str) -> Any:
+    """An algorithm's ``obstacle_response`` parameter (``behaviours.handle_obstacles``): the
+    paper's side step or the Swarmathon base code's rotation, ``default`` as ``source`` reads."""
+    from ..scenario import param
+
+    return param(
+        default,
+        "",
+        f"response to an obstacle: sidestep (the paper's section II) or rotate (the Swarmathon "
+        f"base code's ObstacleController); default: {source}",
+        choices=AVOID_NAMES,
+    )
 
 
 @dataclass(frozen=True)

@@ -33,6 +33,7 @@ import numpy as np
 from ..engine.arena import nearest_nest
 from ..engine.bus import publish, visible
 from ..engine.codes import (
+    AVOID_NAMES,
     ACT_COLLECTING,
     ACT_SEARCHING,
     BACKING,
@@ -52,7 +53,7 @@ from ..engine.sensors import sees_home
 from ..engine.state import records
 from ..scenario import Scenario, Section, param
 from . import behaviours
-from .contract import Plan
+from .contract import Plan, obstacle_response_param
 
 NAME = "cpfa"
 SUMMARY = (
@@ -102,6 +103,7 @@ class Params(Section):
         "how cargo is dropped: pass_over (the Swarmathon base code's), edge, on_sight",
         choices=DROPOFF_NAMES,
     )
+    obstacle_response: str = obstacle_response_param("rotate", "CPFA-ROS, built on the base code")
 
 
 PHEROMONE_THRESHOLD = 0.001  # Pheromone.cpp: a pheromone is active while its strength exceeds this
@@ -120,6 +122,7 @@ PARAMS = np.dtype(
         ("step_every", np.int64),  # steps between walk decisions (one search step of travel)
         ("edge", np.float64),  # m: half-side of the square whose edge random departures aim at
         ("dropoff", np.int64),
+        ("obstacle_response", np.int64),  # engine.codes AVOID_*
     ],
     align=True,
 )
@@ -190,6 +193,7 @@ def parameters(scenario: Scenario) -> np.recarray:
         step_every=max(1, round(s.search_step / (scenario.robots.speed * scenario.dt))),
         edge=scenario.arena.size / 2 - scenario.robots.radius,
         dropoff=DROPOFF_NAMES.index(s.dropoff),
+        obstacle_response=AVOID_NAMES.index(s.obstacle_response),
     )
 
 
@@ -487,7 +491,7 @@ def decide(
         if outcome == behaviours.NOT_THERE:
             _start_search(ap, rob, mem, step)
             mode = SEARCH
-    if behaviours.handle_obstacles(p, robots, r, near, n_near):
+    if behaviours.handle_obstacles(p, robots, r, near, n_near, ap.obstacle_response):
         return
     if mode == RETURN:
         if rob.n_carried > 0:

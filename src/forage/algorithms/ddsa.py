@@ -30,6 +30,7 @@ import numpy as np
 
 from ..arena import robot_nests, shape_of
 from ..engine.codes import (
+    AVOID_NAMES,
     ACT_COLLECTING,
     ACT_IDLE,
     ACT_SEARCHING,
@@ -51,7 +52,7 @@ from ..limits import check_search_passes
 from ..scenario import Scenario, Section, param
 from ..territory import Router, clip_path, memo, plan_key, territories
 from . import behaviours
-from .contract import Plan
+from .contract import Plan, obstacle_response_param
 
 NAME = "ddsa"
 SUMMARY = (
@@ -73,12 +74,14 @@ class Params(Section):
         "how cargo is dropped: pass_over (the base code's drop-off controller), edge, on_sight",
         choices=DROPOFF_NAMES,
     )
+    obstacle_response: str = obstacle_response_param("rotate", "DDSA-ROS, built on the base code")
 
     def check(self, scenario: Scenario) -> None:
         check_search_passes("ddsa.gap", self.gap, scenario.arena.size)
 
 
-PARAMS = np.dtype([("dropoff", np.int64)], align=True)  # its drop-off style (engine.codes DROP_*)
+# Its drop-off style (engine.codes DROP_*) and obstacle response (AVOID_*).
+PARAMS = np.dtype([("dropoff", np.int64), ("obstacle_response", np.int64)], align=True)
 # Per-robot memory: the pick-up point it returns to, and the mode an approach interrupted.
 MEMORY = np.dtype(
     [("pickup_x", np.float64), ("pickup_y", np.float64), ("before_approach", np.int8)], align=True
@@ -206,7 +209,13 @@ def _general_plan(scenario: Scenario) -> Plan:
 
 def parameters(scenario: Scenario) -> np.recarray:
     """DDSA's compiled parameters, (1,) ``PARAMS``."""
-    return records(1, PARAMS, dropoff=DROPOFF_NAMES.index(scenario.section(Params).dropoff))
+    s = scenario.section(Params)
+    return records(
+        1,
+        PARAMS,
+        dropoff=DROPOFF_NAMES.index(s.dropoff),
+        obstacle_response=AVOID_NAMES.index(s.obstacle_response),
+    )
 
 
 def memory(scenario: Scenario, plan: Plan) -> np.recarray:
@@ -320,7 +329,7 @@ def decide(
         if outcome == behaviours.NOT_THERE:
             _resume(p, rob, mem, waypoints, mem.before_approach)
             mode = rob.mode
-    if behaviours.handle_obstacles(p, robots, r, near, n_near):
+    if behaviours.handle_obstacles(p, robots, r, near, n_near, ap.obstacle_response):
         return
     done = behaviours.goal_reached(p, rob)
     if mode == GO_TO_NEST:  # the spiral starts from the nest: being at it is enough

@@ -17,7 +17,7 @@ import numpy as np
 import pandas as pd
 from scipy import stats
 
-from ..engine.codes import N_TOPICS, TOPIC_NAMES
+from ..engine.codes import BUDGET_NAMES, N_TOPICS, TOPIC_NAMES
 from ..results import CHECKPOINTS_S, Result
 
 TOPICS = TOPIC_NAMES[:N_TOPICS]
@@ -45,6 +45,9 @@ RUN_METRICS: dict[str, str] = {
     "trip_length_mean_m": "float64",
     "trip_targets_mean": "float64",
     "plan_skipped_m": "float64",
+    "search_skipped_m": "float64",
+    # The time budget, summed over the robots (robot-seconds): travelling, avoiding, held, ...
+    **{f"budget_{name}_s": "float64" for name in BUDGET_NAMES},
     "steps": "Int64",
     "finished_early": "boolean",
     "wall_time_s": "float64",
@@ -61,6 +64,7 @@ SUMMARY_METRICS = (
     "messages_total",
     "distance_m",
     "trip_length_mean_m",
+    *(f"budget_{name}_s" for name in BUDGET_NAMES),
 )
 RUN_COLUMNS = ("run_id", "algorithm", "seed", "status", "error")
 
@@ -92,6 +96,8 @@ def metrics_row(result: Result) -> dict[str, Any]:
         "trip_length_mean_m": m["trips"]["mean_length_m"],
         "trip_targets_mean": m["trips"]["mean_targets"],
         "plan_skipped_m": m["plan_skipped_m"],
+        "search_skipped_m": m["search_skipped_m"],
+        **{f"budget_{name}_s": m["time_budget_s"][name] for name in BUDGET_NAMES},
         "steps": m["steps"],
         "finished_early": m["finished_early"],
         "wall_time_s": m["wall_time_s"],

@@ -34,6 +34,8 @@ JSON_KEYS = (
     "messages",
     "messages_total",
     "time_by_activity_s",
+    "time_budget_s",
+    "search_skipped_m",
     "distance_m",
     "steps",
     "finished_early",
@@ -192,6 +194,14 @@ def summary(result: Result) -> str:
     )
     activity = ", ".join(f"{k} {v:.0f}" for k, v in m["time_by_activity_s"].items() if v)
     lines.append(f"distance {m['distance_m']:.0f} m; robot time (s): {activity}")
+    total = sum(m["time_budget_s"].values())
+    if total > 0:
+        budget = ", ".join(
+            f"{k.replace('_', ' ')} {100 * v / total:.0f}%" for k, v in m["time_budget_s"].items() if v
+        )
+        lines.append(f"time budget: {budget}")
+    if m["search_skipped_m"]:
+        lines.append(f"search legs passed over unseen: {m['search_skipped_m']:.1f} m")
     speed = m["steps"] * s.dt / m["wall_time_s"] if m["wall_time_s"] > 0 else math.inf
     lines.append(f"{m['steps']} steps in {m['wall_time_s']:.3f} s ({speed:,.0f} x real time)")
     return "\n".join(lines)

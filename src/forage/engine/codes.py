@@ -110,6 +110,21 @@ ACT_DEAD = 4
 N_ACTIVITIES = 5
 ACTIVITY_NAMES = ("searching", "collecting", "waiting", "idle", "dead")
 
+# Obstacle responses (``ddsa.obstacle_response``, ``mmdf.obstacle_response``, ...).
+AVOID_SIDESTEP = 0  # the paper's (section II): a side step, a stack of goals, resume the oldest
+AVOID_ROTATE = 1  # the Swarmathon base code's ObstacleController: rotate until clear, then ahead
+AVOID_NAMES = ("sidestep", "rotate")
+
+# The time budget: what a living robot's time goes on, step by step (recording.tally_time).
+BUDGET_TRAVELLING = 0  # driving to a goal (searching, to a target, home) or turning toward it
+BUDGET_AVOIDING = 1  # an obstacle episode: side-stepping, or rotating away and driving clear
+BUDGET_HELD = 2  # commanded to drive but held in place by contacts
+BUDGET_PICKING_UP = 3  # the grasp
+BUDGET_DROPPING_OFF = 4  # from the first sight of home tags, carrying, until it has backed away
+BUDGET_WAITING = 5  # standing still by choice: waiting for a claim, parked, idle
+N_BUDGET = 6
+BUDGET_NAMES = ("travelling", "avoiding", "held", "picking_up", "dropping_off", "waiting")
+
 # Status returned by a chunk of the compiled loop.
 RUNNING = 0  # the chunk's last step was reached
 FINISHED = 1  # every target delivered: the run is over

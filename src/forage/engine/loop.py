@@ -33,7 +33,7 @@ from .codes import ACT_DEAD, EV_DETECTED, FINISHED, GHOST, NEEDS_SPACE, RUNNING
 from .geometry import in_trapezoid
 from .jit import entry, jit, phase, threaded_entry
 from .physics import command, count_contacts, integrate, localise, resolve_contacts, start_estimates
-from .recording import log_event, sample_trajectories
+from .recording import log_event, sample_trajectories, tally_time
 from .rng import uniform
 from .rules import die, tick_action
 from .sensors import build_robot_grid, camera, find_neighbours, insert_nearest
@@ -190,6 +190,8 @@ def _move(p, c, w, step):
     resolve_contacts(params, robots, w.near, w.n_near, w.bodies, w.shift, w.contact_lists)
     for r in prange(robots.shape[0]):
         localise(params[0], robots[r], step)
+        if robots[r].alive:
+            tally_time(robots[r])
     prepare_hash(w)
     count_contacts(params, robots, w.near, w.n_near, c.contact_tally)
 

@@ -1,9 +1,12 @@
 """Motion (compiled): the controllers, the kinematics of paper eq. 1, and hard contacts.
 
 Contacts are hard and symmetric. After every robot has integrated its command, overlaps are removed
-by undoing, for each touching pair, the part of each robot's own motion that went *into* the other
-robot (a robot that stood still is not pushed; two robots closing on each other share the correction
-in proportion to how much each approached). Tangential motion is kept, so a blocked robot stops or
+along each touching pair's normal. With ``robots.contacts = "push"`` (the default: Gazebo's rigid
+bodies, one driving on pushes another out of its way) the two robots of an overlap each undo half
+of it, as bodies of equal mass would: a robot driving into one standing still moves it, at half its
+own speed. With ``"hold"`` each robot undoes the part of its own motion that went *into* the other
+(a robot that stood still is not pushed; two robots closing on each other share the correction in
+proportion to how much each approached). Tangential motion is kept, so a blocked robot stops or
 slides; nothing is teleported. Walls clamp the same way. If a tangle of several robots still overlaps
 after a few Jacobi passes, the robots involved keep their positions of the step before, which were
 overlap-free: the invariant "no two robots overlap, no robot leaves the arena" holds at every step.
@@ -211,7 +214,7 @@ def _contact_shift(p, bodies, near, n_near, r):
             if r > j:
                 nx = -1.0
             ny = 0.0
-        share = _share(bodies, r, j, nx, ny)
+        share = 0.5 if p.push else _share(bodies, r, j, nx, ny)
         depth = diameter - dist
         sx -= nx * depth * share
         sy -= ny * depth * share

@@ -1,8 +1,22 @@
-"""Recording inside the loop (compiled): the target event log and trajectory samples."""
+"""Recording inside the loop (compiled): the target event log, trajectory samples and the time
+budget."""
 
 from __future__ import annotations
 
-from .codes import SIDE_STEPPING
+from .codes import (
+    BACKING,
+    BUDGET_AVOIDING,
+    BUDGET_DROPPING_OFF,
+    BUDGET_HELD,
+    BUDGET_PICKING_UP,
+    BUDGET_TRAVELLING,
+    BUDGET_WAITING,
+    DROPPING,
+    HOME_DRIVE,
+    PICKING,
+    SIDE_STEPPING,
+    STOP,
+)
 from .jit import jit
 
 
@@ -36,4 +50,30 @@ def sample_trajectories(c, trajectory, robots):
         sample.role = rob.role
         sample.carried = rob.n_carried
         sample.action = rob.action + (SIDE_STEPPING if rob.avoiding else 0)
+        sample.budget = rob.budget if rob.alive else -1
     c.samples = s + 1
+
+
+@jit
+def tally_time(rob):
+    """Add this step to the living robot ``rob``'s time budget (``codes.BUDGET_*``), after it
+    moved: the grasp is picking up; the drop-off (from the first sight of home tags, carrying,
+    through backing away) is dropping off, unless the robot is held; held means commanded to drive
+    but held in place by contacts; then an obstacle episode is avoiding, standing still by choice
+    is waiting, and everything else (driving to a goal, turning toward it) is travelling."""
+    if rob.action == PICKING:
+        kind = BUDGET_PICKING_UP
+    elif rob.action == DROPPING or rob.action == BACKING:
+        kind = BUDGET_DROPPING_OFF
+    elif rob.stalled > 0:
+        kind = BUDGET_HELD
+    elif rob.n_carried > 0 and rob.home_phase != HOME_DRIVE:
+        kind = BUDGET_DROPPING_OFF
+    elif rob.avoiding:
+        kind = BUDGET_AVOIDING
+    elif rob.motion == STOP:
+        kind = BUDGET_WAITING
+    else:
+        kind = BUDGET_TRAVELLING
+    rob.budget = kind
+    rob.budget_steps[kind] += 1

@@ -20,6 +20,7 @@ from .codes import (
     EV_DELIVERED,
     EV_DROPPED,
     EV_PICKED_UP,
+    HOME_DRIVE,
     NO_ACTION,
     ON_GROUND,
     PICKING,
@@ -138,6 +139,7 @@ def take_target(p, c, rob, r, cargo, targets, target_grid, events, t, step):
     start_action(rob, PICKING, p.pickup_steps)
     rob.motion = STOP
     rob.avoiding = False
+    rob.ignore_centre = p.ignore_centre_after_pickup
     log_event(c, events, step, t, EV_PICKED_UP, r)
 
 
@@ -167,6 +169,7 @@ def release_cargo(p, c, rob, r, cargo, targets, target_grid, events, step, count
             log_event(c, events, step, t, EV_DROPPED, r)
         cargo[r, k] = -1
     rob.n_carried = 0
+    rob.home_phase = HOME_DRIVE  # bringing cargo home is over
     if delivered > 0:
         _end_trip(rob, delivered)
     return delivered

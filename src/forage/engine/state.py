@@ -74,6 +74,11 @@ PARAMS = np.dtype(
         ("reverse_speed", f8),  # m/s, backing away after the release
         ("home_search_radius", f8),  # m
         ("nest_obstacle", b1),  # the nest is an obstacle to robots not carrying
+        ("avoid_in_dropoff", b1),  # obstacle handling stays on during a drop-off
+        ("ignore_centre_after_pickup", b1),  # the centre ray is ignored after a pick-up
+        ("rotate_clear_steps", i8),  # rotate response: no ray under the trigger this long: clear
+        ("rotate_forward", f8),  # m, rotate response: the waypoint straight ahead once clear
+        ("push", b1),  # contacts push (rigid bodies of equal mass) rather than hold
         ("latency_steps", i8),  # >= 1
         ("loss", f8),  # probability
         ("loss_key", u8),  # key of the loss hash
@@ -161,7 +166,11 @@ ROBOT = np.dtype(
         ("wp_end", i8),  # waypoint stack: rows wp_next .. wp_end-1 of the waypoints
         ("wp_begin", i8),
         ("wp_plan_end", i8),  # its own planned waypoints: rows wp_begin .. wp_plan_end-1
-        ("avoiding", b1),  # side-stepping an obstacle
+        ("avoiding", b1),  # in an obstacle episode (side-stepping, or rotating and clearing)
+        ("rotating", b1),  # rotate response: turning in place until the rays are clear
+        ("rotate_dir", f8),  # rotate response: +1 counter-clockwise, -1 clockwise
+        ("clear_steps", i8),  # rotate response: steps since a ray last read under the trigger
+        ("ignore_centre", b1),  # the centre sonar ray is ignored (after a pick-up)
         ("resume_x", f8),
         ("resume_y", f8),
         ("resume_motion", i1),  # oldest goal of the obstacle stack
@@ -191,6 +200,16 @@ ROBOT = np.dtype(
         ("pickups", i8),
         ("deliveries", i8),
         ("activity_steps", i8, (codes.N_ACTIVITIES,)),
+        ("budget", i1),  # what its last step went on (codes.BUDGET_*)
+        ("budget_steps", i8, (codes.N_BUDGET,)),  # the time budget (codes.BUDGET_*), in steps
+        # Sweeping a search leg (behaviours.sweep_waypoints): the first waypoint of the stack's
+        # current traversal (driven to, not swept), how far along the current leg (m) the camera
+        # has covered, the point along it (m) the robot is driving back to (-1: none), and the
+        # metres of its legs passed over unseen.
+        ("wp_start", i8),
+        ("leg_seen", f8),
+        ("leg_rejoin", f8),
+        ("skipped", f8),
         ("nest", i8),  # its nest (forage.arena.robot_nests); algorithms may send it elsewhere
         ("home_nest", i8),  # the nest it is bringing cargo to (behaviours.head_home, bring_home)
         ("trips", i8),  # drop-offs that delivered, after a drop-off before (a round trip)
@@ -256,6 +275,7 @@ SAMPLE = np.dtype(
         # codes.SIDE_STEPPING while it side-steps an obstacle (for the replay's state strip and
         # obstacle-event heatmap).
         ("action", i1),
+        ("budget", i1),  # its time-budget activity (codes.BUDGET_*; -1: dead)
     ]
 )
 
@@ -427,7 +447,15 @@ def allocate_robots(
     """Robots at their start poses (N, 3), each with its waypoint stack, random streams and step of
     death (``NEVER`` for none); and the waypoints (W, 2)."""
     n = len(start_poses)
-    robots = records(n, ROBOT, approach_target=-1, last_sector_msg=-1, alive=True, trip_start=-1.0)
+    robots = records(
+        n,
+        ROBOT,
+        approach_target=-1,
+        last_sector_msg=-1,
+        alive=True,
+        trip_start=-1.0,
+        leg_rejoin=-1.0,
+    )
     robots.touching = -1
     ends = np.cumsum([len(w) for w in waypoints]).astype(np.int64) if n else np.zeros(0, np.int64)
     if n:
@@ -436,7 +464,7 @@ def allocate_robots(
         robots.start_x = robots.park_x = robots.goal_x = start_poses[:, 0]
         robots.start_y = robots.park_y = robots.goal_y = start_poses[:, 1]
         robots.wp_end = robots.wp_plan_end = ends
-        robots.wp_next = robots.wp_begin = ends - [len(w) for w in waypoints]
+        robots.wp_next = robots.wp_begin = robots.wp_start = ends - [len(w) for w in waypoints]
         robots.rng = rng_state
         robots.noise_rng = noise_state
         robots.death_step = death_steps

@@ -152,6 +152,7 @@ def _run_payload(result: Result, label: str) -> dict[str, Any]:
         "role": robot_major(trajectory.role),
         "carried": robot_major(np.minimum(trajectory.carried, 255)),
         "action": robot_major(trajectory.action),
+        "budget": robot_major(np.where(trajectory.budget < 0, 255, trajectory.budget)),
         "targetX": quantize_positions(result.targets["x"].to_numpy(np.float64), scale),
         "targetY": quantize_positions(result.targets["y"].to_numpy(np.float64), scale),
         "eventTime": targets.times,  # float64: exactly the times the tables hold
@@ -226,8 +227,19 @@ def _run_payload(result: Result, label: str) -> dict[str, Any]:
         "sideStepping": SIDE_STEPPING,
         "defaultColourKey": style.default_colour_key(scenario.robots.count),
         "distanceByRobot": result.robots["distance_m"].round(2).tolist(),
+        "budgetNames": list(codes.BUDGET_NAMES),
+        "budgetByRobot": _budget_by_robot(result),
     }
     return {"meta": meta, "arrays": {name: pack(values) for name, values in arrays.items()}}
+
+
+def _budget_by_robot(result: Result) -> list[list[float]] | None:
+    """Each robot's time budget over the whole run, s per ``codes.BUDGET_NAMES`` activity; None
+    for results recorded before forage kept it."""
+    columns = [f"budget_{name}_s" for name in codes.BUDGET_NAMES]
+    if not set(columns) <= set(result.robots.columns):
+        return None
+    return result.robots[columns].round(1).to_numpy().tolist()
 
 
 def run_labels(results: Sequence[Result]) -> list[str]:

@@ -138,6 +138,7 @@
       this.estY = meta.hasBelief ? restoreSamples(raw.estY, meta.positionScale, N, K) : null;
       Object.assign(this, {
         mode: raw.mode, role: raw.role, carried: raw.carried, action: raw.action,  // robot-major
+        budget: raw.budget,  // robot-major: the time-budget activity, 255 = dead
         eventTime: raw.eventTime, eventTarget: raw.eventTarget, eventState: raw.eventState,
         eventKind: raw.eventKind, eventRobot: raw.eventRobot,
         sectorTime: raw.sectorTime, sectorBearings: raw.sectorBearing, sectorOffsets: raw.sectorOffsets,
@@ -991,6 +992,10 @@
   function colourGroup(run, r) {
     if (state.colourKey === "mode") return [style.modeColours, run.code(run.mode, r)];
     if (state.colourKey === "role") return [style.roleColours, run.code(run.role, r)];
+    if (state.colourKey === "activity") {
+      const kind = run.code(run.budget, r);
+      return kind < style.budgetColours.length ? [style.budgetColours, kind] : [[style.mutedText], 0];
+    }
     return [style.robotColours, r];
   }
 
@@ -1257,6 +1262,7 @@
       lastPanelUpdateMs = now;
       updateRobotInfo();
       updateTargetInfo();
+      updateBudgetInfo();
     }
   }
 
@@ -1455,12 +1461,15 @@
         + row("position error", `${Math.hypot(bx - run.pose.x[r], by - run.pose.y[r]).toFixed(2)} m`);
     }
     html += row("heading", `${heading.toFixed(0)}°`)
+      + row("activity", budgetName(run, run.code(run.budget, r)))
       + row("carrying", String(run.code(run.carried, r)))
       + row("picked up so far", String(pickedUp))
       + row("delivered so far", String(delivered))
       + row("distance so far", `${run.followedDistance(r).toFixed(1)} m`)
       + row("distance, whole run", `${run.meta.distanceByRobot[r].toFixed(1)} m`)
-      + '</table><div class="strip-title">mode over the run</div><canvas id="robot-strip"></canvas>'
+      + '</table>'
+      + (run.meta.budgetByRobot ? `<div class="strip-title">time budget, whole run</div>${budgetBar(run, run.meta.budgetByRobot[r])}` : "")
+      + '<div class="strip-title">mode over the run</div><canvas id="robot-strip"></canvas>'
       + '<div id="robot-strip-legend" class="strip-legend"></div>'
       + `<div class="strip-title">messages sent (${run.meta.topicNames.length ? "latest first" : "none: this algorithm sends none"})</div>`
       + `<ol id="robot-messages" class="messages">${robotMessages(run, r)}</ol>`
@@ -1537,6 +1546,54 @@
     };
   }
 
+  function budgetName(run, kind) {
+    if (kind === 255) return "dead";
+    return (run.meta.budgetNames[kind] ?? "?").replace("_", " ");
+  }
+
+  // A stacked bar of time (or robots) per activity, with its shares as a legend.
+  function budgetBar(run, amounts) {
+    const total = amounts.reduce((a, b) => a + b, 0);
+    if (!(total > 0)) return '<p class="hint">not recorded</p>';
+    let bar = '<div class="budget-bar">';
+    let legend = '<div class="strip-legend">';
+    amounts.forEach((amount, k) => {
+      if (!(amount > 0)) return;
+      const share = (100 * amount) / total;
+      const colour = style.budgetColours[k % style.budgetColours.length];
+      bar += `<span style="width:${share.toFixed(2)}%;background:${colour}" title="${budgetName(run, k)} ${share.toFixed(1)}%"></span>`;
+      legend += `<span><span class="swatch" style="background:${colour}"></span>${budgetName(run, k)} ${share.toFixed(0)}%</span>`;
+    });
+    return `${bar}</div>${legend}</div>`;
+  }
+
+  // What the swarm is doing now: robots per activity, for each run; and the whole run's budget.
+  function updateBudgetInfo() {
+    const box = $("budget-info");
+    let html = "";
+    for (const run of runs) {
+      if (!run.budget) continue;
+      run.updatePoses(run.clamp(state.time));
+      const now = new Array(run.meta.budgetNames.length).fill(0);
+      for (let r = 0; r < run.N; r++) {
+        const kind = run.code(run.budget, r);
+        if (kind < now.length) now[kind]++;
+      }
+      const name = runName(run);
+      html += (name ? `<div class="strip-title">${escapeHtml(name)}</div>` : "")
+        + `<div class="strip-title">robots now</div>${budgetBar(run, now)}`;
+      if (run.meta.budgetByRobot) {
+        const whole = run.meta.budgetNames.map((_, k) => run.meta.budgetByRobot.reduce((a, b) => a + b[k], 0));
+        html += `<div class="strip-title">robot-time, whole run</div>${budgetBar(run, whole)}`;
+      }
+    }
+    if (!html) html = '<p class="hint">not recorded for these runs</p>';
+    if (box.dataset.html !== html) {
+      box.innerHTML = html;
+      box.dataset.html = html;
+    }
+  }
+
   function updateTargetInfo() {
     const box = $("target-info");
     if (!state.pinned) {
@@ -1589,6 +1646,8 @@
       });
     } else if (state.colourKey === "role") {
       groups.push({ title: "robots (fill: role)", items: roles.map((role) => ({ shape: "disc", colour: style.roleColours[role], label: first.meta.roleNames[role] })) });
+    } else if (state.colourKey === "activity") {
+      groups.push({ title: "robots (fill: activity, the time budget)", items: first.meta.budgetNames.map((name, k) => ({ shape: "disc", colour: style.budgetColours[k], label: name.replace("_", " ") })) });
     }
     const algorithms = new Set();
     for (const run of runs) {  // the modes: robots' fill when coloured by mode, and the timeline's strips
@@ -1906,7 +1965,7 @@
   }
 
   function setColourKey(key) {
-    if (!["robot", "mode", "role"].includes(key)) return;
+    if (!["robot", "mode", "role", "activity"].includes(key)) return;
     state.colourKey = key;
     $("colour-key").value = key;
     buildLegend();

@@ -54,6 +54,10 @@ MODE_COLOURS = (
     "#1abc9c",
     "#d4a6c8",
 )
+# The time budget's activities, indexed like engine.codes.BUDGET_NAMES (travelling, avoiding,
+# held, picking up, dropping off, waiting): robot bodies when coloured by activity, and the
+# panel's budget bars. Held is the alarm red; waiting a quiet grey.
+BUDGET_COLOURS = ("#4e79a7", "#f28e2b", "#ff4d4d", "#59a14f", "#b07aa1", "#8d98a8")
 # Roles, indexed like engine.codes.ROLE_NAMES (forager, searcher, collector): the ring of a robot,
 # drawn outside a dark band (HEADING) so that it shows on any fill.
 ROLE_COLOURS = ("#e5e7eb", "#7dd3fc", "#fca5a5")
@@ -142,6 +146,7 @@ def style_dict() -> dict[str, Any]:
         "robotColours": list(ROBOT_COLOURS),
         "modeColours": list(MODE_COLOURS),
         "roleColours": list(ROLE_COLOURS),
+        "budgetColours": list(BUDGET_COLOURS),
         "runColours": list(RUN_COLOURS),
         "topicColours": list(TOPIC_COLOURS),
         "encounterColours": list(ENCOUNTER_COLOURS),

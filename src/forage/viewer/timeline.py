@@ -58,6 +58,8 @@ class Trajectory:
         action: (k, n) int64, the timed action (1 picking up, 2 dropping off, 3 backing away, 0 none) plus
             SIDE_STEPPING while side-stepping an obstacle (0 throughout for results recorded
             before forage kept it).
+        budget: (k, n) int64, the time-budget activity (``codes.BUDGET_NAMES`` index; -1 for a
+            dead robot, and throughout for results recorded before forage kept it).
     """
 
     times: np.ndarray
@@ -70,6 +72,7 @@ class Trajectory:
     role: np.ndarray
     carried: np.ndarray
     action: np.ndarray
+    budget: np.ndarray
 
     @classmethod
     def from_result(cls, result: Result) -> Trajectory:
@@ -103,6 +106,9 @@ class Trajectory:
             action=column("action", np.int64)
             if "action" in table.columns
             else np.zeros((samples, robots), np.int64),
+            budget=column("budget", np.int64)
+            if "budget" in table.columns
+            else np.full((samples, robots), -1, np.int64),
         )
 
     @property

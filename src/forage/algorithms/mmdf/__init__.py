@@ -227,12 +227,8 @@ def decide(
             rob.wp_next = rob.wp_end
             mode = NEED_TARGET
     if mode == SEARCH:
-        if behaviours.handle_obstacles(p, robots, r, near, n_near):
-            return
-        if not (behaviours.goal_reached(p, rob) or behaviours.gave_up_goal(p, rob)):
-            return
-        behaviours.pop_waypoint(rob)
-        if behaviours.head_for_waypoint(p, rob, waypoints, PIVOT):
+        response = ap.obstacle_response
+        if behaviours.sweep_waypoints(p, robots, r, near, n_near, response, waypoints):
             return
         finish_search(p, ap, c, board, targets, robots, memory, r, step)
         mode = NEED_TARGET
@@ -283,7 +279,7 @@ def decide(
     if mode == NEED_TARGET:
         claim_next(p, ap, c, robots, r, targets, board, events, mem, step)
         mode = rob.mode
-    if behaviours.handle_obstacles(p, robots, r, near, n_near):
+    if behaviours.handle_obstacles(p, robots, r, near, n_near, ap.obstacle_response):
         return
     done = behaviours.goal_reached(p, rob)
     if mode == GO_TO_TARGET:

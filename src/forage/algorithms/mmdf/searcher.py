@@ -41,9 +41,9 @@ def take_over(p, c, board, targets, robots, waypoints, memory, r, j, step):
     memory[r].covering = j
     rob.role = ROLE_SEARCHER
     rob.mode = SEARCH
-    rob.wp_next = robots[j].wp_begin
-    rob.wp_end = robots[j].wp_plan_end
-    behaviours.head_for_waypoint(p, rob, waypoints, DRIVE)
+    behaviours.begin_traversal(
+        p, rob, waypoints, robots[j].wp_begin, robots[j].wp_plan_end, DRIVE
+    )
 
 
 @jit

@@ -10,6 +10,7 @@ from typing import ClassVar, NamedTuple
 import numpy as np
 
 from ...engine.codes import (
+    AVOID_NAMES,
     ACT_COLLECTING,
     ACT_IDLE,
     ACT_SEARCHING,
@@ -19,7 +20,7 @@ from ...engine.codes import (
 from ...engine.state import records
 from ...limits import check_search_passes
 from ...scenario import Scenario, Section, param
-from ..contract import Plan
+from ..contract import Plan, obstacle_response_param
 
 NAME = "mmdf"
 f8, i8, b1 = np.float64, np.int64, np.bool_
@@ -43,6 +44,7 @@ class Params(Section):
         "how cargo is dropped: edge (Algorithm 1, line 8), pass_over, on_sight (a what-if)",
         choices=DROPOFF_NAMES,
     )
+    obstacle_response: str = obstacle_response_param("sidestep", "the paper")
     sector_angle_deg: float = param(30.0, "deg", "angle beta of a claimed sector", gt=0, lt=360)
     when_all_locked: str = param(
         "claim_nearest",
@@ -84,6 +86,7 @@ PARAMS = np.dtype(
         ("claim_in_locked", b1),  # every target left in a locked sector: claim the nearest
         ("takeover", b1),  # failures.takeover: robots search the regions of dead searchers
         ("dropoff", i8),  # drop-off style (engine.codes DROP_*)
+        ("obstacle_response", i8),  # engine.codes AVOID_*
         ("routes", b1),  # handling.capacity > 1: a collector plans a route through its claims
         ("share_views", b1),  # share per-step work between robots with the same view
     ],
@@ -226,6 +229,7 @@ def parameters(scenario: Scenario) -> np.recarray:
         claim_in_locked=s.when_all_locked == "claim_nearest",
         takeover=scenario.failures.takeover,
         dropoff=DROPOFF_NAMES.index(s.dropoff),
+        obstacle_response=AVOID_NAMES.index(s.obstacle_response),
         routes=scenario.handling.capacity > 1,
         share_views=s.share_views,
     )
