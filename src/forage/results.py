@@ -6,8 +6,9 @@ A :class:`Result` holds pandas tables (robots numbered 1..N, targets 0..M-1, tim
   times and robots;
 * ``robots``: one row per robot: distance driven, contacts, obstacle events, pick-ups, deliveries,
   time per activity (role) and its time budget (``budget_*_s``: travelling, avoiding, held,
-  picking up, dropping off, waiting), metres of search legs passed over unswept, final role and mode, its nest, and its round trips (``trips``: drop-offs that
-  delivered after an earlier drop-off; the distance driven on them and the targets they delivered);
+  picking up, dropping off, waiting), metres of search legs passed over unseen, final role and
+  mode, its nest, and its round trips (``trips``: drop-offs that delivered after an earlier
+  drop-off; the distance driven on them and the targets they delivered);
 * ``trajectory``: true and believed poses, mode, role, load, timed action (``action``: 0 none,
   1 picking up, 2 dropping off, 3 backing away, plus 4 during an obstacle episode) and time-budget
   activity (``budget``: ``engine.codes.BUDGET_NAMES`` index, -1 dead) of every robot, sampled at

@@ -406,7 +406,7 @@ def _rotate_away(p, rob, mask, nearest, nest):
             rob.clear_steps = 0
         else:
             rob.clear_steps += 1
-        if rob.clear_steps >= p.rotate_clear_steps:
+        if rob.clear_steps > 0 and rob.clear_steps >= p.rotate_clear_steps:
             if p.rotate_forward <= 0.0:
                 _end_episode(rob)
                 return False

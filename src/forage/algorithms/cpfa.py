@@ -33,9 +33,9 @@ import numpy as np
 from ..engine.arena import nearest_nest
 from ..engine.bus import publish, visible
 from ..engine.codes import (
-    AVOID_NAMES,
     ACT_COLLECTING,
     ACT_SEARCHING,
+    AVOID_NAMES,
     BACKING,
     DRIVE,
     DROP_ON_SIGHT,
@@ -103,7 +103,9 @@ class Params(Section):
         "how cargo is dropped: pass_over (the Swarmathon base code's), edge, on_sight",
         choices=DROPOFF_NAMES,
     )
-    obstacle_response: str = obstacle_response_param("rotate", "CPFA-ROS, built on the base code")
+    obstacle_response: str = obstacle_response_param(
+        "sidestep", "the paper's, as for MMDF and DDSA"
+    )
 
 
 PHEROMONE_THRESHOLD = 0.001  # Pheromone.cpp: a pheromone is active while its strength exceeds this

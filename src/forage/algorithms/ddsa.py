@@ -30,10 +30,10 @@ import numpy as np
 
 from ..arena import robot_nests, shape_of
 from ..engine.codes import (
-    AVOID_NAMES,
     ACT_COLLECTING,
     ACT_IDLE,
     ACT_SEARCHING,
+    AVOID_NAMES,
     BACKING,
     DRIVE,
     DROP_ON_SIGHT,
@@ -74,7 +74,9 @@ class Params(Section):
         "how cargo is dropped: pass_over (the base code's drop-off controller), edge, on_sight",
         choices=DROPOFF_NAMES,
     )
-    obstacle_response: str = obstacle_response_param("rotate", "DDSA-ROS, built on the base code")
+    obstacle_response: str = obstacle_response_param(
+        "sidestep", "SPEC section 4: the paper's, as for MMDF"
+    )
 
     def check(self, scenario: Scenario) -> None:
         check_search_passes("ddsa.gap", self.gap, scenario.arena.size)

@@ -197,7 +197,9 @@ def summary(result: Result) -> str:
     total = sum(m["time_budget_s"].values())
     if total > 0:
         budget = ", ".join(
-            f"{k.replace('_', ' ')} {100 * v / total:.0f}%" for k, v in m["time_budget_s"].items() if v
+            f"{k.replace('_', ' ')} {100 * v / total:.0f}%"
+            for k, v in m["time_budget_s"].items()
+            if v
         )
         lines.append(f"time budget: {budget}")
     if m["search_skipped_m"]:

@@ -28,7 +28,8 @@ def start_poses(scenario: Scenario) -> np.ndarray:
     robots of a nest, in index order, start about it as the paper's about its one nest: on +x,
     +y, -x, -y, then the diagonals, at ``robots.start_radius`` from its centre; further robots
     evenly spread on rings ``robots.start_spacing`` apart (and at least that far apart along a
-    ring); every robot faces its nest's centre. In an arena other than the paper's, places where a
+    ring, centre to centre: 1 m by default, so that none starts within another's sonar trigger
+    distance), as many rings as the count needs; every robot faces its nest's centre. In an arena other than the paper's, places where a
     robot would not be wholly inside the walls, or would touch an obstacle or a robot already
     placed, are skipped."""
     shape = shape_of(scenario)
@@ -59,8 +60,8 @@ def _poses_about(
                     f"robots.start_radius must be >= {rob.radius / math.sin(math.pi / 8):.3g} m "
                     f"for eight robots of radius {rob.radius:g} m to fit on the first ring"
                 )
-        else:
-            slots = int(2 * math.pi * radius / rob.start_spacing)
+        else:  # as many as fit with neighbours at least start_spacing apart (the chord)
+            slots = int(math.pi / math.asin(min(1.0, rob.start_spacing / (2 * radius))))
             angles = np.arange(slots) * (2 * math.pi / slots)
         beyond = (
             radius + rob.radius > scenario.arena.size / 2

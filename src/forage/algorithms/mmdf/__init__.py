@@ -52,7 +52,6 @@ from ...engine.codes import (
     DROPPING,
     PICKED_UP,
     PICKING,
-    PIVOT,
     ROLE_COLLECTOR,
     ROLE_SEARCHER,
 )

@@ -41,9 +41,7 @@ def take_over(p, c, board, targets, robots, waypoints, memory, r, j, step):
     memory[r].covering = j
     rob.role = ROLE_SEARCHER
     rob.mode = SEARCH
-    behaviours.begin_traversal(
-        p, rob, waypoints, robots[j].wp_begin, robots[j].wp_plan_end, DRIVE
-    )
+    behaviours.begin_traversal(p, rob, waypoints, robots[j].wp_begin, robots[j].wp_plan_end, DRIVE)
 
 
 @jit

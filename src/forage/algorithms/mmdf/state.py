@@ -10,11 +10,11 @@ from typing import ClassVar, NamedTuple
 import numpy as np
 
 from ...engine.codes import (
-    AVOID_NAMES,
     ACT_COLLECTING,
     ACT_IDLE,
     ACT_SEARCHING,
     ACT_WAITING,
+    AVOID_NAMES,
     DROPOFF_NAMES,
 )
 from ...engine.state import records

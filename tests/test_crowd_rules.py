@@ -1,0 +1,261 @@
+"""The crowd rules (docs/behaviour.md, "Obstacles and crowds"): contacts that push, the base code's
+rotation, obstacle handling during the drop-off, the centre ray after a pick-up, deployments that
+fit the swarm, and the time budget."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from conftest import drive_to, placed_world, step_through, world_of
+from forage import Scenario, simulate
+from forage.algorithms import behaviours
+from forage.engine import codes, loop, sensors
+from forage.engine.setup import start_poses
+from forage.errors import ConfigError
+
+
+# ----------------------------------------------------------------------------------------- contacts
+def test_a_robot_driving_into_a_standing_one_pushes_it_at_half_its_speed():
+    world = placed_world([(0.0, 3.0, 0.0), (0.5, 3.0, math.pi)])
+    drive_to(world, 1, -3.0, 3.0)  # robot 0 stands still in its way
+    rob = world.robots
+    for _ in range(40):
+        loop.move(world)
+    touching_at = rob.x[1]
+    for _ in range(50):
+        loop.move(world)
+    assert rob.x[0] < -0.1  # pushed west, out of the way
+    assert abs((rob.x[1] - rob.x[0]) - 0.34) < 1e-6  # touching, never overlapping
+    # Equal masses: the pair moves at half the pusher's speed.
+    assert abs((touching_at - rob.x[1]) / (50 * 0.1) - 0.3 / 2) < 0.01
+    assert abs(rob.y[0] - 3.0) < 1e-9  # head-on: no sideways shove
+
+
+def test_with_contacts_hold_a_standing_robot_is_not_pushed():
+    world = placed_world([(0.0, 3.0, 0.0), (1.0, 3.0, math.pi)], **{"robots.contacts": "hold"})
+    drive_to(world, 1, -2.0, 3.0)
+    for _ in range(80):
+        loop.move(world)
+    assert (world.robots.x[0], world.robots.y[0]) == (0.0, 3.0)
+    assert abs(world.robots.x[1] - 0.34) < 1e-6
+
+
+def test_a_pushing_crowd_never_overlaps_nor_leaves_the_arena():
+    scenario = Scenario().replace(
+        {"robots.count": 60, "arena.size": 9.0, "targets.count": 200, "duration": 150}
+    )
+    world = world_of(scenario)
+    reach = 4.5 - 0.17
+
+    def check(w, step):
+        xy = np.stack([w.robots.x, w.robots.y], axis=1)
+        d = np.hypot(*(xy[:, None] - xy[None]).transpose(2, 0, 1))
+        d[np.diag_indices(len(xy))] = np.inf
+        assert d.min() >= 0.34 - 1e-9, f"overlap at step {step}"
+        assert np.abs(xy).max() <= reach + 1e-12
+
+    step_through(world, 1500, check)
+    assert world.counters[0].contact_tally[0] > 0  # they did meet
+
+
+# ------------------------------------------------------------------------------ obstacle responses
+def _facing_an_obstacle(**overrides):
+    """Robot 0 at (0, 3) facing east, driving to (4, 3); robot 1 stands 0.55 m ahead of it."""
+    world = placed_world([(0.0, 3.0, 0.0), (0.55, 3.0, 0.0)], **overrides)
+    rob = world.robots
+    drive_to(world, 0, 4.0, 3.0)
+    rob.v[0] = world.params[0].speed
+    return world
+
+
+def _decide_and_move(world, response, steps):
+    """Obstacle handling and motion of robot 0 for ``steps`` steps; (avoiding?, w) each step."""
+    p, rob = world.params[0], world.robots
+    seen = []
+    for _ in range(steps):
+        busy = behaviours.handle_obstacles(p, rob, 0, world.near, world.n_near, response)
+        loop.move(world)
+        seen.append((busy, float(rob.w[0]), float(rob.v[0])))
+    return seen
+
+
+def test_the_rotate_response_turns_clockwise_in_place_until_clear_then_drives_ahead():
+    world = _facing_an_obstacle(**{"robots.turn_rate": 1.0})
+    p, rob = world.params[0], world.robots
+    trace = _decide_and_move(world, codes.AVOID_ROTATE, 8)
+    assert all(busy for busy, _, _ in trace)
+    assert all(v == 0.0 and w == pytest.approx(-1.0) for _, w, v in trace[:5])  # turning right
+    assert rob.obstacle_events[0] == 1  # one episode
+    # Keep going until the rays are clear for rotate_clear_time: then a waypoint 0.5 m ahead.
+    for _ in range(200):
+        behaviours.handle_obstacles(p, rob, 0, world.near, world.n_near, codes.AVOID_ROTATE)
+        if not rob.rotating[0]:
+            break
+        loop.move(world)
+    assert not rob.rotating[0] and rob.avoiding[0]
+    mask, _ = sensors.sonar(p, rob, world.near, world.n_near, 0)
+    assert mask == 0
+    ahead = math.hypot(rob.goal_x[0] - rob.est_x[0], rob.goal_y[0] - rob.est_y[0])
+    assert ahead == pytest.approx(0.5)
+    # Reaching it ends the episode: the saved goal is resumed.
+    for _ in range(100):
+        if not behaviours.handle_obstacles(
+            p, rob, 0, world.near, world.n_near, codes.AVOID_ROTATE
+        ):
+            break
+        loop.move(world)
+    assert not rob.avoiding[0] and (rob.goal_x[0], rob.goal_y[0]) == (4.0, 3.0)
+    assert rob.obstacle_events[0] == 1
+
+
+def test_the_rotate_response_with_no_forward_waypoint_resumes_once_clear():
+    world = _facing_an_obstacle(
+        **{"avoidance.rotate_forward": 0.0, "avoidance.rotate_clear_time": 0.0}
+    )
+    p, rob = world.params[0], world.robots
+    for _ in range(200):
+        if not behaviours.handle_obstacles(
+            p, rob, 0, world.near, world.n_near, codes.AVOID_ROTATE
+        ):
+            break
+        loop.move(world)
+    assert not rob.avoiding[0] and (rob.goal_x[0], rob.goal_y[0]) == (4.0, 3.0)
+    assert abs(rob.theta[0]) > 0.3  # it turned away first
+
+
+def test_the_side_step_goes_to_the_right_and_is_the_default_response():
+    world = _facing_an_obstacle()
+    p, rob = world.params[0], world.robots
+    assert behaviours.handle_obstacles(p, rob, 0, world.near, world.n_near) is True
+    assert rob.goal_y[0] < 3.0 and rob.motion[0] == codes.DRIVE  # a side step, not a spin
+    for algorithm in ("ddsa", "mmdf", "cpfa"):
+        assert Scenario().replace({"algorithm": algorithm}).to_dict()[algorithm][
+            "obstacle_response"
+        ] == "sidestep"
+
+
+@pytest.mark.parametrize("during_dropoff", [True, False])
+def test_obstacle_handling_during_the_drop_off_is_a_parameter(during_dropoff):
+    world = _facing_an_obstacle(**{"avoidance.during_dropoff": during_dropoff})
+    p, rob = world.params[0], world.robots
+    rob.n_carried[0] = 1
+    rob.home_phase[0] = codes.HOME_DRIVE_IN  # home tags seen: the drop-off has begun
+    fires = behaviours.handle_obstacles(p, rob, 0, world.near, world.n_near)
+    assert fires is during_dropoff
+    # Before the tags are in view (driving home) the obstacle counts either way.
+    rob.home_phase[0] = codes.HOME_DRIVE
+    assert behaviours.handle_obstacles(p, rob, 0, world.near, world.n_near) is True
+
+
+def test_after_a_pick_up_the_centre_ray_is_ignored_until_it_reads_clear():
+    world = _facing_an_obstacle()
+    p, rob = world.params[0], world.robots
+    rob.ignore_centre[0] = True  # as take_target leaves it
+    assert behaviours.handle_obstacles(p, rob, 0, world.near, world.n_near) is False
+    assert rob.ignore_centre[0]  # still blocked: still ignored
+    rob.x[1] = rob.start_x[1] = 3.0  # the robot ahead moves off
+    loop.prepare_hash(world)
+    assert behaviours.handle_obstacles(p, rob, 0, world.near, world.n_near) is False
+    assert not rob.ignore_centre[0]  # it read clear: in use again
+    rob.x[1] = rob.start_x[1] = 0.55
+    loop.prepare_hash(world)
+    assert behaviours.handle_obstacles(p, rob, 0, world.near, world.n_near) is True
+
+
+def test_a_pick_up_sets_the_centre_ray_aside_only_when_the_rule_is_on():
+    for rule in (True, False):
+        s = Scenario().replace(
+            {"avoidance.ignore_centre_after_pickup": rule, "seed": 2, "duration": 300}
+        )
+        world = world_of(s)
+        seen_flag = []
+        step_through(
+            world,
+            3000,
+            lambda w, step: seen_flag.append(bool(w.robots.ignore_centre.any())),
+        )
+        assert world.robots.pickups.sum() > 0
+        assert any(seen_flag) is rule
+
+
+# ----------------------------------------------------------------------------------- deployments
+def test_the_papers_robots_start_on_the_first_ring():
+    poses = start_poses(Scenario())
+    assert np.allclose(np.hypot(poses[:, 0], poses[:, 1]), 1.308)
+    assert np.allclose(np.degrees(np.arctan2(poses[:, 1], poses[:, 0])) % 360, [0, 90, 180])
+
+
+@pytest.mark.parametrize("count", [9, 100, 1000])
+def test_a_large_swarm_starts_spread_with_room_to_move(count):
+    s = Scenario().replace({"robots.count": count, "arena.size": 80.0})
+    poses = start_poses(s)
+    xy = poses[:, :2]
+    d = np.hypot(*(xy[:, None] - xy[None]).transpose(2, 0, 1))
+    d[np.diag_indices(count)] = np.inf
+    assert d.min() >= 1.0 - 1e-9  # robots.start_spacing apart, centre to centre
+    # With room to move: no robot starts within another's sonar trigger distance.
+    assert d.min() - s.robots.radius > s.sonar.trigger_distance
+    radius = np.hypot(xy[:, 0], xy[:, 1])
+    assert radius.min() >= 1.308 - 1e-9
+    # The layout grows with the count: about the disc a square lattice of the spacing needs.
+    assert radius.max() <= 1.308 + 1.2 * math.sqrt(count / math.pi) + 1.0
+
+
+def test_a_swarm_too_large_for_its_arena_at_the_spacing_is_refused():
+    with pytest.raises(ConfigError, match="do not fit"):
+        start_poses(Scenario().replace({"robots.count": 400, "arena.size": 15.0}))
+    poses = start_poses(
+        Scenario().replace({"robots.count": 400, "arena.size": 15.0, "robots.start_spacing": 0.5})
+    )
+    assert len(poses) == 400
+
+
+# ----------------------------------------------------------------------------------- time budget
+def test_the_time_budget_covers_every_living_step_once():
+    s = Scenario().replace({"robots.count": 8, "duration": 400, "seed": 4})
+    result = simulate(s)
+    rb = result.robots
+    budget = rb[[f"budget_{name}_s" for name in codes.BUDGET_NAMES]].sum(axis=1)
+    lived = result.metrics["steps"] * s.dt - rb["dead_s"]
+    assert np.allclose(budget, lived)
+    totals = result.metrics["time_budget_s"]
+    assert set(totals) == set(codes.BUDGET_NAMES)
+    # Each grasp stands still for its whole duration (give or take the step it ends in).
+    grasp_steps = math.ceil(s.handling.pickup_duration / s.dt)
+    pickups = rb["pickups"].sum()
+    assert pickups > 10
+    assert (grasp_steps - 1) * pickups * s.dt - 1e-6 <= totals["picking_up"]
+    assert totals["picking_up"] <= grasp_steps * pickups * s.dt + 1e-6
+    assert totals["travelling"] > 0 and totals["dropping_off"] > 0
+
+
+def test_held_travelling_and_waiting_are_told_apart():
+    world = placed_world([(7.3, 0.0, 0.0), (0.0, 3.0, 0.0), (0.0, -3.0, 0.0)])
+    rob = world.robots
+    drive_to(world, 0, 9.0, 0.0)  # into the east wall: held there
+    drive_to(world, 1, 4.0, 3.0)  # free to drive
+    for _ in range(30):
+        loop.move(world)
+    held, travelling, waiting = (
+        codes.BUDGET_HELD,
+        codes.BUDGET_TRAVELLING,
+        codes.BUDGET_WAITING,
+    )
+    assert rob.budget_steps[0, held] > 20 and rob.budget[0] == held
+    assert rob.budget_steps[1, travelling] == 30
+    assert rob.budget_steps[2, waiting] == 30  # robot 2 was told to stand still
+
+
+def test_the_budget_reaches_the_campaign_tables_and_the_trajectory():
+    from forage.campaign.tables import RUN_METRICS, metrics_row
+
+    result = simulate(duration=200, seed=3)
+    row = metrics_row(result)
+    for name in codes.BUDGET_NAMES:
+        assert f"budget_{name}_s" in RUN_METRICS
+        assert row[f"budget_{name}_s"] == result.metrics["time_budget_s"][name]
+    kinds = set(result.trajectory["budget"].unique())
+    assert kinds <= set(range(codes.N_BUDGET)) and codes.BUDGET_TRAVELLING in kinds
