@@ -5,6 +5,7 @@ from __future__ import annotations
 import math
 
 import numpy as np
+import pytest
 
 from conftest import drive_to, placed_world, step_through, world_of
 from forage import Scenario
@@ -33,8 +34,8 @@ def test_head_on_robots_stop_touching_and_count_one_contact():
     assert world.counters[0].contact_tally[1] == 1  # at the nest centre
 
 
-def test_a_robot_standing_still_is_not_pushed():
-    world = placed_world([(0.0, 3.0, 0.0), (1.0, 3.0, math.pi)])
+def test_a_robot_standing_still_is_not_pushed_when_contacts_hold():
+    world = placed_world([(0.0, 3.0, 0.0), (1.0, 3.0, math.pi)], **{"robots.contacts": "hold"})
     drive_to(world, 1, -2.0, 3.0)  # robot 0 stands still
     for _ in range(80):
         loop.move(world)
@@ -113,6 +114,8 @@ def _reference_contacts(p, x, y, start_x, start_y, near, n_near):
     diameter, reach, n = 2.0 * p.radius, p.reach, len(x)
 
     def share(a, b, nx, ny):
+        if p.push:  # bodies of equal mass: half each
+            return 0.5
         dax, day = x[a] - start_x[a], y[a] - start_y[a]
         dbx, dby = x[b] - start_x[b], y[b] - start_y[b]
         approach_a = max(0.0, dax * nx + day * ny)
@@ -158,7 +161,8 @@ def _reference_contacts(p, x, y, start_x, start_y, near, n_near):
     return x, y, restored
 
 
-def test_contacts_match_the_plain_rule_in_a_jam():
+@pytest.mark.parametrize("contacts", ["push", "hold"])
+def test_contacts_match_the_plain_rule_in_a_jam(contacts):
     """The compiled contacts (compact copies, later passes and sweeps only about robots that
     overlapped) give the plain rule's positions to the bit, in jams that need the last resort."""
     rng = np.random.default_rng(3)
@@ -171,7 +175,7 @@ def test_contacts_match_the_plain_rule_in_a_jam():
             [x0 + gx.ravel() * 0.36, gy.ravel() * 0.36, rng.uniform(-np.pi, np.pi, side**2)],
             axis=1,
         )
-        world = placed_world(poses, **{"arena.size": 30.0})
+        world = placed_world(poses, **{"arena.size": 30.0, "robots.contacts": contacts})
         p, rob = world.params[0], world.robots
         # every robot lurches up to 0.12 m in a random direction (some beyond the wall)
         step = rng.uniform(0.0, 0.12, len(rob)) * (trial + 1) / 6

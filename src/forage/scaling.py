@@ -1,0 +1,298 @@
+"""The swarm-size study (``forage study swarm``, docs/scaling.md): how the delivery rate per robot
+changes as the swarm grows at the paper's density.
+
+Swarm sizes double from 3 to 768. Each keeps the paper's area and targets per robot: a 15 m arena
+and 256 targets for 3 robots, so side 15 sqrt(N / 3) m and 256 N / 3 targets (uniform), for one
+hour on the default platform. MMDF, DDSA and CPFA run paired (one layout per size and replicate);
+the largest sizes get fewer replicates (:data:`REPLICATES`). The study writes:
+
+* ``swarm.md``: per size and algorithm, targets delivered per robot-hour and the percent collected
+  in the hour (mean ± 95% confidence interval, Student t), and the time budget's shares;
+* ``swarm.FMT``: delivered per robot-hour against swarm size (log axes), with the nest's limit;
+* ``swarm_budget.FMT``: the time budget per size, one panel per algorithm;
+
+beside the runs store and its tables (``runs.parquet``).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pandas as pd
+
+from .campaign import RunSpec, mean_ci, run_scenarios, run_seed
+from .engine.codes import BUDGET_NAMES
+from .errors import ConfigError
+from .io import atomic_write, write_text
+from .scenario import Scenario
+
+SIZES = (3, 6, 12, 24, 48, 96, 192, 384, 768)
+ALGORITHMS = ("mmdf", "ddsa", "cpfa")
+# Paired replicates per swarm size: enough for a 95% interval everywhere, fewer where a run costs
+# most (a 768-robot hour is about 250 times a 3-robot one).
+REPLICATES = {3: 10, 6: 10, 12: 10, 24: 10, 48: 8, 96: 6, 192: 4, 384: 3, 768: 3}
+PAPER_ROBOTS, PAPER_ARENA_M, PAPER_TARGETS = 3, 15.0, 256
+DURATION_S = 3600.0
+STUDY_SEED = 2015  # the campaign seed of the study's runs (the year of the CPFA paper)
+
+
+@dataclass(frozen=True)
+class NestLimit:
+    """What one nest can take at most: as many drop-offs at once as robots fit along its edge, each
+    occupying its place for a drop-off's duration. An upper bound: it leaves out the drive in
+    and the way out."""
+
+    places: int  # robots side by side along the nest's edge
+    dropoff_s: float  # one drop-off, from its start until the robot has backed away
+
+    @classmethod
+    def of(cls, scenario: Scenario) -> NestLimit:
+        edge = 4.0 * scenario.arena.nest_size
+        return cls(int(edge // (2.0 * scenario.robots.radius)), scenario.handling.dropoff_duration)
+
+    @property
+    def per_hour(self) -> float:
+        """Deliveries per hour the nest can take at most."""
+        return 3600.0 * self.places / self.dropoff_s
+
+
+def size_scenario(base: Scenario, robots: int) -> Scenario:
+    """``base`` scaled to ``robots`` at the paper's density (area and targets per robot)."""
+    scale = robots / PAPER_ROBOTS
+    return base.replace(
+        {
+            "robots.count": robots,
+            "arena.size": round(PAPER_ARENA_M * math.sqrt(scale), 6),
+            "targets.count": round(PAPER_TARGETS * scale),
+            "targets.distribution": "uniform",
+            "duration": DURATION_S,
+            "recording.rate": 0.0,
+        }
+    )
+
+
+def swarm_runs(
+    base: Scenario | None = None,
+    sizes: tuple[int, ...] = SIZES,
+    replicates: dict[int, int] | None = None,
+) -> list[RunSpec]:
+    """The study's paired runs: for each size and replicate one seed shared by the algorithms."""
+    base = base if base is not None else Scenario()
+    replicates = replicates if replicates is not None else REPLICATES
+    runs = []
+    for robots in sizes:
+        scenario = size_scenario(base, robots)
+        for replicate in range(replicates[robots]):
+            seed = run_seed(STUDY_SEED, {"robots.count": robots}, replicate, None)
+            for algorithm in ALGORITHMS:
+                runs.append(
+                    RunSpec(
+                        scenario.replace({"algorithm": algorithm, "seed": seed}),
+                        {"robots": robots, "replicate": replicate},
+                    )
+                )
+    return runs
+
+
+def _cell(values: np.ndarray, digits: int) -> str:
+    ci = mean_ci(values)
+    if ci.n == 0:
+        return "-"
+    if ci.n == 1 or not np.isfinite(ci.half_width):
+        return f"{ci.mean:.{digits}f}"
+    return f"{ci.mean:.{digits}f} ± {ci.half_width:.{digits}f}"
+
+
+def rates(runs: pd.DataFrame) -> pd.DataFrame:
+    """Per run: its size, algorithm, targets delivered per robot-hour, percent collected in the
+    hour and its time budget's shares (fractions of the robots' time)."""
+    ok = runs[runs["status"] == "ok"]
+    hours = DURATION_S / 3600.0
+    frame = pd.DataFrame(
+        {
+            "robots": ok["robots"].astype(int),
+            "algorithm": ok["algorithm"],
+            "per_robot_hour": ok["delivered"].astype(float) / (ok["robots"] * hours),
+            "percent": ok["percent_collected_3600s"].astype(float),
+        }
+    )
+    budget = ok[[f"budget_{name}_s" for name in BUDGET_NAMES]].astype(float)
+    total = budget.sum(axis=1).replace(0.0, np.nan)
+    for name in BUDGET_NAMES:
+        frame[name] = budget[f"budget_{name}_s"] / total
+    return frame
+
+
+def swarm_table(runs: pd.DataFrame) -> pd.DataFrame:
+    """One row per size and algorithm: runs, delivered per robot-hour, percent collected in the
+    hour (mean ± 95% CI) and the time budget's mean shares (percent)."""
+    per_run = rates(runs)
+    rows = []
+    for (robots, algorithm), group in per_run.groupby(["robots", "algorithm"], sort=False):
+        row: dict[str, Any] = {
+            "robots": robots,
+            "algorithm": str(algorithm).upper(),
+            "runs": len(group),
+            "per robot-hour": _cell(group["per_robot_hour"].to_numpy(), 1),
+            "% in 1 h": _cell(group["percent"].to_numpy(), 1),
+        }
+        for name in BUDGET_NAMES:
+            row[f"{name.replace('_', ' ')} %"] = f"{100 * group[name].mean():.0f}"
+        rows.append(row)
+    order = {a.upper(): k for k, a in enumerate(ALGORITHMS)}
+    table = pd.DataFrame(rows)
+    return table.sort_values(
+        ["robots", "algorithm"], key=lambda c: c.map(order) if c.name == "algorithm" else c
+    ).reset_index(drop=True)
+
+
+def plot_rates(runs: pd.DataFrame, limit: NestLimit):
+    """Delivered per robot-hour against swarm size, log axes: each algorithm's mean with its 95%
+    interval, and the nest's limit (its most per hour, shared among the robots)."""
+    from matplotlib.figure import Figure
+
+    from .plots import ALGORITHM_COLOURS
+
+    per_run = rates(runs)
+    figure = Figure(figsize=(7.2, 4.8), layout="constrained")
+    ax = figure.subplots()
+    sizes = np.array(sorted(per_run["robots"].unique()), dtype=float)
+    for k, algorithm in enumerate(ALGORITHMS):
+        means, lows, highs = [], [], []
+        for robots in sizes:
+            ci = mean_ci(
+                per_run.loc[
+                    (per_run["robots"] == robots) & (per_run["algorithm"] == algorithm),
+                    "per_robot_hour",
+                ].to_numpy()
+            )
+            half = ci.half_width if np.isfinite(ci.half_width) else 0.0
+            means.append(ci.mean)
+            lows.append(max(ci.mean - half, 1e-3))
+            highs.append(ci.mean + half)
+        shift = sizes * 1.04 ** (k - 1)  # side by side on the log axis
+        colour = ALGORITHM_COLOURS[algorithm]
+        ax.fill_between(shift, lows, highs, color=colour, alpha=0.18, linewidth=0)
+        ax.plot(shift, means, color=colour, marker="o", markersize=4, label=algorithm.upper())
+    ax.plot(
+        sizes,
+        limit.per_hour / sizes,
+        color="#555555",
+        linestyle="--",
+        linewidth=1.2,
+        label=f"the nest's limit: {limit.places} drop-offs at once, {limit.dropoff_s:g} s each",
+    )
+    ax.set_xscale("log", base=2)
+    ax.set_yscale("log")
+    ax.set_xticks(sizes, [str(int(n)) for n in sizes])
+    ax.set_xlabel("robots (arena and targets grow with them: the paper's density)")
+    ax.set_ylabel("targets delivered per robot-hour")
+    ax.grid(color="#e5e5e5", linewidth=0.6, which="both")
+    ax.legend(fontsize=8, frameon=False)
+    counts = per_run.groupby("robots").size() // len(ALGORITHMS)
+    ax.set_title(
+        "Swarm size at constant density, one hour, uniform targets\n"
+        f"mean and 95% interval of {counts.min()}-{counts.max()} paired runs per size",
+        fontsize=10,
+    )
+    return figure
+
+
+BUDGET_COLOURS = ("#4e79a7", "#f28e2b", "#d62728", "#59a14f", "#b07aa1", "#bab0ac")
+
+
+def plot_budget(runs: pd.DataFrame):
+    """The time budget per swarm size: the mean share of the robots' time in each activity,
+    stacked, one panel per algorithm."""
+    from matplotlib.figure import Figure
+
+    per_run = rates(runs)
+    figure = Figure(figsize=(10.0, 3.8), layout="constrained")
+    panels = figure.subplots(1, len(ALGORITHMS), sharey=True, squeeze=False)[0]
+    sizes = sorted(per_run["robots"].unique())
+    x = np.arange(len(sizes))
+    for ax, algorithm in zip(panels, ALGORITHMS, strict=True):
+        shares = (
+            per_run[per_run["algorithm"] == algorithm].groupby("robots")[list(BUDGET_NAMES)].mean()
+        ).reindex(sizes)
+        bottom = np.zeros(len(sizes))
+        for name, colour in zip(BUDGET_NAMES, BUDGET_COLOURS, strict=True):
+            values = 100 * shares[name].fillna(0.0).to_numpy()
+            ax.bar(x, values, bottom=bottom, color=colour, width=0.8, label=name.replace("_", " "))
+            bottom += values
+        ax.set_xticks(x, [str(n) for n in sizes], fontsize=8)
+        ax.set_xlabel("robots")
+        ax.set_title(algorithm.upper(), fontsize=10)
+        ax.set_ylim(0, 100)
+    panels[0].set_ylabel("share of the robots' time (%)")
+    panels[-1].legend(fontsize=7, frameon=False, loc="upper left", bbox_to_anchor=(1.0, 1.0))
+    figure.suptitle("Where the time goes as the swarm grows (the time budget)", fontsize=11)
+    return figure
+
+
+def run_swarm_study(
+    out: str | Path,
+    *,
+    sizes: tuple[int, ...] = SIZES,
+    replicates: int | None = None,
+    executor: str = "local",
+    workers: int | None = None,
+    scheduler: str | None = None,
+    progress: bool = True,
+    fmt: str = "png",
+    dpi: int = 150,
+) -> dict[str, Path]:
+    """Run the swarm-size study into ``out`` (resuming what its store holds), then write its
+    table and figures; returns the paths written. ``replicates`` (>= 2) replaces
+    :data:`REPLICATES` for every size; ``sizes`` must be among :data:`SIZES`."""
+    from .campaign import RunStore
+    from .plots import check_figure_options, save_figure
+    from .studies import markdown
+
+    check_figure_options(fmt, dpi)
+    unknown = sorted(set(sizes) - set(SIZES))
+    if unknown or not sizes:
+        raise ConfigError(
+            f"swarm sizes must be among {', '.join(map(str, SIZES))}, got {list(sizes)}"
+        )
+    if replicates is not None and replicates < 2:
+        raise ConfigError(f"--replicates must be >= 2 (for confidence intervals), got {replicates}")
+    counts = REPLICATES if replicates is None else dict.fromkeys(SIZES, replicates)
+    folder = Path(out)
+    with RunStore(folder / "store").open() as store:  # held until every output is written
+        tables = run_scenarios(
+            swarm_runs(sizes=tuple(sizes), replicates=counts),
+            store,
+            executor=executor,
+            workers=workers,
+            scheduler=scheduler,
+            progress=progress,
+            description="swarm",
+        )
+        limit = NestLimit.of(Scenario())
+        table = swarm_table(tables.runs)
+        written = {
+            "runs": atomic_write(
+                folder / "runs.parquet", lambda s: tables.runs.to_parquet(s, index=False)
+            ),
+            "table": write_text(
+                folder / "swarm.md",
+                "Swarm size at the paper's density (15 m and 256 targets per 3 robots), one hour, "
+                "uniform targets: targets delivered per robot-hour and percent collected (mean ± "
+                "95% confidence interval over the paired runs, Student t), and the time budget's "
+                f"mean shares. The nest's limit: {limit.per_hour:,.0f} deliveries per hour "
+                f"({limit.places} drop-offs at once, {limit.dropoff_s:g} s each).\n\n"
+                f"{markdown(table)}\n",
+            ),
+            "figure": save_figure(
+                plot_rates(tables.runs, limit), folder / f"swarm.{fmt}", dpi, "forage study swarm"
+            ),
+            "budget": save_figure(
+                plot_budget(tables.runs), folder / f"swarm_budget.{fmt}", dpi, "forage study swarm"
+            ),
+        }
+    return written
