@@ -11,7 +11,6 @@ import pytest
 from conftest import MAPS
 from forage import Result, Scenario
 from forage.cli import build_parser, main
-from forage.scenario import parameter_names
 
 FORAGE = [sys.executable, "-m", "forage"]
 
@@ -161,7 +160,9 @@ def test_params_toml_is_a_commented_scenario_file(tmp_path, capsys):
     copy.write_text(text)
     assert Scenario.load(copy) == Scenario.load(config)
     assignments = [line for line in text.splitlines() if " = " in line and line[0] not in "#["]
-    assert len(assignments) == len(parameter_names())
+    assert len(assignments) == len(Scenario.load(config).describe().splitlines())  # its own
+    assert any(line.startswith("search_spacing = ") for line in assignments)  # mmdf's section
+    assert not any(line.startswith("gap = ") for line in assignments)  # not ddsa's
     assert all("  # " in line for line in assignments)
     assert 'algorithm = "mmdf"  # algorithm name' in text and "one of: cpfa, ddsa, mmdf" in text
     assert (

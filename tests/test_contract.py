@@ -4,8 +4,8 @@ one way, and the example package written outside forage."""
 
 from __future__ import annotations
 
-import ast
 import math
+import os
 import subprocess
 import sys
 import types
@@ -16,13 +16,14 @@ import pytest
 
 from forage import Scenario, simulate
 from forage.algorithms import registry
-from forage.algorithms.contract import check_module
+from forage.algorithms.contract import DECIDE_ARGUMENTS, check_module
 from forage.assembly import assemble
 from forage.conformance import check_algorithm
 from forage.errors import ConfigError
 
 ROOT = Path(__file__).resolve().parents[1]
 EXAMPLE = ROOT / "examples" / "random-walk-algorithm" / "src"
+FORAGE = [sys.executable, "-m", "forage"]
 
 
 @pytest.fixture
@@ -72,11 +73,52 @@ def test_two_algorithms_with_identical_records_each_run_their_own_code(twins):
         assert np.sign(turned[-1] - turned[0]) == sign, name
 
 
-def test_an_algorithm_s_section_is_part_of_every_scenario_while_it_is_registered(twins):
+def test_a_scenario_holds_its_own_algorithm_s_section_and_those_it_is_given(twins):
     scenario = Scenario().replace({"twin-left.rate": 0.25})
     assert scenario.section("twin-left").rate == 0.25
-    assert "twin-right" in scenario.to_dict()
+    assert {"ddsa", "twin-left"} <= set(scenario.to_dict())
+    assert "twin-right" not in scenario.to_dict() and "mmdf" not in scenario.to_dict()
+    assert scenario.section("twin-right").rate == 0.5  # another algorithm's: its defaults
     assert Scenario.from_dict(scenario.to_dict()) == scenario
+    assert scenario.replace({"twin-left.rate": 0.5}) == Scenario()  # its defaults: not held
+
+
+def _broken_entry_point(folder: Path) -> dict[str, str]:
+    """An installed package (a distribution's metadata and its module in ``folder``) registering
+    algorithm 'broken', whose module fails on import; the environment of a process that sees it."""
+    info = folder / "broken_plugin-1.0.dist-info"
+    info.mkdir()
+    (info / "METADATA").write_text("Metadata-Version: 2.1\nName: broken-plugin\nVersion: 1.0\n")
+    (info / "entry_points.txt").write_text("[forage.algorithms]\nbroken = broken_plugin\n")
+    (folder / "broken_plugin.py").write_text("NAME = 'broken'\nSUMMARY = undefined_name\n")
+    return {**os.environ, "PYTHONPATH": os.pathsep.join([str(folder), *sys.path])}
+
+
+def test_a_broken_plugin_breaks_only_the_scenarios_that_name_it(tmp_path):
+    env = _broken_entry_point(tmp_path)
+    names = "from forage.scenario import algorithm_names as a; print(a())"
+    seen = subprocess.run([sys.executable, "-c", names], capture_output=True, text=True, env=env)
+    assert "'broken'" in seen.stdout  # installed, and listed without being imported
+    named = subprocess.run(
+        [*FORAGE, "plan", "--algorithm", "broken", "--robots", "3"],
+        capture_output=True,
+        text=True,
+        env=env,
+        timeout=120,
+    )
+    assert named.returncode == 2 and "Traceback" not in named.stderr
+    lines = named.stderr.strip().splitlines()
+    assert len(lines) == 1 and lines[0].startswith("error: algorithm 'broken'")
+    assert "NameError" in lines[0]
+    for algorithm in ("ddsa", "mmdf"):  # installed beside it: every other scenario still works
+        other = subprocess.run(
+            [*FORAGE, "plan", "--algorithm", algorithm, "--robots", "3", "--json"],
+            capture_output=True,
+            text=True,
+            env=env,
+            timeout=120,
+        )
+        assert other.returncode == 0, other.stderr
 
 
 # ------------------------------------------------------------------------------- contract check
@@ -98,11 +140,21 @@ def _decide_with_one_argument(p):
     return None
 
 
+def _decide_with_two_arguments_swapped():
+    """A decide taking the contract's arguments, but its first two in the other order."""
+    names = [name for name, _ in DECIDE_ARGUMENTS]
+    names[0], names[1] = names[1], names[0]
+    scope: dict = {}
+    exec(f"def decide({', '.join(names)}):\n    return None", scope)
+    return scope["decide"]
+
+
 @pytest.mark.parametrize(
     ("changes", "message"),
     [
         ({"decide": None}, "decide(...) is missing"),
         ({"decide": _decide_with_one_argument}, "decide takes 1 arguments"),
+        ({"decide": _decide_with_two_arguments_swapped()}, "named and in this order"),
         ({"NAME": "other"}, "NAME is 'other', but it is registered as 'twin-left'"),
         ({"SUMMARY": None}, "SUMMARY must be a str"),
         ({"Params": dict}, "Params must be its scenario section"),
@@ -153,27 +205,6 @@ def test_the_cli_reports_a_broken_algorithm_in_one_line(tmp_path):
     done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
     assert done.returncode == 2 and "Traceback" not in done.stderr
     assert done.stderr.strip().splitlines()[-1].startswith("error: algorithm 'broken'")
-
-
-# ------------------------------------------------------------------------------ one-way imports
-def _imports(path: Path) -> set[str]:
-    tree = ast.parse(path.read_text())
-    found = set()
-    for node in ast.walk(tree):
-        if isinstance(node, ast.ImportFrom):
-            found.add("." * node.level + (node.module or ""))
-        elif isinstance(node, ast.Import):
-            found.update(alias.name for alias in node.names)
-    return found
-
-
-def test_the_engine_imports_no_algorithm():
-    engine = ROOT / "src" / "forage" / "engine"
-    for path in engine.glob("*.py"):
-        for name in _imports(path):
-            if path.name == "setup.py" and name == "..algorithms.contract":
-                continue  # for a type annotation only (TYPE_CHECKING)
-            assert "algorithms" not in name, f"{path.name} imports {name}"
 
 
 # ------------------------------------------------------------------------------ the example

@@ -9,8 +9,8 @@ from coverage_tools import grid_points, swept
 from forage import Scenario, simulate
 from forage.algorithms import ddsa
 from forage.engine import sensors
-from forage.engine.setup import make_params
 from forage.layouts import Region
+from forage.world import make_params
 
 
 @pytest.mark.parametrize("n_robots", [1, 2, 3, 6, 10])

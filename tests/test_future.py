@@ -20,11 +20,10 @@ from forage import Scenario, simulate
 from forage.algorithms import ddsa, mmdf
 from forage.algorithms.contract import shape_geometry
 from forage.algorithms.mmdf.routes import improve_route, route_metres
-from forage.arena import read_world_obstacles, shape_of, target_area
+from forage.arena import read_world_obstacles, shape_of, start_poses, target_area
 from forage.cli import main
 from forage.conformance import step_world
 from forage.engine import codes, loop, rules
-from forage.engine.setup import start_poses
 from forage.errors import ConfigError
 from forage.layouts import Region, build_layout
 from forage.territory import territories

@@ -16,9 +16,9 @@ from forage.algorithms import behaviours, ddsa, mmdf
 from forage.algorithms.registry import algorithm_names
 from forage.conformance import check_algorithm
 from forage.engine import codes, loop, rules, sensors
-from forage.engine.setup import make_params
 from forage.engine.state import grown
 from forage.layouts import Layout
+from forage.world import make_params
 
 
 def _params(scenario=None):

@@ -11,7 +11,7 @@ import pytest
 from coverage_tools import grid_points, swept, turning_points
 from forage import Scenario
 from forage.algorithms import mmdf
-from forage.engine.setup import start_poses
+from forage.arena import start_poses
 from forage.layouts import Region
 from forage.scenario import CameraParams
 

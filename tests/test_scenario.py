@@ -130,9 +130,10 @@ def test_file_errors_name_the_file(tmp_path):
 def test_every_parameter_is_described_and_addressable():
     names = parameter_names()
     assert len(names) == len(set(names)) > 50
-    described = Scenario().describe()
+    described = "".join(Scenario(algorithm=a).describe() for a in ("ddsa", "mmdf", "cpfa"))
     for name in names:
         assert name in described
+    assert "mmdf.search_spacing" not in Scenario().describe()  # a DDSA scenario's own sections
     s = Scenario()
     for name in names:  # every dotted name can be set to its own value
         section, _, field = name.partition(".")

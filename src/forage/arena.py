@@ -194,6 +194,93 @@ def robot_nests(n_robots: int, n_nests: int) -> np.ndarray:
     return np.arange(n_robots, dtype=np.int64) % max(1, n_nests)
 
 
+# ------------------------------------------------------------------------------------- start poses
+# SPEC section 1: the first ring holds the cardinal axes, then the diagonals.
+_FIRST_RING_ANGLES = (0.0, 90.0, 180.0, 270.0, 45.0, 135.0, 225.0, 315.0)
+
+
+def start_poses(scenario: Scenario) -> np.ndarray:
+    """Start poses (N, 3). Robot i belongs to nest i mod K (``forage.arena.robot_nests``); the
+    robots of a nest, in index order, start about it as the paper's about its one nest: on +x,
+    +y, -x, -y, then the diagonals, at ``robots.start_radius`` from its centre; further robots
+    evenly spread on rings ``robots.start_spacing`` apart (and at least that far apart along a
+    ring); every robot faces its nest's centre. In an arena other than the paper's, places where a
+    robot would not be wholly inside the walls, or would touch an obstacle or a robot already
+    placed, are skipped."""
+    shape = shape_of(scenario)
+    nests = robot_nests(scenario.robots.count, len(shape.nests))
+    poses = np.zeros((scenario.robots.count, 3))
+    placed: list[tuple[float, float]] = []
+    for k, nest in enumerate(shape.nests):
+        members = np.flatnonzero(nests == k)
+        poses[members] = _poses_about(scenario, shape, nest.x, nest.y, len(members), placed)
+    poses.flags.writeable = False
+    return poses
+
+
+def _poses_about(
+    scenario: Scenario, shape: Shape, cx: float, cy: float, count: int, placed: list
+) -> np.ndarray:
+    """``count`` start poses (count, 3) on the start rings about (cx, cy) (see :func:`start_poses`);
+    ``placed`` lists the robots placed so far (about other nests), and gets these added."""
+    rob = scenario.robots
+    free = None if shape.paper else _start_area(scenario, shape)
+    poses: list[tuple[float, float, float]] = []
+    ring = 0
+    while len(poses) < count:
+        radius = rob.start_radius + ring * rob.start_spacing
+        if ring == 0:
+            angles = np.radians(_FIRST_RING_ANGLES)
+            if 2 * radius * math.sin(math.pi / 8) < 2 * rob.radius:
+                raise ConfigError(
+                    f"robots.start_radius must be >= {rob.radius / math.sin(math.pi / 8):.3g} m "
+                    f"for eight robots of radius {rob.radius:g} m to fit on the first ring"
+                )
+        else:
+            slots = int(2 * math.pi * radius / rob.start_spacing)
+            angles = np.arange(slots) * (2 * math.pi / slots)
+        beyond = (
+            radius + rob.radius > scenario.arena.size / 2
+            if free is None
+            else radius - rob.radius > scenario.arena.size * math.sqrt(2)
+        )
+        if beyond:
+            raise ConfigError(
+                f"robots.count = {rob.count} robots do not fit in a {scenario.arena.size:g} m arena "
+                f"(start rings {rob.start_spacing:g} m apart from {rob.start_radius:g} m): lower robots.count, "
+                "robots.start_spacing, or enlarge arena.size"
+            )
+        for angle in angles:
+            if len(poses) == count:
+                break
+            x, y = radius * math.cos(angle), radius * math.sin(angle)
+            if free is not None and not _start_free(free, placed, cx + x, cy + y, 2 * rob.radius):
+                continue
+            poses.append((cx + x, cy + y, math.atan2(-y, -x)))
+            placed.append((cx + x, cy + y))
+        ring += 1
+    return np.asarray(poses, dtype=np.float64).reshape(-1, 3)
+
+
+def _start_area(scenario: Scenario, shape: Shape):
+    """Where a start position may lie: at least a robot's radius inside the walls and away from
+    obstacles, outside every nest (prepared shapely geometry)."""
+    from shapely import prepare, unary_union
+
+    area = shape.free().buffer(-scenario.robots.radius)
+    area = area.difference(unary_union(shape.nest_polygons()))
+    prepare(area)
+    return area
+
+
+def _start_free(area, placed: list, x: float, y: float, diameter: float) -> bool:
+    import shapely
+
+    if not shapely.intersects_xy(area, x, y):
+        return False
+    return all((x - px) ** 2 + (y - py) ** 2 >= diameter * diameter for px, py in placed)
+
+
 # ------------------------------------------------------------------------------------------ checks
 def check_arena(scenario: Scenario) -> None:
     """Raise ConfigError naming the first thing wrong with the arena of ``scenario``."""

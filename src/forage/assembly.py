@@ -13,10 +13,10 @@ import numpy as np
 
 from .algorithms.contract import Plan, parts_of
 from .algorithms.registry import get_algorithm
-from .engine.setup import initial_world
 from .engine.state import World
 from .layouts import Layout, build_layout
 from .scenario import Scenario
+from .world import initial_world
 
 
 @dataclass

@@ -18,6 +18,7 @@ from dataclasses import fields
 from typing import TYPE_CHECKING, Any
 
 from .errors import ConfigError
+from .sections import SECTIONS, TOP_LEVEL
 
 if TYPE_CHECKING:
     from .scenario import Scenario
@@ -44,10 +45,8 @@ def _count(value: float) -> str:
 
 def _parameters(scenario: Scenario) -> list[tuple[str, Any, str]]:
     """Every (dotted name, value, unit) of a scenario."""
-    from .scenario import _TOP_LEVEL, SECTIONS
-
     rows = [
-        (name, getattr(scenario, name), meta.metadata["unit"]) for name, meta in _TOP_LEVEL.items()
+        (name, getattr(scenario, name), meta.metadata["unit"]) for name, meta in TOP_LEVEL.items()
     ]
     for section in SECTIONS:
         values = getattr(scenario, section.name)

@@ -41,6 +41,17 @@ def _check_scenario_argument(scenario: object) -> None:
     raise ConfigError(f"simulate() takes a Scenario, got {type(scenario).__name__}: {hint}")
 
 
+def check_threads(threads: int) -> None:
+    """Raise ConfigError unless ``threads`` is between 1 and the CPUs Numba may use."""
+    import numba
+
+    if not 1 <= threads <= numba.config.NUMBA_NUM_THREADS:
+        raise ConfigError(
+            f"threads must be between 1 and {numba.config.NUMBA_NUM_THREADS} (the CPUs), "
+            f"got {threads}"
+        )
+
+
 def simulate(
     scenario: Scenario | None = None,
     *,
@@ -72,6 +83,7 @@ def simulate(
     """
     from .engine.loop import run
 
+    check_threads(threads)
     if isinstance(layout, str | Path):
         overrides["layout"] = str(layout)
         layout = None

@@ -6,8 +6,8 @@ An algorithm is one module (or package) that owns everything of its own. Its att
 ``NAME``            its name: the registry's (``forage run --algorithm NAME``) and its scenario
                     section's (``[NAME]`` in TOML, ``NAME.x`` as a dotted name)
 ``SUMMARY``         one line for ``forage algorithms``
-``Params``          its scenario section: a frozen :class:`~forage.scenario.Section` subclass
-                    whose ``name`` is ``NAME``, each field a :func:`~forage.scenario.param` with
+``Params``          its scenario section: a frozen :class:`~forage.params.Section` subclass
+                    whose ``name`` is ``NAME``, each field a :func:`~forage.params.param` with
                     its unit, range and meaning; its ``check(scenario)`` may refuse values
                     that depend on other sections (``forage.limits.check_search_passes``)
 ``USES_BUS``        whether it publishes messages (if not, its runs get no message log)
@@ -50,6 +50,7 @@ import numpy as np
 from ..engine.codes import N_ACTIVITIES
 from ..engine.state import NO_RECORD, algorithm_tag, records
 from ..errors import ConfigError
+from ..params import Section
 
 #: The arguments of ``decide``, in order, with what they are (shapes use N robots, M targets).
 DECIDE_ARGUMENTS: tuple[tuple[str, str], ...] = (
@@ -214,7 +215,6 @@ def _arguments(function: Any) -> tuple[str, ...] | None:
 def check_module(name: str, module: ModuleType) -> None:
     """Raise ConfigError naming the first way ``module`` breaks the contract for algorithm
     ``name``."""
-    from ..scenario import Section
 
     def fail(what: str) -> NoReturn:
         raise ConfigError(f"algorithm {name!r} ({module.__name__}): {what}")
@@ -226,7 +226,7 @@ def check_module(name: str, module: ModuleType) -> None:
         fail(f"NAME is {module.NAME!r}, but it is registered as {name!r}")
     params_class = getattr(module, "Params", None)
     if not (isinstance(params_class, type) and issubclass(params_class, Section)):
-        fail("Params must be its scenario section, a subclass of forage.scenario.Section")
+        fail("Params must be its scenario section, a subclass of forage.params.Section")
     if params_class.name != name:
         fail(f"Params.name is {params_class.name!r}; it must be {name!r}")
     modes = getattr(module, "MODE_NAMES", None)
@@ -260,8 +260,8 @@ def check_module(name: str, module: ModuleType) -> None:
         if not callable(found):
             fail(f"{function}(...) is missing")
         arguments = _arguments(found)
-        if arguments is not None and len(arguments) != len(expected):
+        if arguments is not None and arguments != expected:
             fail(
                 f"{function} takes {len(arguments)} arguments ({', '.join(arguments)}); the contract "
-                f"passes {len(expected)} ({', '.join(expected)})"
+                f"passes {len(expected)}, named and in this order: {', '.join(expected)}"
             )

@@ -26,7 +26,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import ClassVar, NamedTuple
+from typing import TYPE_CHECKING, ClassVar, NamedTuple
 
 import numpy as np
 
@@ -50,9 +50,12 @@ from ..engine.rng import normal_pair, uniform
 from ..engine.rules import release_cargo
 from ..engine.sensors import sees_home
 from ..engine.state import records
-from ..scenario import Scenario, Section, param
+from ..params import Section, param
 from . import behaviours
 from .contract import Plan
+
+if TYPE_CHECKING:
+    from ..scenario import Scenario
 
 NAME = "cpfa"
 SUMMARY = (

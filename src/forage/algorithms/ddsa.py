@@ -24,7 +24,7 @@ on first sight of the nest, pass over it, release, back away: ``ddsa.dropoff = "
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import ClassVar
+from typing import TYPE_CHECKING, ClassVar
 
 import numpy as np
 
@@ -48,7 +48,7 @@ from ..engine.rules import release_cargo
 from ..engine.sensors import sees_home
 from ..engine.state import records
 from ..limits import check_search_passes
-from ..scenario import Scenario, Section, param
+from ..params import Section, param
 from ..territory import Router, clip_path, memo, plan_key, territories
 from . import behaviours
 from .contract import Plan
@@ -83,6 +83,9 @@ PARAMS = np.dtype([("dropoff", np.int64)], align=True)  # its drop-off style (en
 MEMORY = np.dtype(
     [("pickup_x", np.float64), ("pickup_y", np.float64), ("before_approach", np.int8)], align=True
 )
+
+if TYPE_CHECKING:
+    from ..scenario import Scenario
 
 # State-machine states (robots.mode).
 GO_TO_NEST = 0  # drive to the nest, where every spiral starts

@@ -55,8 +55,9 @@ class AlgorithmInfo:
 def _load(name: str, module_path: str) -> ModuleType:
     try:
         module = importlib.import_module(module_path)
-    except ImportError as exc:
-        raise ConfigError(f"algorithm {name!r}: cannot import {module_path} ({exc})") from None
+    except Exception as exc:  # a plugin may fail in any way: only the scenarios naming it fail
+        reason = str(exc) if isinstance(exc, ImportError) else f"{type(exc).__name__}: {exc}"
+        raise ConfigError(f"algorithm {name!r}: cannot import {module_path} ({reason})") from None
     check_module(name, module)
     return module
 

@@ -27,7 +27,6 @@ from numba import prange
 from numba.core import types
 from numba.extending import overload
 
-from ..errors import ConfigError
 from .bus import advance_window
 from .codes import ACT_DEAD, EV_DETECTED, FINISHED, GHOST, NEEDS_SPACE, RUNNING
 from .geometry import in_trapezoid
@@ -303,14 +302,10 @@ def run(
         chunk_steps: steps per chunk when ``progress`` is given (0 = one chunk).
         inspect: called with the World (as it is now: logs may have been grown) and the step just
             simulated, after every step (the run then goes one step per chunk: for tests and tools).
-        threads: threads of the motion phase (1: the single-threaded loop). The results are the
-            same for any number (see ``jit.phase``).
+        threads: threads of the motion phase (1: the single-threaded loop; at most Numba's
+            ``NUMBA_NUM_THREADS``, checked by the caller). The results are the same for any number
+            (see ``jit.phase``).
     """
-    if not 1 <= threads <= numba.config.NUMBA_NUM_THREADS:
-        raise ConfigError(
-            f"threads must be between 1 and {numba.config.NUMBA_NUM_THREADS} (the CPUs), "
-            f"got {threads}"
-        )
     steps_of = run_steps
     if threads > 1:
         numba.set_num_threads(threads)

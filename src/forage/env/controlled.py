@@ -47,7 +47,7 @@ from ..engine.rules import (
 )
 from ..engine.state import algorithm_tag, records
 from ..errors import ConfigError
-from ..scenario import Section, param
+from ..params import Section, param
 
 NAME = "controlled"
 SUMMARY = "Robots driven from outside (forage.env), beside robots the scenario's algorithm drives"

@@ -32,7 +32,7 @@ from forage.engine.jit import jit
 from forage.engine.rng import uniform
 from forage.engine.rules import release_cargo
 from forage.engine.state import records
-from forage.scenario import Section, param
+from forage.params import Section, param
 
 NAME = "random-walk"
 SUMMARY = "Random walk (an example written outside forage): turn at random, collect on sight"

@@ -59,6 +59,7 @@ from ...engine.codes import (
 from ...engine.jit import jit
 from ...engine.rules import release_cargo
 from .. import behaviours
+from .camera import camera_swath, inner_corner_inset
 from .collector import (
     alternative_in_view,
     believed_position,
@@ -73,12 +74,9 @@ from .collector import (
     retry_claim,
 )
 from .planning import (
-    camera_swath,
-    inner_corner_inset,
     partition_sides,
     pass_half_widths,
     plan,
-    search_spacing,
     spiral_through,
     turning_waypoints,
 )
@@ -102,6 +100,7 @@ from .state import (
     Params,
     memory,
     parameters,
+    search_spacing,
     shared,
 )
 

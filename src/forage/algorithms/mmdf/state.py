@@ -5,7 +5,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import ClassVar, NamedTuple
+from typing import TYPE_CHECKING, ClassVar, NamedTuple
 
 import numpy as np
 
@@ -18,8 +18,12 @@ from ...engine.codes import (
 )
 from ...engine.state import records
 from ...limits import check_search_passes
-from ...scenario import Scenario, Section, param
+from ...params import Section, param
 from ..contract import Plan
+from .camera import camera_swath
+
+if TYPE_CHECKING:
+    from ...scenario import Scenario
 
 NAME = "mmdf"
 f8, i8, b1 = np.float64, np.int64, np.bool_
@@ -69,9 +73,13 @@ class Params(Section):
     )
 
     def check(self, scenario: Scenario) -> None:
-        from .planning import search_spacing  # (planning reads this section: imported late)
-
         check_search_passes("mmdf.search_spacing", search_spacing(scenario), scenario.arena.size)
+
+
+def search_spacing(scenario: Scenario) -> float:
+    """``mmdf.search_spacing`` in metres: the camera's swath (:func:`camera_swath`) by default."""
+    spacing = scenario.section(Params).search_spacing
+    return camera_swath(scenario.camera) if spacing == "swath" else float(spacing)
 
 
 PARAMS = np.dtype(
