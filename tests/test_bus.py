@@ -8,6 +8,7 @@ from scipy import stats
 
 from conftest import publish, world_of
 from forage import Scenario
+from forage.algorithms.mmdf.sectors import sector_view
 from forage.engine import bus, codes
 from forage.engine.state import empty_messages
 
@@ -100,7 +101,7 @@ def test_a_target_table_is_the_fold_of_what_reached_the_robot():
 
 def test_sectors_lock_from_claim_until_drop_off_arrives():
     world, p, _ = _bus_world(**{"comms.latency": 0.3})
-    sector = lambda j, r, step: bus.sector_view(p, world.messages, world.robots, j, r, step)  # noqa: E731
+    sector = lambda j, r, step: sector_view(p, world.messages, world.robots, j, r, step)  # noqa: E731
     assert sector(1, 0, 100) == (False, 0.0)
     _publish(world, codes.CLAIMED, 1, 4, step=10, x=0.0, y=2.0)
     assert not sector(1, 0, 12)[0]

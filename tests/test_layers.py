@@ -148,3 +148,37 @@ def test_the_section_machinery_imports_nothing_but_the_errors():
     assert graph["forage.errors"] == set()
     assert graph["forage.params"] <= {"forage.errors"}
     assert graph["forage.sections"] <= {"forage.errors", "forage.params"}
+
+
+#: The layers of docs/architecture.md, lowest first: the top-level modules and packages of each.
+LAYERS = (
+    ("engine", "params", "errors"),
+    ("arena", "layouts", "territory", "limits", "sections", "io", "progress"),
+    ("algorithms",),
+    ("scenario", "validation"),
+    ("simulation", "results", "conformance", "assembly", "world"),
+    ("campaign", "env"),
+    ("paper", "robustness", "studies", "plots", "video", "viewer"),
+    ("cli", "__main__"),
+)
+
+
+def _layer(module: str) -> int:
+    """The layer of a module of forage (the package ``forage`` itself: above every layer)."""
+    parts = module.split(".")
+    if len(parts) == 1:
+        return len(LAYERS)
+    return next(k for k, names in enumerate(LAYERS) if parts[1] in names)
+
+
+def test_every_module_imports_only_its_own_layer_and_those_below():
+    graph = import_graph()
+    unplaced = [m for m in graph if m != "forage" and not any(m.split(".")[1] in n for n in LAYERS)]
+    assert unplaced == []
+    upward = sorted(
+        f"{module} -> {target}"
+        for module, targets in graph.items()
+        for target in targets
+        if _layer(target) > _layer(module)
+    )
+    assert upward == []

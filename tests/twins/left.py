@@ -18,26 +18,6 @@ def parameters(scenario):
 
 
 @jit
-def decide(
-    p,
-    ap,
-    c,
-    robots,
-    r,
-    cargo,
-    waypoints,
-    targets,
-    target_grid,
-    messages,
-    reports,
-    events,
-    memory,
-    shared,
-    step,
-    seen,
-    n_seen,
-    near,
-    n_near,
-    completed,
-):
+def decide(p, ap, c, view, r, step, n_seen, completed):
+    robots, memory = view.robots, view.memory
     robots[r].theta += spin.spin(robots[r], memory[r], ap.rate, 1.0) * p.dt

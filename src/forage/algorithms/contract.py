@@ -52,27 +52,17 @@ from ..engine.state import NO_RECORD, algorithm_tag, records
 from ..errors import ConfigError
 from ..params import Section
 
-#: The arguments of ``decide``, in order, with what they are (shapes use N robots, M targets).
+#: The arguments of ``decide``, in order, with what they are. The World's arrays come as one value,
+#: ``view`` (``engine.state.View``: robots, cargo, waypoints, targets, target_grid, messages,
+#: reports, events, memory, shared, seen, near, n_near).
 DECIDE_ARGUMENTS: tuple[tuple[str, str], ...] = (
     ("p", "the engine's parameters (a PARAMS record)"),
     ("ap", "the algorithm's parameters (its PARAMS record)"),
     ("c", "the running counters (a COUNTERS record)"),
-    ("robots", "(N,) ROBOT: every robot, true state and belief"),
+    ("view", "the World as the decision sees it (engine.state.View)"),
     ("r", "the deciding robot's index"),
-    ("cargo", "(N, capacity) int64: carried target ids (-1 = free)"),
-    ("waypoints", "(W, 2) float64: every robot's planned waypoints"),
-    ("targets", "(M,) TARGET"),
-    ("target_grid", "(G * G,) int64: first target on the ground in each cell"),
-    ("messages", "(K,) MESSAGE: the bus log"),
-    ("reports", "(report_heads, report_rings): the bus's polar index of located reports"),
-    ("events", "(E,) EVENT: the target event log"),
-    ("memory", "(N,) MEMORY: the algorithm's per-robot records"),
-    ("shared", "what the algorithm's robots share (its shared() tuple)"),
     ("step", "the step being decided"),
-    ("seen", "(cam_max,) int64: targets in the robot's camera view, nearest first"),
-    ("n_seen", "how many of seen are valid"),
-    ("near", "(N, K) int64: each robot's neighbours"),
-    ("n_near", "(N,) int64: how many"),
+    ("n_seen", "how many of view.seen are valid (targets in the robot's camera view)"),
     ("completed", "the timed action that ended this step (engine.codes PICKING, ...) or NO_ACTION"),
 )
 START_ARGUMENTS = ("p", "ap", "robots", "waypoints", "memory", "shared")

@@ -423,30 +423,12 @@ def start(p, ap, robots, waypoints, memory, shared):
 
 
 @jit
-def decide(
-    p,
-    ap,
-    c,
-    robots,
-    r,
-    cargo,
-    waypoints,
-    targets,
-    target_grid,
-    messages,
-    reports,
-    events,
-    memory,
-    shared,
-    step,
-    seen,
-    n_seen,
-    near,
-    n_near,
-    completed,
-):
+def decide(p, ap, c, view, r, step, n_seen, completed):
     """One CPFA decision of robot ``r`` at ``step`` (see the module docstring; the arguments are
     the contract's, ``contract.DECIDE_ARGUMENTS``)."""
+    robots, cargo, targets, target_grid = view.robots, view.cargo, view.targets, view.target_grid
+    messages, reports, events, memory = view.messages, view.reports, view.events, view.memory
+    shared, seen, near, n_near = view.shared, view.seen, view.near, view.n_near
     rob = robots[r]
     mem = memory[r]
     if completed == PICKING:  # found: remember the site, then survey it

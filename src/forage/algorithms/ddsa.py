@@ -259,30 +259,12 @@ def _resume(p, rob, mem, waypoints, mode):
 
 
 @jit
-def decide(
-    p,
-    ap,
-    c,
-    robots,
-    r,
-    cargo,
-    waypoints,
-    targets,
-    target_grid,
-    messages,
-    reports,
-    events,
-    memory,
-    shared,
-    step,
-    seen,
-    n_seen,
-    near,
-    n_near,
-    completed,
-):
+def decide(p, ap, c, view, r, step, n_seen, completed):
     """One DDSA decision of robot ``r`` at ``step`` (see the module docstring; the arguments are
     the contract's, ``contract.DECIDE_ARGUMENTS``). DDSA uses neither the bus nor shared state."""
+    robots, cargo, waypoints, targets = view.robots, view.cargo, view.waypoints, view.targets
+    target_grid, events, memory, seen = view.target_grid, view.events, view.memory, view.seen
+    near, n_near = view.near, view.n_near
     rob = robots[r]
     mem = memory[r]
     if completed == PICKING:

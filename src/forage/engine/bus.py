@@ -126,31 +126,6 @@ def visible(p, messages, m, r, step):
 
 
 @jit
-def heartbeat_lost(p, j, k, r):
-    """True if robot ``j``'s k-th heartbeat (sent at step k * heartbeat_steps) never reaches robot
-    ``r``: lost like a message, or sent or due while either was out of contact. Heartbeats are not
-    logged: they are implied by the robots being alive, and this rule says which arrive."""
-    sent = k * p.heartbeat_steps
-    if p.loss > 0.0 and hash_uniform(p.heartbeat_key, j * 4294967296 + k, r) < p.loss:
-        return True
-    return blacked_out(p, j, sent) or blacked_out(p, r, sent + p.latency_steps)
-
-
-@jit
-def presumed_dead(p, robots, j, r, step):
-    """True if robot ``r`` has heard no heartbeat from robot ``j`` for ``heartbeat_timeout``."""
-    if j == r or step <= p.heartbeat_timeout_steps:
-        return False
-    last_sent = min(step - p.latency_steps, robots[j].death_step - 1)
-    k = last_sent // p.heartbeat_steps
-    while k >= 0 and step - (k * p.heartbeat_steps + p.latency_steps) <= p.heartbeat_timeout_steps:
-        if not heartbeat_lost(p, j, k, r):
-            return False
-        k -= 1
-    return True
-
-
-@jit
 def advance_window(p, c, messages, step):
     """Set the counters' window to the messages that reach the other robots at ``step`` for the
     first time (those published at step - latency_steps). Call once per step, in step order."""
@@ -238,22 +213,3 @@ def known(p, messages, targets, t, r, step):
             return True
         m = messages[m].next_same_target
     return False
-
-
-@jit
-def sector_view(p, messages, robots, j, r, step):
-    """Robot ``r``'s knowledge of robot ``j``'s sector at ``step``: (locked, bearing of its centre
-    from j's nest).
-
-    A sector is locked from j's claim (or pick-up) until its drop-off (or release) reaches r.
-    """
-    m = robots[j].last_sector_msg
-    while m != -1:
-        msg = messages[m]
-        if visible(p, messages, m, r, step):
-            if msg.topic == CLAIMED or msg.topic == PICKED_UP:
-                home = robots[j].nest  # the sector's apex is the claimer's nest
-                return True, math.atan2(msg.y - p.nests[home, 1], msg.x - p.nests[home, 0])
-            return False, 0.0
-        m = msg.prev_same_sender
-    return False, 0.0

@@ -36,7 +36,7 @@ from .recording import log_event, sample_trajectories
 from .rng import uniform
 from .rules import die, tick_action
 from .sensors import build_robot_grid, camera, find_neighbours, insert_nearest
-from .state import World, grown, module_of_tag
+from .state import View, World, grown, module_of_tag
 
 GHOSTS_PER_FRAME = 16  # most false detections one frame can add
 
@@ -131,7 +131,21 @@ def _sense_and_decide(p, c, w, step):
     robots = w.robots
     algorithm = algorithm_of(w)
     ap = w.algorithm_params[0]
-    reports = (w.report_heads, w.report_rings)
+    view = View(
+        robots,
+        w.cargo,
+        w.waypoints,
+        w.targets,
+        w.target_grid,
+        w.messages,
+        (w.report_heads, w.report_rings),
+        w.events,
+        w.memory,
+        w.shared,
+        w.seen,
+        w.near,
+        w.n_near,
+    )
     for r in range(robots.shape[0]):
         rob = robots[r]
         if rob.alive and step >= rob.death_step:
@@ -150,28 +164,7 @@ def _sense_and_decide(p, c, w, step):
                     w.targets[t].detected_by = r
                     if t < p.n_real:
                         log_event(c, w.events, step, t, EV_DETECTED, r)
-            algorithm.decide(
-                p,
-                ap,
-                c,
-                robots,
-                r,
-                w.cargo,
-                w.waypoints,
-                w.targets,
-                w.target_grid,
-                w.messages,
-                reports,
-                w.events,
-                w.memory,
-                w.shared,
-                step,
-                w.seen,
-                n_seen,
-                w.near,
-                w.n_near,
-                completed,
-            )
+            algorithm.decide(p, ap, c, view, r, step, n_seen, completed)
             rob.activity = algorithm.MODE_ACTIVITY[rob.mode]
         rob.activity_steps[rob.activity] += 1
 

@@ -313,6 +313,25 @@ class World(NamedTuple):
     contact_lists: np.ndarray  # (N, 4) int64 scratch: robots examined, overlapping, marks, flags
 
 
+class View(NamedTuple):
+    """What a robot's decision sees of the World: ``decide``'s ``view``, one typed value (the
+    loop builds it once a step from the World; shapes use N robots, M targets)."""
+
+    robots: np.recarray  # (N,) ROBOT: every robot, true state and belief
+    cargo: np.ndarray  # (N, capacity) int64: carried target ids (-1 = free)
+    waypoints: np.ndarray  # (W, 2) float64: every robot's planned waypoints
+    targets: np.recarray  # (M,) TARGET
+    target_grid: np.ndarray  # (G * G,) int64: first target on the ground in each cell
+    messages: np.recarray  # (K,) MESSAGE: the bus log
+    reports: tuple  # (report_heads, report_rings): the bus's polar index of located reports
+    events: np.recarray  # (E,) EVENT: the target event log
+    memory: np.recarray  # (N,) MEMORY: the algorithm's per-robot records
+    shared: tuple  # what the algorithm's robots share (its shared() tuple)
+    seen: np.ndarray  # (cam_max,) int64: targets in the robot's camera view, nearest first
+    near: np.ndarray  # (N, K) int64: each robot's neighbours
+    n_near: np.ndarray  # (N,) int64: how many
+
+
 def algorithm_tag(module_name: str) -> np.dtype:
     """The record type that names an algorithm's module in a World (``World.algorithm``, an empty
     array of it): the compiled loop is chosen by it, at compile time."""

@@ -45,7 +45,7 @@ from ..engine.rules import (
     take_target,
     target_in_reach,
 )
-from ..engine.state import algorithm_tag, records
+from ..engine.state import View, algorithm_tag, records
 from ..errors import ConfigError
 from ..params import Section, param
 
@@ -265,28 +265,19 @@ def _policy_decide(p, ap, c, rob, r, cargo, targets, target_grid, events, action
 
 
 @jit
-def decide(
-    p,
-    ap,
-    c,
-    robots,
-    r,
-    cargo,
-    waypoints,
-    targets,
-    target_grid,
-    messages,
-    reports,
-    events,
-    memory,
-    shared,
-    step,
-    seen,
-    n_seen,
-    near,
-    n_near,
-    completed,
-):
+def _inner_view(view):
+    """``view`` as the scripted robots' own algorithm sees it: its memory and shared state (kept
+    in this algorithm's shared state) in place of this algorithm's."""
+    inner = view.shared
+    # Fields 8 and 9 of a View are memory and shared (tests/test_env.py checks it); Numba slices a
+    # tuple of mixed types by literal bounds only, and concatenates tuples (not a starred display).
+    return View(*(view[:8] + (inner.memory, inner.shared) + view[10:]))  # noqa: RUF005
+
+
+@jit
+def decide(p, ap, c, view, r, step, n_seen, completed):
+    robots, cargo, targets, target_grid = view.robots, view.cargo, view.targets, view.target_grid
+    events, memory, shared = view.events, view.memory, view.shared
     rob = robots[r]
     if shared.policy[r]:
         _policy_decide(
@@ -295,28 +286,7 @@ def decide(
         return
     inner = algorithm_of(shared)
     rob.mode = memory[r].inner_mode
-    inner.decide(
-        p,
-        shared.algorithm_params[0],
-        c,
-        robots,
-        r,
-        cargo,
-        waypoints,
-        targets,
-        target_grid,
-        messages,
-        reports,
-        events,
-        shared.memory,
-        shared.shared,
-        step,
-        seen,
-        n_seen,
-        near,
-        n_near,
-        completed,
-    )
+    inner.decide(p, shared.algorithm_params[0], c, _inner_view(view), r, step, n_seen, completed)
     _hand_over(rob, memory, r, inner)
 
 

@@ -96,28 +96,9 @@ def start(p, ap, robots, waypoints, memory, shared):
 
 
 @jit
-def decide(
-    p,
-    ap,
-    c,
-    robots,
-    r,
-    cargo,
-    waypoints,
-    targets,
-    target_grid,
-    messages,
-    reports,
-    events,
-    memory,
-    shared,
-    step,
-    seen,
-    n_seen,
-    near,
-    n_near,
-    completed,
-):
+def decide(p, ap, c, view, r, step, n_seen, completed):
+    robots, cargo, targets, target_grid = view.robots, view.cargo, view.targets, view.target_grid
+    events, seen, near, n_near = view.events, view.seen, view.near, view.n_near
     rob = robots[r]
     if completed == PICKING:
         rob.mode = RETURN

@@ -42,37 +42,12 @@ contract's entry points and the decision that ties them together.
 
 from __future__ import annotations
 
-from ...engine.bus import known, visible
-from ...engine.codes import (
-    BACKING,
-    DETECTED,
-    DRIVE,
-    DROP_ON_SIGHT,
-    DROPPED_OFF,
-    DROPPING,
-    PICKED_UP,
-    PICKING,
-    PIVOT,
-    ROLE_COLLECTOR,
-    ROLE_SEARCHER,
-)
+from ...engine.bus import known
+from ...engine.codes import DETECTED, DRIVE, ROLE_COLLECTOR, ROLE_SEARCHER
 from ...engine.jit import jit
-from ...engine.rules import release_cargo
 from .. import behaviours
 from .camera import camera_swath, inner_corner_inset
-from .collector import (
-    alternative_in_view,
-    believed_position,
-    broadcast,
-    claim_next,
-    claim_still_stands,
-    drop_route,
-    news_for_idle,
-    passed,
-    register_claimer,
-    release,
-    retry_claim,
-)
+from .collector import believed_position, broadcast, collect_step, end_action
 from .planning import (
     partition_sides,
     pass_half_widths,
@@ -80,22 +55,16 @@ from .planning import (
     spiral_through,
     turning_waypoints,
 )
-from .searcher import finish_search, orphan, take_over
+from .searcher import search_step
 from .state import (
-    APPROACH,
-    GO_TO_HOME,
-    GO_TO_TARGET,
-    IDLE,
+    DECIDED,
     MEMORY,
     MODE_ACTIVITY,
     MODE_NAMES,
     NAME,
     NEED_TARGET,
     PARAMS,
-    PARK,
     SEARCH,
-    SEARCH_TARGET,
-    WAIT,
     Board,
     Params,
     memory,
@@ -148,35 +117,28 @@ def start(p, ap, robots, waypoints, memory, shared):
 
 
 @jit
-def decide(
-    p,
-    ap,
-    c,
-    robots,
-    r,
-    cargo,
-    waypoints,
-    targets,
-    target_grid,
-    messages,
-    reports,
-    events,
-    memory,
-    shared,
-    step,
-    seen,
-    n_seen,
-    near,
-    n_near,
-    completed,
-):
-    """One MMDF decision of robot ``r`` at ``step`` (see the module docstring; the arguments are
-    the contract's, ``contract.DECIDE_ARGUMENTS``)."""
+def report_in_view(p, c, board, view, r, step, n_seen):
+    """Algorithm 1, lines 1-3: robot ``r`` reports every target in view its table has UNKNOWN."""
+    robots, targets, messages, seen = view.robots, view.targets, view.messages, view.seen
     rob = robots[r]
-    mem = memory[r]
+    mem = view.memory[r]
+    for k in range(n_seen):
+        t = seen[k]
+        if not known(p, messages, targets, t, r, step):
+            x, y = believed_position(rob, targets[t])
+            broadcast(p, c, board, targets, robots, DETECTED, r, t, x, y, step)
+            mem.reported_at = step
+
+
+@jit
+def decide(p, ap, c, view, r, step, n_seen, completed):
+    """One MMDF decision of robot ``r`` at ``step`` (see the module docstring; the arguments are
+    the contract's, ``contract.DECIDE_ARGUMENTS``): the end of a timed action, the reports of
+    what it sees, then its searcher's step and, unless that made the decision, its collector's."""
+    shared = view.shared
     board = Board(
-        messages,
-        reports,
+        view.messages,
+        view.reports,
         shared.claimers,
         shared.sectors,
         shared.listed,
@@ -188,127 +150,12 @@ def decide(
         shared.route_xy,
         shared.route_seen,
     )
-    if completed == PICKING:
-        mem.claimed = -1
-        if rob.n_carried < p.capacity:
-            rob.mode = NEED_TARGET
-        else:
-            drop_route(p, c, board, targets, robots, events, mem, r, step)  # full: claims left go
-            rob.mode = GO_TO_HOME
-            behaviours.head_home(p, rob)
-    elif completed == DROPPING:
-        for k in range(rob.n_carried):
-            broadcast(p, c, board, targets, robots, DROPPED_OFF, r, cargo[r, k], 0.0, 0.0, step)
-        anywhere = ap.dropoff == DROP_ON_SIGHT
-        release_cargo(p, c, rob, r, cargo, targets, target_grid, events, step, anywhere)
-        mem.route_len = 0  # the route, if any, is done
-        mem.route_pos = 0
-        if behaviours.back_away(p, rob):
-            return  # still GO_TO_HOME until it has backed away
-        rob.mode = NEED_TARGET
-    elif completed == BACKING:
-        rob.mode = NEED_TARGET
-
-    # Algorithm 1, lines 1-3: report every target in view that the robot's table has UNKNOWN.
-    for k in range(n_seen):
-        t = seen[k]
-        if not known(p, messages, targets, t, r, step):
-            x, y = believed_position(rob, targets[t])
-            broadcast(p, c, board, targets, robots, DETECTED, r, t, x, y, step)
-            mem.reported_at = step
-
-    mode = rob.mode
-    if mode == SEARCH and mem.covering >= 0:  # covering for a dead robot: someone else got there?
-        first = memory[mem.covering].takeover_msg
-        if messages[first].sender != r and visible(p, messages, first, r, step):
-            mem.covering = -1
-            rob.role = ROLE_COLLECTOR
-            rob.wp_next = rob.wp_end
-            mode = NEED_TARGET
-    if mode == SEARCH:
-        if behaviours.handle_obstacles(p, robots, r, near, n_near):
-            return
-        if not (behaviours.goal_reached(p, rob) or behaviours.gave_up_goal(p, rob)):
-            return
-        behaviours.pop_waypoint(rob)
-        if behaviours.head_for_waypoint(p, rob, waypoints, PIVOT):
-            return
-        finish_search(p, ap, c, board, targets, robots, memory, r, step)
-        mode = NEED_TARGET
-    if (
-        ap.takeover
-        and rob.n_carried == 0
-        and (
-            mode == NEED_TARGET
-            or ((mode == WAIT or mode == PARK or mode == IDLE) and step % p.heartbeat_steps == 0)
-        )
-    ):
-        dead = orphan(p, messages, robots, memory, r, step)
-        if dead >= 0:
-            take_over(p, c, board, targets, robots, waypoints, memory, r, dead, step)
-            return
-
-    # ---- collector
-    travelling = mode == GO_TO_TARGET or mode == SEARCH_TARGET
-    if travelling and not claim_still_stands(p, ap, c, messages, robots, mem, r, step):
-        release(p, c, board, targets, robots, events, mem, r, step, False)
-        mode = NEED_TARGET
-        travelling = False
-    if travelling and rob.n_carried < p.capacity:
-        t = alternative_in_view(p, messages, targets, mem, r, step, seen, n_seen)
-        if t >= 0:
-            if t != mem.claimed:
-                release(p, c, board, targets, robots, events, mem, r, step, False)
-            x, y = believed_position(rob, targets[t])
-            behaviours.begin_approach(p, rob, t, x, y)
-            mode = APPROACH
-    if mode == APPROACH:
-        t = rob.approach_target
-        outcome = behaviours.approach(
-            p, c, rob, r, cargo, targets, target_grid, events, seen, n_seen, step
-        )
-        if outcome == behaviours.PICKED:
-            rob.mode = APPROACH  # until the pick-up completes
-            mem.claimed = t
-            passed(board, mem, r, t)
-            x, y = believed_position(rob, targets[t])
-            broadcast(p, c, board, targets, robots, PICKED_UP, r, t, x, y, step)
-            register_claimer(board, mem, r)
-            return
-        if outcome == behaviours.NOT_THERE:  # it was taken from under its nose
-            release(p, c, board, targets, robots, events, mem, r, step, False)
-            mode = NEED_TARGET
-    rob.mode = mode
-    if mode == NEED_TARGET:
-        claim_next(p, ap, c, robots, r, targets, board, events, mem, step)
-        mode = rob.mode
-    if behaviours.handle_obstacles(p, robots, r, near, n_near):
+    if not end_action(p, ap, c, board, view, r, step, completed):
         return
-    done = behaviours.goal_reached(p, rob)
-    if mode == GO_TO_TARGET:
-        if done:
-            rob.mode = SEARCH_TARGET
-            mem.deadline = step + ap.search_timeout_steps
-            behaviours.random_goal_near(p, rob, mem.claim_x, mem.claim_y, ap.random_radius)
-    elif mode == SEARCH_TARGET:
-        if step >= mem.deadline:
-            release(p, c, board, targets, robots, events, mem, r, step, True)
-            claim_next(p, ap, c, robots, r, targets, board, events, mem, step)
-        elif done:
-            behaviours.random_goal_near(p, rob, mem.claim_x, mem.claim_y, ap.random_radius)
-    elif mode == GO_TO_HOME:
-        behaviours.bring_home(p, rob, ap.dropoff)
-    elif mode == WAIT:
-        if step >= mem.retry_at:
-            retry_claim(p, ap, c, robots, r, targets, board, events, mem, step)
-        elif done:
-            behaviours.stand_still(rob)
-    elif mode == PARK or mode == IDLE:
-        if news_for_idle(p, c, messages, r, step):
-            claim_next(p, ap, c, robots, r, targets, board, events, mem, step)
-        elif mode == PARK and done:
-            rob.mode = IDLE
-            behaviours.stand_still(rob)
+    report_in_view(p, c, board, view, r, step, n_seen)
+    mode = search_step(p, ap, c, board, view, r, step, view.robots[r].mode)
+    if mode != DECIDED:
+        collect_step(p, ap, c, board, view, r, step, n_seen, mode)
 
 
 @jit

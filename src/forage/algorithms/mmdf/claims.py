@@ -6,9 +6,10 @@ from __future__ import annotations
 
 import math
 
-from ...engine.bus import presumed_dead, target_view, visible
+from ...engine.bus import target_view, visible
 from ...engine.codes import T_CLAIMED, T_DETECTED
 from ...engine.jit import jit
+from .heartbeats import presumed_dead
 from .sectors import free_arcs, in_locked_arc, locked_arcs
 
 

@@ -8,14 +8,19 @@ import math
 
 from ...engine.bus import publish, target_view, visible
 from ...engine.codes import (
+    BACKING,
     CLAIMED,
     DETECTED,
     DRIVE,
+    DROP_ON_SIGHT,
+    DROPPED_OFF,
+    DROPPING,
     EV_CLAIMED,
     EV_MARKED_LOST,
     EV_UNCLAIMED,
     MARK_LOST,
     PICKED_UP,
+    PICKING,
     T_CLAIMED,
     T_DETECTED,
     T_UNKNOWN,
@@ -24,11 +29,21 @@ from ...engine.codes import (
 from ...engine.geometry import angle_between
 from ...engine.jit import jit
 from ...engine.recording import log_event
+from ...engine.rules import release_cargo
 from .. import behaviours
 from .claims import bearing_from_nest, claimable_view, nearest_claimable
 from .routes import improve_route, route_metres
 from .sectors import in_locked_arc, locked_arcs, unlocks
-from .state import GO_TO_HOME, GO_TO_TARGET, PARK, WAIT
+from .state import (
+    APPROACH,
+    GO_TO_HOME,
+    GO_TO_TARGET,
+    IDLE,
+    NEED_TARGET,
+    PARK,
+    SEARCH_TARGET,
+    WAIT,
+)
 
 
 @jit
@@ -441,3 +456,108 @@ def drop_route(p, c, board, targets, robots, events, mem, r, step):
         broadcast(p, c, board, targets, robots, UNCLAIMED, r, t, x, y, step)
         log_event(c, events, step, t, EV_UNCLAIMED, r)
     mem.route_pos = mem.route_len
+
+
+@jit
+def end_action(p, ap, c, board, view, r, step, completed):
+    """What robot ``r`` does as its timed action ``completed`` ends: after a pick-up, claim again
+    or (full) head home, its claims left going; after a drop-off, report and release what it
+    delivered and back away; after backing away, claim again. False while it still backs away
+    (its decision for this step is then made)."""
+    robots, cargo, targets = view.robots, view.cargo, view.targets
+    target_grid, events = view.target_grid, view.events
+    rob = robots[r]
+    mem = view.memory[r]
+    if completed == PICKING:
+        mem.claimed = -1
+        if rob.n_carried < p.capacity:
+            rob.mode = NEED_TARGET
+        else:
+            drop_route(p, c, board, targets, robots, events, mem, r, step)  # full: claims left go
+            rob.mode = GO_TO_HOME
+            behaviours.head_home(p, rob)
+    elif completed == DROPPING:
+        for k in range(rob.n_carried):
+            broadcast(p, c, board, targets, robots, DROPPED_OFF, r, cargo[r, k], 0.0, 0.0, step)
+        anywhere = ap.dropoff == DROP_ON_SIGHT
+        release_cargo(p, c, rob, r, cargo, targets, target_grid, events, step, anywhere)
+        mem.route_len = 0  # the route, if any, is done
+        mem.route_pos = 0
+        if behaviours.back_away(p, rob):
+            return False  # still GO_TO_HOME until it has backed away
+        rob.mode = NEED_TARGET
+    elif completed == BACKING:
+        rob.mode = NEED_TARGET
+    return True
+
+
+@jit
+def collect_step(p, ap, c, board, view, r, step, n_seen, mode):
+    """The collector's step of robot ``r`` in ``mode`` (Algorithm 2): keep or drop its claim,
+    take a target in view, approach and pick up, claim the next, travel, search about a claimed
+    target, wait, park or idle until news."""
+    robots, cargo, targets = view.robots, view.cargo, view.targets
+    target_grid, messages, events, seen = view.target_grid, view.messages, view.events, view.seen
+    near, n_near = view.near, view.n_near
+    rob = robots[r]
+    mem = view.memory[r]
+    travelling = mode == GO_TO_TARGET or mode == SEARCH_TARGET
+    if travelling and not claim_still_stands(p, ap, c, messages, robots, mem, r, step):
+        release(p, c, board, targets, robots, events, mem, r, step, False)
+        mode = NEED_TARGET
+        travelling = False
+    if travelling and rob.n_carried < p.capacity:
+        t = alternative_in_view(p, messages, targets, mem, r, step, seen, n_seen)
+        if t >= 0:
+            if t != mem.claimed:
+                release(p, c, board, targets, robots, events, mem, r, step, False)
+            x, y = believed_position(rob, targets[t])
+            behaviours.begin_approach(p, rob, t, x, y)
+            mode = APPROACH
+    if mode == APPROACH:
+        t = rob.approach_target
+        outcome = behaviours.approach(
+            p, c, rob, r, cargo, targets, target_grid, events, seen, n_seen, step
+        )
+        if outcome == behaviours.PICKED:
+            rob.mode = APPROACH  # until the pick-up completes
+            mem.claimed = t
+            passed(board, mem, r, t)
+            x, y = believed_position(rob, targets[t])
+            broadcast(p, c, board, targets, robots, PICKED_UP, r, t, x, y, step)
+            register_claimer(board, mem, r)
+            return
+        if outcome == behaviours.NOT_THERE:  # it was taken from under its nose
+            release(p, c, board, targets, robots, events, mem, r, step, False)
+            mode = NEED_TARGET
+    rob.mode = mode
+    if mode == NEED_TARGET:
+        claim_next(p, ap, c, robots, r, targets, board, events, mem, step)
+        mode = rob.mode
+    if behaviours.handle_obstacles(p, robots, r, near, n_near):
+        return
+    done = behaviours.goal_reached(p, rob)
+    if mode == GO_TO_TARGET:
+        if done:
+            rob.mode = SEARCH_TARGET
+            mem.deadline = step + ap.search_timeout_steps
+            behaviours.random_goal_near(p, rob, mem.claim_x, mem.claim_y, ap.random_radius)
+    elif mode == SEARCH_TARGET:
+        if step >= mem.deadline:
+            release(p, c, board, targets, robots, events, mem, r, step, True)
+            claim_next(p, ap, c, robots, r, targets, board, events, mem, step)
+        elif done:
+            behaviours.random_goal_near(p, rob, mem.claim_x, mem.claim_y, ap.random_radius)
+    elif mode == GO_TO_HOME:
+        behaviours.bring_home(p, rob, ap.dropoff)
+    elif mode == WAIT:
+        if step >= mem.retry_at:
+            retry_claim(p, ap, c, robots, r, targets, board, events, mem, step)
+        elif done:
+            behaviours.stand_still(rob)
+    elif mode == PARK or mode == IDLE:
+        if news_for_idle(p, c, messages, r, step):
+            claim_next(p, ap, c, robots, r, targets, board, events, mem, step)
+        elif mode == PARK and done:
+            rob.mode = IDLE
+            behaviours.stand_still(rob)

@@ -4,12 +4,13 @@ finishes a region says so (``searched``), and the first ``takeover`` of a region
 
 from __future__ import annotations
 
-from ...engine.bus import presumed_dead, visible
-from ...engine.codes import DRIVE, ROLE_COLLECTOR, ROLE_SEARCHER, SEARCHED, TAKEOVER
+from ...engine.bus import visible
+from ...engine.codes import DRIVE, PIVOT, ROLE_COLLECTOR, ROLE_SEARCHER, SEARCHED, TAKEOVER
 from ...engine.jit import jit
 from .. import behaviours
 from .collector import broadcast
-from .state import SEARCH
+from .heartbeats import presumed_dead
+from .state import DECIDED, IDLE, NEED_TARGET, PARK, SEARCH, WAIT
 
 
 @jit
@@ -58,3 +59,46 @@ def finish_search(p, ap, c, board, targets, robots, memory, r, step):
             memory[done].searched_msg = m
         mem.covering = -1
     robots[r].role = ROLE_COLLECTOR
+
+
+@jit
+def search_step(p, ap, c, board, view, r, step, mode):
+    """The searcher's step of robot ``r`` in ``mode``: cover its region waypoint after waypoint
+    (or a dead searcher's, until another robot is found to cover it), then become a collector;
+    with ``failures.takeover``, a free robot takes over the region of a searcher it presumes
+    dead. Returns the mode the collector's step goes on in, or DECIDED when the robot's decision
+    for this step is made."""
+    robots, waypoints, targets = view.robots, view.waypoints, view.targets
+    messages, memory, near, n_near = view.messages, view.memory, view.near, view.n_near
+    rob = robots[r]
+    mem = memory[r]
+    if mode == SEARCH and mem.covering >= 0:  # covering for a dead robot: someone else got there?
+        first = memory[mem.covering].takeover_msg
+        if messages[first].sender != r and visible(p, messages, first, r, step):
+            mem.covering = -1
+            rob.role = ROLE_COLLECTOR
+            rob.wp_next = rob.wp_end
+            mode = NEED_TARGET
+    if mode == SEARCH:
+        if behaviours.handle_obstacles(p, robots, r, near, n_near):
+            return DECIDED
+        if not (behaviours.goal_reached(p, rob) or behaviours.gave_up_goal(p, rob)):
+            return DECIDED
+        behaviours.pop_waypoint(rob)
+        if behaviours.head_for_waypoint(p, rob, waypoints, PIVOT):
+            return DECIDED
+        finish_search(p, ap, c, board, targets, robots, memory, r, step)
+        mode = NEED_TARGET
+    if (
+        ap.takeover
+        and rob.n_carried == 0
+        and (
+            mode == NEED_TARGET
+            or ((mode == WAIT or mode == PARK or mode == IDLE) and step % p.heartbeat_steps == 0)
+        )
+    ):
+        dead = orphan(p, messages, robots, memory, r, step)
+        if dead >= 0:
+            take_over(p, c, board, targets, robots, waypoints, memory, r, dead, step)
+            return DECIDED
+    return mode

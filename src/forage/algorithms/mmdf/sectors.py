@@ -7,9 +7,10 @@ from __future__ import annotations
 
 import math
 
-from ...engine.bus import presumed_dead, sector_view, visible
+from ...engine.bus import visible
 from ...engine.codes import CLAIMED, DROPPED_OFF, PICKED_UP
 from ...engine.jit import jit
+from .heartbeats import presumed_dead
 
 
 @jit
@@ -259,3 +260,22 @@ def unlocks(p, messages, m, r, step):
             return messages[k].topic == CLAIMED or messages[k].topic == PICKED_UP
         k = messages[k].prev_same_sender
     return False
+
+
+@jit
+def sector_view(p, messages, robots, j, r, step):
+    """Robot ``r``'s knowledge of robot ``j``'s sector at ``step``: (locked, bearing of its centre
+    from j's nest).
+
+    A sector is locked from j's claim (or pick-up) until its drop-off (or release) reaches r.
+    """
+    m = robots[j].last_sector_msg
+    while m != -1:
+        msg = messages[m]
+        if visible(p, messages, m, r, step):
+            if msg.topic == CLAIMED or msg.topic == PICKED_UP:
+                home = robots[j].nest  # the sector's apex is the claimer's nest
+                return True, math.atan2(msg.y - p.nests[home, 1], msg.x - p.nests[home, 0])
+            return False, 0.0
+        m = msg.prev_same_sender
+    return False, 0.0

@@ -161,6 +161,7 @@ GO_TO_HOME = 5  # carry cargo home (randomized search about home if the tags are
 WAIT = 6  # every remaining target lies in a claimed sector: wait outside the nest
 PARK = 7  # nothing left: drive to the parking place
 IDLE = 8  # parked; wakes up when new targets are reported
+DECIDED = -1  # not a mode: what a step of decide returns once the robot's decision is made
 MODE_NAMES = (
     "search",
     "need_target",
