@@ -12,8 +12,8 @@ import pytest
 from conftest import drive_to, placed_world, step_through, world_of
 from forage import Scenario, simulate
 from forage.algorithms import behaviours
+from forage.arena import start_poses
 from forage.engine import codes, loop, sensors
-from forage.engine.setup import start_poses
 from forage.errors import ConfigError
 
 
@@ -102,9 +102,7 @@ def test_the_rotate_response_turns_clockwise_in_place_until_clear_then_drives_ah
     assert ahead == pytest.approx(0.5)
     # Reaching it ends the episode: the saved goal is resumed.
     for _ in range(100):
-        if not behaviours.handle_obstacles(
-            p, rob, 0, world.near, world.n_near, codes.AVOID_ROTATE
-        ):
+        if not behaviours.handle_obstacles(p, rob, 0, world.near, world.n_near, codes.AVOID_ROTATE):
             break
         loop.move(world)
     assert not rob.avoiding[0] and (rob.goal_x[0], rob.goal_y[0]) == (4.0, 3.0)
@@ -117,9 +115,7 @@ def test_the_rotate_response_with_no_forward_waypoint_resumes_once_clear():
     )
     p, rob = world.params[0], world.robots
     for _ in range(200):
-        if not behaviours.handle_obstacles(
-            p, rob, 0, world.near, world.n_near, codes.AVOID_ROTATE
-        ):
+        if not behaviours.handle_obstacles(p, rob, 0, world.near, world.n_near, codes.AVOID_ROTATE):
             break
         loop.move(world)
     assert not rob.avoiding[0] and (rob.goal_x[0], rob.goal_y[0]) == (4.0, 3.0)
@@ -132,9 +128,10 @@ def test_the_side_step_goes_to_the_right_and_is_the_default_response():
     assert behaviours.handle_obstacles(p, rob, 0, world.near, world.n_near) is True
     assert rob.goal_y[0] < 3.0 and rob.motion[0] == codes.DRIVE  # a side step, not a spin
     for algorithm in ("ddsa", "mmdf", "cpfa"):
-        assert Scenario().replace({"algorithm": algorithm}).to_dict()[algorithm][
-            "obstacle_response"
-        ] == "sidestep"
+        assert (
+            Scenario().replace({"algorithm": algorithm}).to_dict()[algorithm]["obstacle_response"]
+            == "sidestep"
+        )
 
 
 @pytest.mark.parametrize("during_dropoff", [True, False])
@@ -171,14 +168,14 @@ def test_a_pick_up_sets_the_centre_ray_aside_only_when_the_rule_is_on():
             {"avoidance.ignore_centre_after_pickup": rule, "seed": 2, "duration": 300}
         )
         world = world_of(s)
-        seen_flag = []
-        step_through(
-            world,
-            3000,
-            lambda w, step: seen_flag.append(bool(w.robots.ignore_centre.any())),
-        )
+        flags: list[bool] = []
+
+        def watch(w, step, flags=flags):
+            flags.append(bool(w.robots.ignore_centre.any()))
+
+        step_through(world, 3000, watch)
         assert world.robots.pickups.sum() > 0
-        assert any(seen_flag) is rule
+        assert any(flags) is rule
 
 
 # ----------------------------------------------------------------------------------- deployments

@@ -4,6 +4,8 @@ past a blockage passes it by a camera depth, and what that leaves unseen is repo
 
 from __future__ import annotations
 
+import itertools
+
 import numpy as np
 import pytest
 
@@ -41,9 +43,7 @@ def test_no_target_stays_unseen_in_an_arena_with_obstacles(config):
 
 
 def test_no_target_stays_unseen_in_a_crowd():
-    s = Scenario().replace(
-        {"algorithm": "mmdf", "robots.count": 16, "duration": 3600.0, "seed": 5}
-    )
+    s = Scenario().replace({"algorithm": "mmdf", "robots.count": 16, "duration": 3600.0, "seed": 5})
     result = simulate(s)
     assert _searchers_finished(result)
     assert result.metrics["obstacle_events"]["total"] > 50  # it was a crowd
@@ -61,7 +61,7 @@ def test_a_searcher_passes_a_blockage_that_lasts_and_reports_what_it_left_unseen
     # A pass of robot 1 running east-west across x = 0 above the nest: put robot 2 on it.
     y_pass = next(
         a[1] + (b[1] - a[1]) * (0.0 - a[0]) / (b[0] - a[0])
-        for a, b in zip(legs[:-1], legs[1:], strict=True)
+        for a, b in itertools.pairwise(legs)
         if abs(b[0] - a[0]) > 1.0 and a[1] > 1.5 and min(a[0], b[0]) < 0.0 < max(a[0], b[0])
     )
     s = base.replace(

@@ -6,8 +6,8 @@ An algorithm is one module (or package) that owns everything of its own. Its att
 ``NAME``            its name: the registry's (``forage run --algorithm NAME``) and its scenario
                     section's (``[NAME]`` in TOML, ``NAME.x`` as a dotted name)
 ``SUMMARY``         one line for ``forage algorithms``
-``Params``          its scenario section: a frozen :class:`~forage.scenario.Section` subclass
-                    whose ``name`` is ``NAME``, each field a :func:`~forage.scenario.param` with
+``Params``          its scenario section: a frozen :class:`~forage.params.Section` subclass
+                    whose ``name`` is ``NAME``, each field a :func:`~forage.params.param` with
                     its unit, range and meaning; its ``check(scenario)`` may refuse values
                     that depend on other sections (``forage.limits.check_search_passes``)
 ``USES_BUS``        whether it publishes messages (if not, its runs get no message log)
@@ -50,28 +50,19 @@ import numpy as np
 from ..engine.codes import AVOID_NAMES, N_ACTIVITIES
 from ..engine.state import NO_RECORD, algorithm_tag, records
 from ..errors import ConfigError
+from ..params import Section, param
 
-#: The arguments of ``decide``, in order, with what they are (shapes use N robots, M targets).
+#: The arguments of ``decide``, in order, with what they are. The World's arrays come as one value,
+#: ``view`` (``engine.state.View``: robots, cargo, waypoints, targets, target_grid, messages,
+#: reports, events, memory, shared, seen, near, n_near).
 DECIDE_ARGUMENTS: tuple[tuple[str, str], ...] = (
     ("p", "the engine's parameters (a PARAMS record)"),
     ("ap", "the algorithm's parameters (its PARAMS record)"),
     ("c", "the running counters (a COUNTERS record)"),
-    ("robots", "(N,) ROBOT: every robot, true state and belief"),
+    ("view", "the World as the decision sees it (engine.state.View)"),
     ("r", "the deciding robot's index"),
-    ("cargo", "(N, capacity) int64: carried target ids (-1 = free)"),
-    ("waypoints", "(W, 2) float64: every robot's planned waypoints"),
-    ("targets", "(M,) TARGET"),
-    ("target_grid", "(G * G,) int64: first target on the ground in each cell"),
-    ("messages", "(K,) MESSAGE: the bus log"),
-    ("reports", "(report_heads, report_rings): the bus's polar index of located reports"),
-    ("events", "(E,) EVENT: the target event log"),
-    ("memory", "(N,) MEMORY: the algorithm's per-robot records"),
-    ("shared", "what the algorithm's robots share (its shared() tuple)"),
     ("step", "the step being decided"),
-    ("seen", "(cam_max,) int64: targets in the robot's camera view, nearest first"),
-    ("n_seen", "how many of seen are valid"),
-    ("near", "(N, K) int64: each robot's neighbours"),
-    ("n_near", "(N,) int64: how many"),
+    ("n_seen", "how many of view.seen are valid (targets in the robot's camera view)"),
     ("completed", "the timed action that ended this step (engine.codes PICKING, ...) or NO_ACTION"),
 )
 START_ARGUMENTS = ("p", "ap", "robots", "waypoints", "memory", "shared")
@@ -81,8 +72,6 @@ FINISHED_ARGUMENTS = ("rob",)
 def obstacle_response_param(default: str, source: str) -> Any:
     """An algorithm's ``obstacle_response`` parameter (``behaviours.handle_obstacles``): the
     paper's side step or the Swarmathon base code's rotation, ``default`` as ``source`` reads."""
-    from ..scenario import param
-
     return param(
         default,
         "",
@@ -228,7 +217,6 @@ def _arguments(function: Any) -> tuple[str, ...] | None:
 def check_module(name: str, module: ModuleType) -> None:
     """Raise ConfigError naming the first way ``module`` breaks the contract for algorithm
     ``name``."""
-    from ..scenario import Section
 
     def fail(what: str) -> NoReturn:
         raise ConfigError(f"algorithm {name!r} ({module.__name__}): {what}")
@@ -240,7 +228,7 @@ def check_module(name: str, module: ModuleType) -> None:
         fail(f"NAME is {module.NAME!r}, but it is registered as {name!r}")
     params_class = getattr(module, "Params", None)
     if not (isinstance(params_class, type) and issubclass(params_class, Section)):
-        fail("Params must be its scenario section, a subclass of forage.scenario.Section")
+        fail("Params must be its scenario section, a subclass of forage.params.Section")
     if params_class.name != name:
         fail(f"Params.name is {params_class.name!r}; it must be {name!r}")
     modes = getattr(module, "MODE_NAMES", None)
@@ -274,8 +262,8 @@ def check_module(name: str, module: ModuleType) -> None:
         if not callable(found):
             fail(f"{function}(...) is missing")
         arguments = _arguments(found)
-        if arguments is not None and len(arguments) != len(expected):
+        if arguments is not None and arguments != expected:
             fail(
                 f"{function} takes {len(arguments)} arguments ({', '.join(arguments)}); the contract "
-                f"passes {len(expected)} ({', '.join(expected)})"
+                f"passes {len(expected)}, named and in this order: {', '.join(expected)}"
             )

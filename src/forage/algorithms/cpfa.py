@@ -26,7 +26,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import ClassVar, NamedTuple
+from typing import TYPE_CHECKING, ClassVar, NamedTuple
 
 import numpy as np
 
@@ -51,9 +51,12 @@ from ..engine.rng import normal_pair, uniform
 from ..engine.rules import release_cargo
 from ..engine.sensors import sees_home
 from ..engine.state import records
-from ..scenario import Scenario, Section, param
+from ..params import Section, param
 from . import behaviours
 from .contract import Plan, obstacle_response_param
+
+if TYPE_CHECKING:
+    from ..scenario import Scenario
 
 NAME = "cpfa"
 SUMMARY = (
@@ -426,30 +429,12 @@ def start(p, ap, robots, waypoints, memory, shared):
 
 
 @jit
-def decide(
-    p,
-    ap,
-    c,
-    robots,
-    r,
-    cargo,
-    waypoints,
-    targets,
-    target_grid,
-    messages,
-    reports,
-    events,
-    memory,
-    shared,
-    step,
-    seen,
-    n_seen,
-    near,
-    n_near,
-    completed,
-):
+def decide(p, ap, c, view, r, step, n_seen, completed):
     """One CPFA decision of robot ``r`` at ``step`` (see the module docstring; the arguments are
     the contract's, ``contract.DECIDE_ARGUMENTS``)."""
+    robots, cargo, targets, target_grid = view.robots, view.cargo, view.targets, view.target_grid
+    messages, reports, events, memory = view.messages, view.reports, view.events, view.memory
+    shared, seen, near, n_near = view.shared, view.seen, view.near, view.n_near
     rob = robots[r]
     mem = memory[r]
     if completed == PICKING:  # found: remember the site, then survey it

@@ -24,7 +24,7 @@ on first sight of the nest, pass over it, release, back away: ``ddsa.dropoff = "
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import ClassVar
+from typing import TYPE_CHECKING, ClassVar
 
 import numpy as np
 
@@ -49,7 +49,7 @@ from ..engine.rules import release_cargo
 from ..engine.sensors import sees_home
 from ..engine.state import records
 from ..limits import check_search_passes
-from ..scenario import Scenario, Section, param
+from ..params import Section, param
 from ..territory import Router, clip_path, memo, plan_key, territories
 from . import behaviours
 from .contract import Plan, obstacle_response_param
@@ -88,6 +88,9 @@ PARAMS = np.dtype([("dropoff", np.int64), ("obstacle_response", np.int64)], alig
 MEMORY = np.dtype(
     [("pickup_x", np.float64), ("pickup_y", np.float64), ("before_approach", np.int8)], align=True
 )
+
+if TYPE_CHECKING:
+    from ..scenario import Scenario
 
 # State-machine states (robots.mode).
 GO_TO_NEST = 0  # drive to the nest, where every spiral starts
@@ -267,30 +270,12 @@ def _resume(p, rob, mem, waypoints, mode):
 
 
 @jit
-def decide(
-    p,
-    ap,
-    c,
-    robots,
-    r,
-    cargo,
-    waypoints,
-    targets,
-    target_grid,
-    messages,
-    reports,
-    events,
-    memory,
-    shared,
-    step,
-    seen,
-    n_seen,
-    near,
-    n_near,
-    completed,
-):
+def decide(p, ap, c, view, r, step, n_seen, completed):
     """One DDSA decision of robot ``r`` at ``step`` (see the module docstring; the arguments are
     the contract's, ``contract.DECIDE_ARGUMENTS``). DDSA uses neither the bus nor shared state."""
+    robots, cargo, waypoints, targets = view.robots, view.cargo, view.waypoints, view.targets
+    target_grid, events, memory, seen = view.target_grid, view.events, view.memory, view.seen
+    near, n_near = view.near, view.n_near
     rob = robots[r]
     mem = memory[r]
     if completed == PICKING:

@@ -27,7 +27,6 @@ from numba import prange
 from numba.core import types
 from numba.extending import overload
 
-from ..errors import ConfigError
 from .bus import advance_window
 from .codes import ACT_DEAD, EV_DETECTED, FINISHED, GHOST, NEEDS_SPACE, RUNNING
 from .geometry import in_trapezoid
@@ -37,7 +36,7 @@ from .recording import log_event, sample_trajectories, tally_time
 from .rng import uniform
 from .rules import die, tick_action
 from .sensors import build_robot_grid, camera, find_neighbours, insert_nearest
-from .state import World, grown, module_of_tag
+from .state import View, World, grown, module_of_tag
 
 GHOSTS_PER_FRAME = 16  # most false detections one frame can add
 
@@ -132,7 +131,21 @@ def _sense_and_decide(p, c, w, step):
     robots = w.robots
     algorithm = algorithm_of(w)
     ap = w.algorithm_params[0]
-    reports = (w.report_heads, w.report_rings)
+    view = View(
+        robots,
+        w.cargo,
+        w.waypoints,
+        w.targets,
+        w.target_grid,
+        w.messages,
+        (w.report_heads, w.report_rings),
+        w.events,
+        w.memory,
+        w.shared,
+        w.seen,
+        w.near,
+        w.n_near,
+    )
     for r in range(robots.shape[0]):
         rob = robots[r]
         if rob.alive and step >= rob.death_step:
@@ -151,28 +164,7 @@ def _sense_and_decide(p, c, w, step):
                     w.targets[t].detected_by = r
                     if t < p.n_real:
                         log_event(c, w.events, step, t, EV_DETECTED, r)
-            algorithm.decide(
-                p,
-                ap,
-                c,
-                robots,
-                r,
-                w.cargo,
-                w.waypoints,
-                w.targets,
-                w.target_grid,
-                w.messages,
-                reports,
-                w.events,
-                w.memory,
-                w.shared,
-                step,
-                w.seen,
-                n_seen,
-                w.near,
-                w.n_near,
-                completed,
-            )
+            algorithm.decide(p, ap, c, view, r, step, n_seen, completed)
             rob.activity = algorithm.MODE_ACTIVITY[rob.mode]
         rob.activity_steps[rob.activity] += 1
 
@@ -305,14 +297,10 @@ def run(
         chunk_steps: steps per chunk when ``progress`` is given (0 = one chunk).
         inspect: called with the World (as it is now: logs may have been grown) and the step just
             simulated, after every step (the run then goes one step per chunk: for tests and tools).
-        threads: threads of the motion phase (1: the single-threaded loop). The results are the
-            same for any number (see ``jit.phase``).
+        threads: threads of the motion phase (1: the single-threaded loop; at most Numba's
+            ``NUMBA_NUM_THREADS``, checked by the caller). The results are the same for any number
+            (see ``jit.phase``).
     """
-    if not 1 <= threads <= numba.config.NUMBA_NUM_THREADS:
-        raise ConfigError(
-            f"threads must be between 1 and {numba.config.NUMBA_NUM_THREADS} (the CPUs), "
-            f"got {threads}"
-        )
     steps_of = run_steps
     if threads > 1:
         numba.set_num_threads(threads)

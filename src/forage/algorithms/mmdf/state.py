@@ -5,7 +5,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import ClassVar, NamedTuple
+from typing import TYPE_CHECKING, ClassVar, NamedTuple
 
 import numpy as np
 
@@ -19,8 +19,12 @@ from ...engine.codes import (
 )
 from ...engine.state import records
 from ...limits import check_search_passes
-from ...scenario import Scenario, Section, param
+from ...params import Section, param
 from ..contract import Plan, obstacle_response_param
+from .camera import camera_swath
+
+if TYPE_CHECKING:
+    from ...scenario import Scenario
 
 NAME = "mmdf"
 f8, i8, b1 = np.float64, np.int64, np.bool_
@@ -71,9 +75,13 @@ class Params(Section):
     )
 
     def check(self, scenario: Scenario) -> None:
-        from .planning import search_spacing  # (planning reads this section: imported late)
-
         check_search_passes("mmdf.search_spacing", search_spacing(scenario), scenario.arena.size)
+
+
+def search_spacing(scenario: Scenario) -> float:
+    """``mmdf.search_spacing`` in metres: the camera's swath (:func:`camera_swath`) by default."""
+    spacing = scenario.section(Params).search_spacing
+    return camera_swath(scenario.camera) if spacing == "swath" else float(spacing)
 
 
 PARAMS = np.dtype(
@@ -156,6 +164,7 @@ GO_TO_HOME = 5  # carry cargo home (randomized search about home if the tags are
 WAIT = 6  # every remaining target lies in a claimed sector: wait outside the nest
 PARK = 7  # nothing left: drive to the parking place
 IDLE = 8  # parked; wakes up when new targets are reported
+DECIDED = -1  # not a mode: what a step of decide returns once the robot's decision is made
 MODE_NAMES = (
     "search",
     "need_target",
