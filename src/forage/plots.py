@@ -15,6 +15,7 @@ from typing import Any
 
 import numpy as np
 import pandas as pd
+from matplotlib import rc_context
 from matplotlib.artist import Artist
 from matplotlib.axes import Axes
 from matplotlib.collections import LineCollection
@@ -43,6 +44,9 @@ REGION_STYLE: dict[str, Any] = {
     "linewidth": 0.8,
     "linestyle": (0, (4, 3)),
 }
+# Fonts embedded as TrueType (Type 42), not matplotlib's default Type 3 (bitmaps-like procedures
+# that IEEE PDF eXpress and several publishers reject); PostScript alike. SVG text stays paths.
+FONT_EMBEDDING = {"pdf.fonttype": 42, "ps.fonttype": 42}
 # The paper's Figures 5-8 (paper_figures): 5 and 6 by algorithm, 7 and 8 by target distribution.
 PAPER_FIGURES = (
     (5, "mmdf", "trajectories"),
@@ -76,23 +80,26 @@ def save_figure(
 ) -> Path:
     """Write ``figure`` (a whole figure: ``ax.figure`` of the axes drawn here) to ``path`` (PNG,
     PDF or SVG by its suffix) with tight margins and ``description`` (e.g. the full seed) in the
-    file's metadata, atomically (never a torn or empty file); returns the path."""
+    file's metadata, atomically (never a torn or empty file); returns the path. A PDF embeds its
+    fonts as TrueType (FONT_EMBEDDING), never Type 3."""
     if not isinstance(figure, Figure):
         raise TypeError(f"save_figure writes whole figures, got {type(figure).__name__}")
     path = Path(path)
     title = figure.axes[0].get_title().split("\n")[0] if figure.axes else ""
     about = "Subject" if path.suffix == ".pdf" else "Description"  # what each format calls it
-    return atomic_write(
-        path,
-        lambda stream: figure.savefig(
-            stream,
-            format=path.suffix.lstrip("."),
-            dpi=dpi,
-            bbox_inches="tight",
-            pad_inches=0.04,
-            metadata={"Title": title, about: description},
-        ),
-    )
+
+    def write(stream: Any) -> None:
+        with rc_context(FONT_EMBEDDING):
+            figure.savefig(
+                stream,
+                format=path.suffix.lstrip("."),
+                dpi=dpi,
+                bbox_inches="tight",
+                pad_inches=0.04,
+                metadata={"Title": title, about: description},
+            )
+
+    return atomic_write(path, write)
 
 
 def run_description(scenario: Scenario) -> str:

@@ -85,7 +85,10 @@ class ArenaColours:
 
 REPLAY_ARENA = ArenaColours(FLOOR, GRID, WALL, NEST_FILL, NEST_EDGE, OBSTACLE_FILL)
 FIGURE_ARENA = ArenaColours("#ffffff", "#ececec", "#222222", "#f6e3b4", "#c48a1a", "#7d8590")
-FIGURE_TARGET_STATE_COLOURS = ("#b8bec7", "#e0a800", "#e8702a", "#7b3294", "#1e7b45")
+# Target states in the figures (unknown, detected, claimed, carried, delivered): grey, olive, crimson,
+# violet, dark green, in the hues Okabe-Ito leaves free, so that no state reads as a robot's path
+# (detected was #e0a800, 4.6 CIEDE2000 from robot 2's orange; a test keeps every pair >= 15).
+FIGURE_TARGET_STATE_COLOURS = ("#b8bec7", "#696100", "#a50f3c", "#6a0dad", "#1a4d2e")
 # Okabe-Ito (colour-blind safe), in an order that puts blue, orange and green first.
 FIGURE_ROBOT_COLOURS = (
     "#0072b2",

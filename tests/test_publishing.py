@@ -1,0 +1,108 @@
+"""Outputs a researcher publishes and shares (issue 23): figures a journal accepts, result folders
+that open anywhere, and a replay whose inspection is in sight. The replay's checks run in headless
+Chromium (replay_support.py)."""
+
+from __future__ import annotations
+
+import itertools
+import warnings
+
+import numpy as np
+import pytest
+
+import forage
+from forage.plots import plot_trajectories, save_figure
+from forage.viewer import style
+
+
+@pytest.fixture(scope="session")
+def small_run():
+    return forage.simulate(algorithm="mmdf", seed=5, duration=120)
+
+
+# ----------------------------------------------------------------------------------- figures
+def _font_subtypes(pdf_path) -> set[str]:
+    """Every font's /Subtype in a PDF, pages and the forms they draw, as pdffonts lists them."""
+    from pypdf import PdfReader
+    from pypdf.generic import DictionaryObject
+
+    found: set[str] = set()
+    seen: set[int] = set()
+
+    def visit(resources) -> None:
+        if not isinstance(resources, DictionaryObject) or id(resources) in seen:
+            return
+        seen.add(id(resources))
+        for font in resources.get("/Font", DictionaryObject()).values():
+            font = font.get_object()
+            found.add(str(font["/Subtype"]))
+            for descendant in font.get("/DescendantFonts", []):
+                found.add(str(descendant.get_object()["/Subtype"]))
+        for xobject in resources.get("/XObject", DictionaryObject()).values():
+            visit(xobject.get_object().get("/Resources"))
+
+    for page in PdfReader(pdf_path).pages:
+        visit(page.get("/Resources").get_object())
+    return found
+
+
+def test_pdf_figures_embed_truetype_fonts_not_type3(small_run, tmp_path):
+    """IEEE PDF eXpress rejects Type 3 fonts, matplotlib's default (pdf.fonttype = 3)."""
+    path = save_figure(plot_trajectories(small_run).figure, tmp_path / "figure.pdf")
+    subtypes = _font_subtypes(path)
+    assert subtypes, "the figure has text: some font must be embedded"
+    assert subtypes <= {"/TrueType", "/Type1", "/Type0", "/CIDFontType2"}, subtypes
+    assert "/Type3" not in subtypes
+
+
+def test_pdf_fonts_of_the_plot_command(small_run, tmp_path):
+    from forage.cli import main
+
+    folder = small_run.save(tmp_path / "run")
+    assert main(["plot", str(folder), "--format", "pdf", "--out", str(tmp_path / "figs")]) == 0
+    for name in ("trajectories.pdf", "delivery_curve.pdf"):
+        assert "/Type3" not in _font_subtypes(tmp_path / "figs" / name), name
+
+
+def _lab(hex_colour: str) -> np.ndarray:
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        import colour
+
+    rgb = np.array([int(hex_colour[i : i + 2], 16) for i in (1, 3, 5)]) / 255
+    return colour.XYZ_to_Lab(colour.sRGB_to_XYZ(rgb))
+
+
+def _ciede2000(a: str, b: str) -> float:
+    import colour
+
+    return float(colour.delta_E(_lab(a), _lab(b), method="CIE 2000"))
+
+
+def test_target_states_are_no_robot_path_colour():
+    """"detected" was #e0a800, 4.6 CIEDE2000 from robot 2's path (#e69f00)."""
+    assert _ciede2000("#e0a800", style.FIGURE_ROBOT_COLOURS[1]) < 5  # the old pair
+    for state, robot in itertools.product(
+        style.FIGURE_TARGET_STATE_COLOURS, style.FIGURE_ROBOT_COLOURS
+    ):
+        assert _ciede2000(state, robot) >= 15, (state, robot)
+    for a, b in itertools.combinations(style.FIGURE_TARGET_STATE_COLOURS, 2):
+        assert _ciede2000(a, b) >= 15, (a, b)
+
+
+def test_trajectories_draw_detected_targets_apart_from_every_path(small_run):
+    """The colours as drawn: the detected targets' scatter against each path's line."""
+    from matplotlib.collections import LineCollection, PathCollection
+
+    ax = plot_trajectories(small_run)
+    (paths,) = [c for c in ax.collections if isinstance(c, LineCollection) and c.get_zorder() == 3]
+    path_colours = paths.get_colors()[:, :3]
+    target_colours = [
+        c.get_facecolors()[0, :3]
+        for c in ax.collections
+        if isinstance(c, PathCollection) and c.get_zorder() < 3  # targets; 3+: the robots
+    ]
+    as_hex = lambda rgb: "#" + "".join(f"{round(255 * v):02x}" for v in rgb)  # noqa: E731
+    assert target_colours
+    for target, path in itertools.product(target_colours, path_colours):
+        assert _ciede2000(as_hex(target), as_hex(path)) >= 15
