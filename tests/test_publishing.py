@@ -80,7 +80,7 @@ def _ciede2000(a: str, b: str) -> float:
 
 
 def test_target_states_are_no_robot_path_colour():
-    """"detected" was #e0a800, 4.6 CIEDE2000 from robot 2's path (#e69f00)."""
+    """ "detected" was #e0a800, 4.6 CIEDE2000 from robot 2's path (#e69f00)."""
     assert _ciede2000("#e0a800", style.FIGURE_ROBOT_COLOURS[1]) < 5  # the old pair
     for state, robot in itertools.product(
         style.FIGURE_TARGET_STATE_COLOURS, style.FIGURE_ROBOT_COLOURS
@@ -106,3 +106,111 @@ def test_trajectories_draw_detected_targets_apart_from_every_path(small_run):
     assert target_colours
     for target, path in itertools.product(target_colours, path_colours):
         assert _ciede2000(as_hex(target), as_hex(path)) >= 15
+
+
+# ------------------------------------------------------------------------ portable results
+def _installed_scenarios():
+    from importlib import resources
+
+    return resources.files("forage") / "scenarios"
+
+
+def _fake_install(monkeypatch, root):
+    """forage's shipped scenarios and worlds copied to ``root``, and forage looking there: an
+    install somewhere else."""
+    import shutil
+
+    from forage import arena
+
+    folder = shutil.copytree(_installed_scenarios(), root / "forage" / "scenarios")
+    monkeypatch.setattr(arena, "SHIPPED", folder)
+    return folder
+
+
+def _opens(folder, tmp_path) -> None:
+    """``forage view`` and ``forage plot`` accept the folder."""
+    from forage.cli import main
+
+    assert main(["view", str(folder), "--out", str(tmp_path / "replay.html")]) == 0
+    assert main(["plot", str(folder), "--out", str(tmp_path / "figures")]) == 0
+
+
+def test_a_result_of_a_shipped_world_opens_moved_and_on_another_install(
+    tmp_path, monkeypatch, capsys
+):
+    """`forage run --config swarmathon_obstacles` stored the absolute path of the installed
+    .world file: another install refused the folder as damaged."""
+    import json
+    import shutil
+
+    from forage.arena import shape_of
+    from forage.cli import main
+
+    first = _fake_install(monkeypatch, tmp_path / "machine-1")
+    out = tmp_path / "machine-1" / "run"
+    assert (
+        main(
+            [
+                "run",
+                "--config",
+                "swarmathon_obstacles",
+                "--duration",
+                "30",
+                "--quiet",
+                "--out",
+                str(out),
+            ]
+        )
+        == 0
+    )
+    stored = json.loads((out / "scenario.json").read_text())
+    assert stored["arena"]["obstacles_file"] == "swarmathon_obstacles.world"
+    assert str(tmp_path) not in (out / "scenario.json").read_text()
+    obstacles = shape_of(forage.Result.load(out).scenario).obstacles
+    shutil.rmtree(first)  # the first install is gone; the folder moves to the second machine
+    _fake_install(monkeypatch, tmp_path / "machine-2")
+    moved = shutil.move(out, tmp_path / "machine-2" / "copied-run")
+    assert shape_of(forage.Result.load(moved).scenario).obstacles == obstacles
+    capsys.readouterr()
+    _opens(moved, tmp_path)
+    assert "error" not in capsys.readouterr().err
+
+
+def test_a_result_of_a_packaged_layout_stores_its_name(tmp_path):
+    from forage.layouts import packaged_layouts
+
+    file = packaged_layouts()["swarmathon2017/round3"]
+    scenario = forage.Scenario.from_dict(
+        {"targets": {"distribution": "file", "layout_file": str(file)}}, base_dir=tmp_path
+    )
+    assert scenario.targets.layout_file == "swarmathon2017/round3"
+
+
+def test_a_result_of_a_world_of_ones_own_keeps_its_geometry(tmp_path, monkeypatch):
+    """A world file that is not forage's: the folder holds its obstacles, not its path, and the
+    run is the same to the bit."""
+    import json
+    import shutil
+
+    from forage import arena
+
+    mine = tmp_path / "mine" / "walls.world"
+    mine.parent.mkdir()
+    shutil.copy(_installed_scenarios() / "swarmathon_obstacles.world", mine)
+    scenario = forage.Scenario.from_dict(
+        {"arena": {"obstacles_file": str(mine)}, "duration": 30, "seed": 4}
+    )
+    result = forage.simulate(scenario)
+    obstacles = arena.shape_of(scenario).obstacles
+    folder = result.save(tmp_path / "run")
+    stored = json.loads((folder / "scenario.json").read_text())
+    assert stored["arena"]["obstacles_file"] == ""
+    assert str(mine.parent) not in (folder / "scenario.json").read_text()
+    shutil.rmtree(mine.parent)  # another machine: no such file
+    loaded = forage.Result.load(folder)
+    assert arena.shape_of(loaded.scenario).obstacles == obstacles
+    again = forage.simulate(loaded.scenario)
+    timeless = lambda metrics: {k: v for k, v in metrics.items() if k != "wall_time_s"}  # noqa: E731
+    assert timeless(again.metrics) == timeless(result.metrics)
+    assert again.trajectory.equals(result.trajectory)
+    _opens(folder, tmp_path)

@@ -140,6 +140,28 @@ def obstacles_path(name: str) -> Path:
     return path
 
 
+def is_shipped_world(name: str) -> bool:
+    """Whether ``arena.obstacles_file`` names a world shipped with forage (found in any install)."""
+    return obstacles_path(name).resolve().parent == SHIPPED.resolve()
+
+
+def portable(scenario: Scenario) -> Scenario:
+    """``scenario`` as a result folder stores it, to open on any machine: an
+    ``arena.obstacles_file`` not shipped with forage replaced by its obstacles, appended to
+    ``arena.obstacles`` in the file's order (the arena's polygons, hence the run, are the same to
+    the bit); a shipped world stays its name."""
+    a = scenario.arena
+    if not a.obstacles_file or is_shipped_world(a.obstacles_file):
+        return scenario
+    polygons = [*a.obstacles, *read_world_obstacles(obstacles_path(a.obstacles_file))]
+    return scenario.replace(
+        {
+            "arena.obstacles": [[list(vertex) for vertex in polygon] for polygon in polygons],
+            "arena.obstacles_file": "",
+        }
+    )
+
+
 def shape_of(scenario: Scenario) -> Shape:
     """The arena shape of ``scenario`` (cached; a Gazebo file is read once per modification)."""
     a = scenario.arena

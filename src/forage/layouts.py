@@ -399,6 +399,14 @@ def is_packaged_name(value: object) -> bool:
     return isinstance(value, str) and value in packaged_layouts()
 
 
+def packaged_name(path: str | Path) -> str | None:
+    """The name of the packaged layout whose file ``path`` is (its shortest name, e.g.
+    ``swarmathon2017/round3``), or None for any other file."""
+    file = Path(path).resolve()
+    names = [name for name, packaged in packaged_layouts().items() if packaged.resolve() == file]
+    return min(names, key=len) if names else None
+
+
 def layout_path(value: str | Path) -> Path:
     """The file a ``targets.layout_file`` value points to: a packaged layout by name, else the
     path itself. Raises LayoutError for an unknown name in a packaged collection

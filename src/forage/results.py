@@ -33,6 +33,7 @@ import pandas as pd
 
 from .algorithms.contract import Plan
 from .algorithms.registry import get_algorithm
+from .arena import portable
 from .engine import codes
 from .errors import ConfigError, ResultError
 from .io import write_folder
@@ -96,7 +97,7 @@ class Result:
         """
 
         def fill(staging: Path) -> None:
-            self.scenario.save(staging / "scenario.json")
+            portable(self.scenario).save(staging / "scenario.json")  # no path of this machine
             (staging / "metrics.json").write_text(json.dumps(self.metrics, indent=2) + "\n")
             (staging / "plan.json").write_text(json.dumps(self.plan.to_dict()) + "\n")
             for name in TABLES:

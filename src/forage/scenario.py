@@ -24,6 +24,7 @@ from typing import Any, ClassVar, TypeVar, overload
 
 import tomli_w
 
+from . import arena
 from .arena import check_arena
 from .errors import ConfigError
 from .layouts import check_capacity
@@ -755,10 +756,11 @@ class Scenario:
                     values["layout_file"] = _resolve_path(values["layout_file"], base_dir)
                 if name == "arena" and isinstance(values, dict) and values.get("obstacles_file"):
                     # Relative to the file, if it is there; else a world shipped with forage
-                    # (``forage.arena.obstacles_path``), kept by its name.
+                    # (``forage.arena.obstacles_path``), kept by its name; so is a shipped world
+                    # found by its path (a shipped scenario's own), so that it opens elsewhere.
                     found = _resolve_path(values["obstacles_file"], base_dir)
                     if isinstance(found, str) and Path(found).is_file():
-                        values["obstacles_file"] = found
+                        values["obstacles_file"] = _shipped_world_name(found)
                 kwargs[name] = section.from_dict(values)
         kwargs["algorithm_sections"] = tuple(
             (name, registered[name].from_dict(data[name]))
@@ -794,7 +796,7 @@ class Scenario:
         the file."""
         path = Path(path)
         if not path.exists() and path.suffix == "":  # a scenario shipped with forage, by name
-            shipped = Path(__file__).resolve().parent / "scenarios" / f"{path.name}.toml"
+            shipped = arena.SHIPPED / f"{path.name}.toml"
             path = shipped if shipped.is_file() else path
         data = read_table(path)
         try:
@@ -930,10 +932,20 @@ def read_table(path: Path) -> dict[str, Any]:
 
 def _resolve_path(value: Any, base_dir: Path | None) -> Any:
     """A layout path relative to ``base_dir`` made absolute; a packaged layout's name (such as
-    ``swarmathon2017/round3``) stays a name."""
-    from .layouts import is_packaged_name
+    ``swarmathon2017/round3``) stays a name, and a packaged layout's file becomes its name: a
+    scenario never holds a path into this machine's forage install (docs/viewer.md, *Portable
+    results*)."""
+    from .layouts import is_packaged_name, packaged_name
 
     if not isinstance(value, str) or base_dir is None or is_packaged_name(value):
         return value
     path = Path(value)
-    return str(path if path.is_absolute() else (base_dir / path).resolve())
+    resolved = str(path if path.is_absolute() else (base_dir / path).resolve())
+    return packaged_name(resolved) or resolved
+
+
+def _shipped_world_name(path: str) -> str:
+    """A ``.world`` file shipped with forage (``forage/scenarios``) by its name, which
+    ``forage.arena.obstacles_path`` finds in any install; any other file as it is."""
+    file = Path(path).resolve()
+    return file.name if file.parent == arena.SHIPPED.resolve() else path
