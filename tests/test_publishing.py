@@ -214,3 +214,70 @@ def test_a_result_of_a_world_of_ones_own_keeps_its_geometry(tmp_path, monkeypatc
     assert timeless(again.metrics) == timeless(result.metrics)
     assert again.trajectory.equals(result.trajectory)
     _opens(folder, tmp_path)
+
+
+# ----------------------------------------------------------------- picking campaign runs
+def _page_data(path) -> dict:
+    import json
+    import re
+
+    text = path.read_text()
+    block = re.search(r'id="forage-data" type="application/json">(.*?)</script>', text, re.S)
+    return json.loads(block.group(1))
+
+
+@pytest.fixture(scope="session")
+def replicates(tmp_path_factory):
+    """A paired campaign store of 5 replicates x 2 algorithms (10 runs, more than a page shows),
+    with its labels: replicate and distribution."""
+    from forage.campaign import RunSpec, run_scenarios
+
+    folder = tmp_path_factory.mktemp("replicates")
+    base = forage.Scenario().replace({"duration": 20.0, "recording.rate": 0.0})
+    runs = [
+        RunSpec(
+            base.replace({"algorithm": algorithm, "seed": 550_000_000 + replicate}),
+            {"distribution": "uniform", "replicate": replicate},
+        )
+        for replicate in range(5)
+        for algorithm in ("ddsa", "mmdf")
+    ]
+    tables = run_scenarios(runs, folder / "store", workers=1, progress=False)
+    tables.runs.to_parquet(folder / "runs.parquet", index=False)
+    return folder
+
+
+def test_where_picking_too_many_shows_one_replicate_and_says_so(replicates, tmp_path, capsys):
+    """`--where distribution=clustered` on a reproduction failed: "9 runs picked; one page shows
+    at most 8"."""
+    from forage.cli import main
+
+    out = tmp_path / "page.html"
+    args = ["view", str(replicates), "--where", "distribution=uniform", "--out", str(out)]
+    assert main(args) == 0
+    err = capsys.readouterr().err
+    assert "note: 10 runs picked" in err and "replicate=0" in err
+    runs = [run["meta"] for run in _page_data(out)["runs"]]
+    assert [(meta["algorithm"], meta["seed"]) for meta in runs] == [
+        ("ddsa", "550000000"),
+        ("mmdf", "550000000"),
+    ]
+
+
+def test_explicit_runs_beyond_a_page_stay_an_error(replicates, tmp_path, capsys):
+    from forage.cli import main
+
+    numbers = ",".join(str(n) for n in range(1, 10))
+    assert (
+        main(["view", str(replicates), "--runs", numbers, "--out", str(tmp_path / "x.html")]) == 2
+    )
+    assert capsys.readouterr().err.startswith("error:")
+
+
+def test_panes_of_one_algorithm_are_named_by_replicate(replicates, tmp_path):
+    from forage.cli import main
+
+    out = tmp_path / "mmdf.html"
+    assert main(["view", str(replicates), "--where", "algorithm=mmdf", "--out", str(out)]) == 0
+    labels = [run["meta"]["label"] for run in _page_data(out)["runs"]]
+    assert labels == [f"replicate={k}" for k in range(5)]

@@ -261,13 +261,16 @@ def _flatten(data: dict[str, Any], prefix: str = "") -> dict[str, Any]:
     return flat
 
 
-def replay_payload(results: Result | Sequence[Result]) -> dict[str, Any]:
+def replay_payload(
+    results: Result | Sequence[Result], labels: Sequence[str] | None = None
+) -> dict[str, Any]:
     """Everything the replay page needs: ``style`` and, per run, ``meta`` (JSON values) and packed
-    ``arrays``. Raises ResultError for more than MAX_RUNS runs."""
+    ``arrays``. ``labels`` name the panes (default :func:`run_labels`; a campaign's runs are
+    named by their campaign labels). Raises ResultError for more than MAX_RUNS runs."""
     runs = [results] if isinstance(results, Result) else list(results)
     if not 1 <= len(runs) <= MAX_RUNS:
         raise ResultError(f"a replay shows 1 to {MAX_RUNS} runs, got {len(runs)}")
-    labels = run_labels(runs)
+    labels = run_labels(runs) if labels is None else list(labels)
     return {
         "style": style.style_dict(),
         "runs": [_run_payload(result, label) for result, label in zip(runs, labels, strict=True)],
@@ -278,11 +281,11 @@ def _template(name: str) -> str:
     return resources.files(__package__).joinpath(name).read_text(encoding="utf-8")
 
 
-def replay_html(results: Result | Sequence[Result]) -> str:
-    """The replay page of one run, or of several side by side, as one HTML document (no external
-    resources)."""
+def replay_html(results: Result | Sequence[Result], labels: Sequence[str] | None = None) -> str:
+    """The replay page of one run, or of several side by side (panes named by ``labels``: see
+    :func:`replay_payload`), as one HTML document (no external resources)."""
     runs = [results] if isinstance(results, Result) else list(results)
-    payload = json.dumps(replay_payload(runs), separators=(",", ":"), allow_nan=False)
+    payload = json.dumps(replay_payload(runs, labels), separators=(",", ":"), allow_nan=False)
     names = " vs ".join(dict.fromkeys(r.scenario.algorithm.upper() for r in runs))
     seeds = ", ".join(dict.fromkeys(style.short_seed(r.scenario.seed) for r in runs))
     title = f"forage replay: {names}, seed {seeds}"
@@ -300,11 +303,13 @@ def replay_html(results: Result | Sequence[Result]) -> str:
     return _MARKER_PATTERN.sub(lambda match: contents[match.group(0)], page)
 
 
-def write_replay(results: Result | Sequence[Result], path: str | Path) -> Path:
+def write_replay(
+    results: Result | Sequence[Result], path: str | Path, labels: Sequence[str] | None = None
+) -> Path:
     """Write the replay page of one run or several (see :func:`replay_html`) to ``path`` (an .html
     file) and return the path."""
     path = Path(path)
-    text = replay_html(results)
+    text = replay_html(results, labels)
     try:
         path.write_text(text, encoding="utf-8")
     except OSError as exc:

@@ -22,6 +22,7 @@ from ..campaign.store import RunStore
 from ..errors import ConfigError, ResultError
 from ..results import Result
 from ..scenario import Scenario
+from .style import short_seed
 
 RECORDING_RATE_HZ = 2.0  # the trajectory recorded when a stored run is simulated again
 RUNS_TABLE = "runs.parquet"
@@ -147,6 +148,53 @@ def pick_runs(
         return chosen
     first = {key: value for key, value in runs[0].labels.items() if key != "algorithm"}
     return [run for run in runs if all(run.labels[key] == value for key, value in first.items())]
+
+
+def readable_selection(
+    chosen: Sequence[StoredRun], limit: int, pinned: Sequence[str] = ()
+) -> tuple[list[StoredRun], str | None]:
+    """At most ``limit`` of ``chosen`` for one page, and a note when some were left out: while
+    there are too many, keep those that share the first run's value of a label (``replicate``
+    first, then the others in their order; never ``algorithm``, ``seed`` or a label in
+    ``pinned``, which --where fixed), then the first ``limit`` if still too many."""
+    if len(chosen) <= limit:
+        return list(chosen), None
+    kept = list(chosen)
+    fixed: list[str] = []
+    keys = [key for key in kept[0].labels if key not in ("algorithm", "seed", *pinned)]
+    for key in sorted(keys, key=lambda key: key != "replicate"):
+        if len(kept) <= limit:
+            break
+        narrower = [run for run in kept if run.labels[key] == kept[0].labels[key]]
+        if len(narrower) < len(kept):
+            kept = narrower
+            fixed.append(f"{key}={kept[0].labels[key]}")
+    what = f"those with {' '.join(fixed)}" if fixed else "the first"
+    if len(kept) > limit:
+        kept = kept[:limit]
+        what += f" (the first {limit} of them)" if fixed else ""
+    note = (
+        f"{len(chosen)} runs picked, more than one page shows ({limit}): showing {len(kept)}, "
+        f"{what}; pick others with --where (e.g. --where replicate=N) or --runs"
+    )
+    return kept, note
+
+
+def stored_labels(runs: Sequence[StoredRun]) -> list[str]:
+    """A pane label per run from its campaign labels: those, but the algorithm, whose values differ
+    among ``runs`` (the seed only if nothing else does: a replicate names it), up to three, e.g.
+    ``replicate=2``; empty when none differ."""
+    differing = [
+        key
+        for key in runs[0].labels
+        if key != "algorithm" and len({str(run.labels.get(key)) for run in runs}) > 1
+    ]
+    if len(differing) > 1:
+        differing = [key for key in differing if key != "seed"]
+    shown = lambda key, value: short_seed(value) if key == "seed" else value  # noqa: E731
+    return [
+        " · ".join(f"{key}={shown(key, run.labels[key])}" for key in differing[:3]) for run in runs
+    ]
 
 
 def replay_stored(run: StoredRun) -> tuple[Result, str | None]:
