@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import itertools
 import sys
 
 import imageio.v3 as iio
@@ -169,3 +170,23 @@ def test_without_the_video_extra_animate_says_what_to_install(run, tmp_path, cap
     err = capsys.readouterr().err
     assert err.count("\n") == 1 and err.startswith("error: ")
     assert "pip install 'forage[video]'" in err and not out.exists()
+
+
+@pytest.mark.parametrize("width", [352, 640, 1280])
+def test_the_delivery_curve_reads_time_like_the_clock(run, width):
+    """Its axis was in seconds (0, 500, 1000 ...) while the clock beside it read mm:ss."""
+    from forage.video import clock_text
+
+    result, _ = run
+    renderer = FrameRenderer(result, width=width, speed=30)
+    renderer.render(100.0)
+    drawn = renderer.canvas.get_renderer()
+    labels = [label for label in renderer.curve_ax.get_xticklabels() if label.get_text()]
+    start, end = renderer.curve_ax.get_xlim()
+    shown = [label for label in labels if start <= label.get_position()[0] <= end]
+    assert len(shown) >= 2
+    for label in shown:
+        assert label.get_text() == clock_text(label.get_position()[0])
+        assert ":" in label.get_text()
+    boxes = [label.get_window_extent(drawn) for label in shown]
+    assert not any(a.overlaps(b) for a, b in itertools.combinations(boxes, 2))

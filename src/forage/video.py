@@ -25,7 +25,7 @@ from matplotlib.font_manager import FontProperties
 from matplotlib.lines import Line2D
 from matplotlib.patches import Polygon as MplPolygon
 from matplotlib.patches import Rectangle, Wedge
-from matplotlib.ticker import MaxNLocator
+from matplotlib.ticker import FuncFormatter, MaxNLocator, MultipleLocator
 from matplotlib.transforms import Bbox, TransformedBbox
 
 from .arena import robot_nests, shape_of
@@ -124,6 +124,15 @@ def clock_text(seconds: float) -> str:
     whole = int(seconds)
     hours, minutes, secs = whole // 3600, whole % 3600 // 60, whole % 60
     return f"{hours}:{minutes:02d}:{secs:02d}" if hours else f"{minutes:02d}:{secs:02d}"
+
+
+CLOCK_STEPS_S = (1, 2, 5, 10, 15, 30, 60, 120, 300, 600, 900, 1800, 3600, 7200, 14400)
+
+
+def clock_step(span: float, ticks: int = 4) -> float:
+    """Seconds between time ticks: the first of CLOCK_STEPS_S (whole clock units) that puts at
+    most ``ticks`` ticks on a span of ``span`` s."""
+    return next((step for step in CLOCK_STEPS_S if span / step <= ticks), CLOCK_STEPS_S[-1])
 
 
 class FrameRenderer:
@@ -265,12 +274,14 @@ class FrameRenderer:
         ax.set_xlim(start, end)
         ax.set_ylim(0, max(1, self.result.delivered_by(end)) * 1.1)
         ax.yaxis.set_major_locator(MaxNLocator(nbins=3, integer=True))
-        ax.xaxis.set_major_locator(MaxNLocator(nbins=5, integer=True))
+        # in the clock's mm:ss, like the clock above it
+        ax.xaxis.set_major_locator(MultipleLocator(clock_step(end - start)))
+        ax.xaxis.set_major_formatter(FuncFormatter(lambda seconds, _: clock_text(seconds)))
         size = self._points(8, 9)
         ax.tick_params(colors=style.MUTED_TEXT, labelsize=size, length=2, pad=1.5)
         for spine in ax.spines.values():
             spine.set_color(style.GRID)
-        ax.set_xlabel("time (s)", color=style.MUTED_TEXT, fontsize=size, labelpad=1)
+        ax.set_xlabel("time (mm:ss)", color=style.MUTED_TEXT, fontsize=size, labelpad=1)
         ax.set_ylabel("delivered", color=style.MUTED_TEXT, fontsize=size, labelpad=3)
         self.playhead = ax.axvline(start, color=style.TEXT, linewidth=1.5, animated=True)
 
