@@ -4,6 +4,8 @@ Chromium (replay_support.py)."""
 
 from __future__ import annotations
 
+import base64
+import io
 import itertools
 import warnings
 
@@ -281,3 +283,176 @@ def test_panes_of_one_algorithm_are_named_by_replicate(replicates, tmp_path):
     assert main(["view", str(replicates), "--where", "algorithm=mmdf", "--out", str(out)]) == 0
     labels = [run["meta"]["label"] for run in _page_data(out)["runs"]]
     assert labels == [f"replicate={k}" for k in range(5)]
+
+
+# ------------------------------------------------------------------------------ the replay
+@pytest.fixture(scope="session")
+def pages(tmp_path_factory):
+    """One MMDF run, three runs side by side (MMDF, DDSA, CPFA; one seed), and a lone robot's run
+    (a contacts heatmap whose maximum is one)."""
+    from forage.viewer import write_replay
+
+    root = tmp_path_factory.mktemp("publishing")
+    three = [forage.simulate(algorithm=a, seed=1, duration=120) for a in ("mmdf", "ddsa", "cpfa")]
+    lone = forage.simulate(algorithm="ddsa", robots=1, seed=2, duration=30)
+    return {
+        "one": write_replay(three[0], root / "one.html"),
+        "three": write_replay(three, root / "three.html"),
+        "lone": write_replay(lone, root / "lone.html"),
+    }
+
+
+def _click_robot(replay, robot: int = 1) -> None:
+    point = replay.call(f"forageReplay.robotScreen({robot})")
+    replay.page.mouse.click(point["x"], point["y"])
+    assert replay.call("forageReplay.followed()") == robot
+
+
+@pytest.mark.parametrize("how", ["Escape", "button"])
+def test_stopping_following_clears_the_robot_panel(open_page, pages, how):
+    """The reset looked for `.hint`, which the panel's own run-name span carries: the robot
+    stayed in the panel."""
+    replay = open_page(pages["three"])
+    replay.call("forageReplay.setTime(60)")
+    _click_robot(replay)
+    assert "robot 1" in replay.page.inner_text("#robot-info")
+    if how == "Escape":
+        replay.page.keyboard.press("Escape")
+    else:
+        replay.page.click("#unfollow")
+    assert replay.call("forageReplay.followed()") == 0
+    text = replay.page.inner_text("#robot-info")
+    assert "robot 1" not in text and "Click a robot" in text
+
+
+def _in_sight(replay, selector: str) -> bool:
+    """The element's top part is inside the window, without scrolling the panel."""
+    box = replay.page.locator(selector).bounding_box()
+    height = replay.page.viewport_size["height"]
+    return box is not None and box["y"] >= 0 and box["y"] + min(box["height"], 80) <= height
+
+
+@pytest.mark.parametrize(
+    "viewport", [{"width": 1280, "height": 720}, {"width": 1280, "height": 600}]
+)
+def test_a_clicked_robot_and_target_are_inspected_in_sight(open_page, pages, viewport):
+    """The robot section started at y = 1106 in a 720 px panel, below some 35 legend rows."""
+    replay = open_page(pages["one"], viewport=viewport)
+    replay.call("forageReplay.setTime(60)")
+    _click_robot(replay)
+    assert replay.page.evaluate("document.getElementById('panel').scrollTop") == 0
+    assert _in_sight(replay, "#robot-info table")
+    replay.page.keyboard.press("Escape")
+    assert _in_sight(replay, "#target-info")  # where a clicked target's history goes
+    # and the legend, below them, folds away
+    replay.page.click("#legend-section > summary")
+    assert not replay.page.locator("#legend").is_visible()
+
+
+def test_the_heatmap_scale_is_in_sight_and_right_at_a_maximum_of_one(open_page, pages):
+    """Its scale was below the fold, and read "1 ... 1" when at most one contact began in a
+    cell."""
+    replay = open_page(pages["lone"], viewport={"width": 1280, "height": 720})
+    replay.call("forageReplay.setLayer('heatEncounters', true)")
+    assert _in_sight(replay, "#heat-scale")
+    text = replay.page.inner_text("#heat-scale")
+    assert "1 … 1" not in text and "contacts" in text
+    assert replay.page.locator("#heat-scale .swatch.scale").count() == 0  # one colour: one count
+    replay.call("forageReplay.setLayer('heatTime', true)")
+    assert replay.page.locator("#heat-scale .swatch.scale").count() == 1
+    assert "…" in replay.page.inner_text("#heat-scale")
+
+
+@pytest.mark.parametrize(
+    "viewport", [{"width": 1280, "height": 720}, {"width": 800, "height": 600}]
+)
+def test_three_panes_share_one_row_and_keep_their_subtitles(open_page, pages, viewport):
+    """They went in a 2 x 2 grid with one cell empty (arenas of 190 px at 1280 x 720, 130 px at
+    800 x 600), and at 800 px the subtitles shrank to a stray "3"."""
+    replay = open_page(pages["three"], viewport=viewport)
+    tops = [replay.canvas(run).bounding_box()["y"] for run in (1, 2, 3)]
+    assert max(tops) - min(tops) < 1
+    half = 7.5
+    corner = replay.call("([x, y]) => forageReplay.worldToScreen(x, y)", [-half, half])
+    far = replay.call("([x, y]) => forageReplay.worldToScreen(x, y)", [half, -half])
+    assert far["x"] - corner["x"] > (250 if viewport["width"] == 1280 else 200)
+    for subtitle in replay.page.locator(".pane-subtitle").all():
+        fits = subtitle.evaluate("e => e.scrollWidth <= e.clientWidth && e.clientWidth > 150")
+        assert fits and "robots" in subtitle.inner_text()
+
+
+def test_the_exported_svg_legend_is_not_cut_off(open_page, pages):
+    replay = open_page(pages["three"])
+    replay.call("forageReplay.setTime(60); forageReplay.setColourKey('mode')")
+    svg = replay.call("forageReplay.exportSvg()")
+    page = replay.page.context.browser.new_page()
+    try:
+        page.set_content(svg)
+        width, overflow = page.evaluate(
+            """() => {
+                const svg = document.querySelector('svg');
+                const right = [...svg.querySelectorAll('text')].map((t) => t.getBBox())
+                    .map((b) => b.x + b.width);
+                return [svg.width.baseVal.value, Math.max(...right)];
+            }"""
+        )
+    finally:
+        page.close()
+    assert overflow <= width
+
+
+def _overlaps(a: dict, b: dict) -> bool:
+    return (
+        a["left"] < b["right"]
+        and b["left"] < a["right"]
+        and a["top"] < b["bottom"]
+        and b["top"] < a["bottom"]
+    )
+
+
+@pytest.mark.parametrize("name", ["one", "three"])
+def test_chart_labels_are_inside_the_chart_and_clear_of_the_ticks(open_page, pages, name):
+    """At 1280 x 720 the top y label was cut at the chart's top and the time ticks crossed the
+    time labels."""
+    replay = open_page(pages[name], viewport={"width": 1280, "height": 720})
+    boxes = replay.call("forageReplay.chartBoxes()")
+    chart = replay.page.locator("#charts").bounding_box()
+    assert len(boxes["labels"]) > 5 and boxes["ticks"]
+    for label in boxes["labels"]:
+        assert label["top"] >= 0 and label["bottom"] <= chart["height"], label
+        assert label["left"] >= 0 and label["right"] <= chart["width"], label
+        assert not any(_overlaps(label, tick) for tick in boxes["ticks"]), label
+    for a, b in itertools.combinations(boxes["labels"], 2):
+        assert not _overlaps(a, b), (a, b)
+
+
+def test_home_and_end_move_the_slider_to_the_ends(open_page, pages):
+    replay = open_page(pages["one"])
+    replay.call("forageReplay.setTime(50)")
+    replay.page.focus("#scrub")
+    replay.page.keyboard.press("End")
+    assert replay.call("forageReplay.time()") == replay.call("forageReplay.duration()")
+    replay.page.keyboard.press("Home")
+    assert replay.call("forageReplay.time()") == 0
+
+
+def test_clicking_the_delivery_chart_seeks(open_page, pages):
+    replay = open_page(pages["one"])
+    replay.call("forageReplay.setTime(90)")
+    x = replay.call("forageReplay.playheadX()")
+    replay.call("forageReplay.setTime(10)")
+    chart = replay.page.locator("#charts").bounding_box()
+    replay.page.mouse.click(x, chart["y"] + 20)
+    assert replay.call("forageReplay.time()") == pytest.approx(90, abs=0.5)
+
+
+def test_png_export_at_two_and_three_times_the_screen(open_page, pages):
+    from PIL import Image
+
+    replay = open_page(pages["three"])
+    width, height = replay.call("forageReplay.exportSize()")
+    for scale in (1, 2, 3):
+        data = replay.call(f"forageReplay.exportPng({scale})")
+        image = Image.open(io.BytesIO(base64.b64decode(data.split(",", 1)[1])))
+        assert image.size == (round(width * scale), round(height * scale))
+    assert replay.page.input_value("#export-scale") == "2"  # the button's default

@@ -342,11 +342,13 @@ def _png(data_url: str) -> Image.Image:
 def test_exported_png_is_the_view_with_its_legend(open_replay, tmp_path):
     replay = open_replay("ddsa")
     replay.call("forageReplay.setTime(60); forageReplay.setLayer('heatTime', true)")
-    image = _png(replay.call("forageReplay.exportPng()"))
+    image = _png(replay.call("forageReplay.exportPng(1)"))
     image.verify()
-    image = _png(replay.call("forageReplay.exportPng()")).convert("RGB")
+    image = _png(replay.call("forageReplay.exportPng(1)")).convert("RGB")
     canvas = replay.canvas().bounding_box()
-    assert image.size[0] == round(canvas["width"]) + 250  # the pane, then the legend
+    legend_width = replay.call("forageReplay.exportSize()")[0] - canvas["width"]
+    assert legend_width >= 250
+    assert image.size[0] == round(canvas["width"] + legend_width)  # the pane, then the legend
     pixels = np.asarray(image).astype(int)
     assert pixels.std() > 10
     legend = pixels[:, -250:]

@@ -21,6 +21,8 @@
   const ENCOUNTER_FADE_S = 3;  // a contact or side step flashes this long
   const THUMB = 14;  // the scrubber thumb's width, CSS px: its centre travels THUMB / 2 in from each end
   const FIT_MARGIN = { side: 12, top: 12, bottom: 30 };  // CSS px kept free around the fitted arena
+  const PANE_GAP = 6;  // CSS px between panes (replay.css #panes)
+  const PANE_HEADER = 44;  // CSS px a pane's header takes, about (two lines)
   const SMALL_WINDOW = 900;  // narrower than this, CSS px: the side panel starts closed, as a drawer
   const HASH_DELAY_MS = 400;
   const ARRAY_TYPES = {
@@ -479,10 +481,24 @@
     needsDraw = true;
   }
 
+  // The number of columns that gives the shown panes' arenas the largest side in the panes' box
+  // (fewer columns on a tie): three panes in a row rather than a 2 x 2 grid with a cell empty.
   function paneColumns() {
     const count = shownPanes().length;
-    if (count <= 2) return count;
-    return Math.min(4, Math.ceil(count / 2));
+    const box = $("panes").getBoundingClientRect();
+    let best = 1;
+    let bestSide = -Infinity;
+    for (let columns = 1; columns <= count; columns++) {
+      const rows = Math.ceil(count / columns);
+      const width = (box.width - PANE_GAP * (columns + 1)) / columns - 2 * FIT_MARGIN.side;
+      const height = (box.height - PANE_GAP * (rows + 1)) / rows - PANE_HEADER - FIT_MARGIN.top - FIT_MARGIN.bottom;
+      const side = Math.min(width, height);
+      if (side > bestSide + 0.5) {
+        best = columns;
+        bestSide = side;
+      }
+    }
+    return best;
   }
 
   function niceStep(minimum) {
@@ -1286,8 +1302,19 @@
 
   const chartLayer = document.createElement("canvas");
   const DELIVERY_CHART = 56;  // CSS px
+  const CHART_TOP = 8;  // CSS px above the delivery chart's top line: room for its top label
   const MODE_STRIP = 16;
-  const AXIS = 14;
+  const AXIS = 16;
+  const TICK = 3;  // a time tick's length, CSS px; its label starts 1 px below it
+  let chartBoxes = { labels: [], ticks: [] };  // what the chart layer drew, CSS px (for tests)
+
+  // Text on the chart layer, and its box ({ text, left, top, right, bottom }, CSS px) recorded.
+  function chartText(c, text, x, y) {
+    const m = c.measureText(text);
+    const left = x - m.width * ({ right: 1, end: 1, center: 0.5 }[c.textAlign] ?? 0);
+    chartBoxes.labels.push({ text, left, right: left + m.width, top: y - m.actualBoundingBoxAscent, bottom: y + m.actualBoundingBoxDescent });
+    c.fillText(text, x, y);
+  }
 
   function chartHeight() {
     return DELIVERY_CHART + AXIS + shownPanes().length * (MODE_STRIP + 3);
@@ -1318,7 +1345,8 @@
     const geometry = chartGeometry();
     const shown = shownPanes().map((pane) => pane.run);
     const most = deliveryAxisMaximum();
-    const y = (count) => Math.round(4 + (DELIVERY_CHART - 8) * (1 - count / most));  // whole px: crisp lines
+    chartBoxes = { labels: [], ticks: [] };
+    const y = (count) => Math.round(CHART_TOP + (DELIVERY_CHART - CHART_TOP - 4) * (1 - count / most));  // whole px: crisp lines
     c.font = "11px system-ui, sans-serif";
     c.fillStyle = style.mutedText;
     c.textAlign = "right";
@@ -1330,7 +1358,7 @@
       c.moveTo(geometry.left, Math.round(y(tick)) + 0.5);
       c.lineTo(geometry.left + geometry.width, Math.round(y(tick)) + 0.5);
       c.stroke();
-      c.fillText(String(tick), geometry.left - 6, y(tick));
+      chartText(c, String(tick), geometry.left - 6, y(tick));
     }
     c.save();
     c.translate(10, DELIVERY_CHART / 2);
@@ -1355,10 +1383,12 @@
     c.textAlign = "center";
     c.textBaseline = "top";
     for (let t = 0; t <= endTime + 1e-9; t += step) {
-      c.fillRect(Math.round(geometry.x(t)), axisTop, 1, 3);
+      const x = Math.round(geometry.x(t));
+      c.fillRect(x, axisTop, 1, TICK);
+      chartBoxes.ticks.push({ left: x, right: x + 1, top: axisTop, bottom: axisTop + TICK });
       const label = clockText(t);
       const half = c.measureText(label).width / 2;
-      c.fillText(label, Math.min(box.width - half - 1, geometry.x(t)), axisTop + 2);
+      chartText(c, label, Math.min(box.width - half - 1, geometry.x(t)), axisTop + TICK + 1);
     }
     shown.forEach((run, row) => {
       const top = DELIVERY_CHART + AXIS + row * (MODE_STRIP + 3) + 2;
@@ -1366,7 +1396,7 @@
       c.textAlign = "right";
       c.textBaseline = "middle";
       c.fillStyle = shown.length > 1 ? style.runColours[run.index % style.runColours.length] : style.mutedText;
-      c.fillText(shown.length > 1 ? runLetter(run) : "modes", geometry.left - 6, top + MODE_STRIP / 2);
+      chartText(c, shown.length > 1 ? runLetter(run) : "modes", geometry.left - 6, top + MODE_STRIP / 2);
     });
     chartsStale = false;
   }
@@ -1426,7 +1456,7 @@
   function updateRobotInfo() {
     const box = $("robot-info");
     if (!state.followed) {
-      if (!box.querySelector(".hint")) {
+      if (box.dataset.html !== "") {  // a robot was shown: back to the prompt
         box.innerHTML = '<p class="hint">Click a robot to follow it.</p>';
         box.dataset.html = "";
       }
@@ -1625,6 +1655,19 @@
     return groups;
   }
 
+  function tableColour(table, v) {  // entry v (0-255) of a colour table as #rrggbb
+    return `#${[0, 1, 2].map((ch) => table[v * 3 + ch].toString(16).padStart(2, "0")).join("")}`;
+  }
+
+  // A count heatmap's scale as drawn: from the colour of one count to that of the maximum (zero is
+  // left clear); a maximum of one is a single colour.
+  function countScaleItem(maximum, text) {
+    if (maximum <= 1) return { shape: "square", colour: tableColour(SCALES.count, 255), label: `${text(1)} (the most in any cell over the run)` };
+    const low = Math.round((255 * Math.log1p(1)) / Math.log1p(maximum));
+    const colours = Array.from({ length: 7 }, (_, j) => tableColour(SCALES.count, Math.round(low + ((255 - low) * j) / 6)));
+    return { shape: "scale", colours, label: `${text(1)} … ${text(maximum)}` };
+  }
+
   function heatLegend(kind) {
     if (kind === "heatSeen") {
       return {
@@ -1635,9 +1678,9 @@
     const maximum = heatMaximum(kind);
     if (kind === "heatTime") {
       const interval = runs[0].K > 1 ? runs[0].times[1] - runs[0].times[0] : 0;
-      return { title: "time robots spent per cell (log scale)", items: [{ shape: "scale", colours: style.countScale, label: `${interval.toFixed(1)} s … ${(maximum * interval).toFixed(0)} s` }] };
+      return { title: "time robots spent per cell (log scale)", items: [countScaleItem(maximum, (n) => `${(n * interval).toFixed(n === 1 ? 1 : 0)} s`)] };
     }
-    return { title: "contacts and side steps per cell (log scale)", items: [{ shape: "scale", colours: style.countScale, label: `1 … ${maximum}` }] };
+    return { title: "contacts and side steps per cell (log scale)", items: [countScaleItem(maximum, String)] };
   }
 
   function legendRow(swatchClass, colour, label) {
@@ -1647,9 +1690,9 @@
 
   const SWATCH_CLASS = { square: "", disc: "disc", ring: "ring", line: "line", dashed: "dashed", wedge: "wedge" };
 
-  function buildLegend() {
+  function legendHtml(groups) {
     const parts = [];
-    for (const group of legendGroups()) {
+    for (const group of groups) {
       parts.push(`<div class="legend-group">${escapeHtml(group.title)}</div>`);
       for (const item of group.items) {
         if (item.shape === "scale") {
@@ -1659,20 +1702,33 @@
         }
       }
     }
-    $("legend").innerHTML = parts.join("");
+    return parts.join("");
   }
 
-  // The legend drawn into a 2D context (canvas or SvgContext) from (x, y), CSS px; returns its height.
-  function paintLegend(c, x, y, width) {
+  // The panel's legend; the heatmap's scale sits under the heatmap boxes, in sight (the exports
+  // keep it in their legend).
+  function buildLegend() {
+    const groups = legendGroups();
+    const heat = activeHeat() ? groups.pop() : null;
+    $("legend").innerHTML = legendHtml(groups);
+    $("heat-scale").innerHTML = heat ? legendHtml([heat]) : "";
+  }
+
+  const LEGEND_FONTS = { title: "600 11px system-ui, sans-serif", item: "12px system-ui, sans-serif" };
+  const legendSwatch = (item) => (item.shape === "scale" ? 44 : 20);  // CSS px before an item's label
+
+  // The legend drawn into a 2D context (canvas or SvgContext) from (x, y), CSS px, at its full
+  // width (legendWidth: an SVG cannot squeeze text); returns its height.
+  function paintLegend(c, x, y) {
     let top = y;
     c.textBaseline = "middle";
     c.textAlign = "left";
     for (const group of legendGroups()) {
-      c.font = "600 11px system-ui, sans-serif";
+      c.font = LEGEND_FONTS.title;
       c.fillStyle = style.mutedText;
-      c.fillText(group.title, x, top + 8, width);
+      c.fillText(group.title, x, top + 8);
       top += 18;
-      c.font = "12px system-ui, sans-serif";
+      c.font = LEGEND_FONTS.item;
       for (const item of group.items) {
         const cy = top + 7;
         if (item.shape === "scale") {
@@ -1705,7 +1761,7 @@
           c.fillRect(x + 1, cy - 5, 10, 10);
         }
         c.fillStyle = style.text;
-        c.fillText(item.label, x + (item.shape === "scale" ? 44 : 20), cy, width - 20);
+        c.fillText(item.label, x + legendSwatch(item), cy);
         top += 16;
       }
       top += 4;
@@ -1714,7 +1770,19 @@
   }
 
   // ------------------------------------------------------------------------------ export
-  const LEGEND_WIDTH = 250;
+  const LEGEND_MIN_WIDTH = 250;  // CSS px
+  const measuring = document.createElement("canvas").getContext("2d");
+
+  function legendWidth() {  // CSS px: the widest legend line (as the browser sets it) and margins
+    let widest = 0;
+    for (const group of legendGroups()) {
+      measuring.font = LEGEND_FONTS.title;
+      widest = Math.max(widest, measuring.measureText(group.title).width);
+      measuring.font = LEGEND_FONTS.item;
+      for (const item of group.items) widest = Math.max(widest, legendSwatch(item) + measuring.measureText(item.label).width);
+    }
+    return Math.max(LEGEND_MIN_WIDTH, Math.ceil(widest) + 24);
+  }
   const HEADER = 44;
 
   // The current view of every shown pane side by side, with a header per pane (its run, the clock,
@@ -1751,16 +1819,18 @@
       c.restore();
     });
     c.setTransform(u, 0, 0, u, 0, 0);
-    paintLegend(c, shown.length * paneWidth + 12, 10, LEGEND_WIDTH - 20);
+    paintLegend(c, shown.length * paneWidth + 12, 10);
   }
 
   function exportSize() {  // CSS px: the panes side by side, then the legend
-    const legendHeight = paintLegend(new window.SvgContext(1, 1), 0, 0, LEGEND_WIDTH);  // measured
-    return [shownPanes().length * view.width + LEGEND_WIDTH, Math.max(HEADER + view.height, legendHeight + 24)];
+    const legendHeight = paintLegend(new window.SvgContext(1, 1), 0, 0);  // measured
+    return [shownPanes().length * view.width + legendWidth(), Math.max(HEADER + view.height, legendHeight + 24)];
   }
 
-  function exportPng() {
-    const u = Math.max(1, window.devicePixelRatio || 1);
+  // The PNG at `scale` device px per CSS px (the export-scale choice: 1 to 3; 2 by default, for
+  // print), never below the screen's own density.
+  function exportPng(scale = Number($("export-scale").value)) {
+    const u = Math.max(Math.min(3, Math.max(1, Number(scale) || 1)), window.devicePixelRatio || 1);
     const [width, height] = exportSize();
     const canvas = document.createElement("canvas");
     canvas.width = Math.round(width * u);
@@ -2087,6 +2157,15 @@
     });
     scrub.addEventListener("pointermove", (event) => { if (scrubbing) scrubTo(event); });
     scrub.addEventListener("pointerup", () => { scrubbing = false; });
+    // The charts share the slider's time axis: pressing (and dragging) on them seeks too.
+    const charts = $("charts");
+    charts.addEventListener("pointerdown", (event) => {
+      scrubbing = true;
+      charts.setPointerCapture(event.pointerId);
+      scrubTo(event);
+    });
+    charts.addEventListener("pointermove", (event) => { if (scrubbing) scrubTo(event); });
+    charts.addEventListener("pointerup", () => { scrubbing = false; });
     window.addEventListener("keydown", (event) => {
       const target = event.target;
       if (target instanceof HTMLSelectElement || target instanceof HTMLTextAreaElement) return;
@@ -2097,6 +2176,8 @@
         " ": () => (state.playing ? pause() : play()),
         ArrowLeft: () => step(-1, event.shiftKey),
         ArrowRight: () => step(1, event.shiftKey),
+        Home: () => { pause(); setTime(0); },
+        End: () => { pause(); setTime(endTime); },
         "+": () => changeSpeed(1),
         "=": () => changeSpeed(1),
         "-": () => changeSpeed(-1),
@@ -2293,7 +2374,9 @@
       return box.left + chartGeometry().x(state.time);
     },
     deliveryAxisMaximum,
-    exportPng: () => exportPng().toDataURL("image/png"),
+    chartBoxes: () => chartBoxes,
+    exportSize: () => exportSize(),
+    exportPng: (scale) => exportPng(scale).toDataURL("image/png"),
     exportSvg: () => exportSvg(),
   };
 
