@@ -46,7 +46,7 @@ REGION_STYLE: dict[str, Any] = {
 }
 # Fonts embedded as TrueType (Type 42), not matplotlib's default Type 3 (bitmaps-like procedures
 # that IEEE PDF eXpress and several publishers reject); PostScript alike. SVG text stays paths.
-FONT_EMBEDDING = {"pdf.fonttype": 42, "ps.fonttype": 42}
+FONT_EMBEDDING: dict[Any, Any] = {"pdf.fonttype": 42, "ps.fonttype": 42}
 # The paper's Figures 5-8 (paper_figures): 5 and 6 by algorithm, 7 and 8 by target distribution.
 PAPER_FIGURES = (
     (5, "mmdf", "trajectories"),

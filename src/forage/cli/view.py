@@ -156,13 +156,13 @@ def cmd_view(args: argparse.Namespace) -> int:
             picked += [(source, run) for run in pick_runs(stored_runs(source), numbers, args.where)]
     if len(picked) > MAX_RUNS and args.where and not numbers and len(args.sources) == 1:
         # --where matched many (say every replicate): a readable page of some, and a note
-        runs, note = readable_selection(
+        chosen, selection_note = readable_selection(
             [run for _, run in picked if run is not None],
             MAX_RUNS,
             [condition.partition("=")[0] for condition in args.where],
         )
-        print(f"note: {note}", file=sys.stderr)
-        picked = [(args.sources[0], run) for run in runs]
+        print(f"note: {selection_note}", file=sys.stderr)
+        picked = [(args.sources[0], run) for run in chosen]
     if len(picked) > MAX_RUNS:
         raise ConfigError(
             f"{len(picked)} runs picked; one page shows at most {MAX_RUNS} (use --runs or --where)"
@@ -177,9 +177,9 @@ def cmd_view(args: argparse.Namespace) -> int:
         if note:
             print(f"note: {note}", file=sys.stderr)
         results.append(result)
-    stored = [run for _, run in picked if run is not None]
+    from_store = [run for _, run in picked if run is not None]
     # panes named by their campaign labels (replicate=2), not by the seeds those stand for
-    labels = stored_labels(stored) if len(stored) == len(picked) > 1 else None
+    labels = stored_labels(from_store) if len(from_store) == len(picked) > 1 else None
     write_replay(results, out, labels=labels)
     shown = f"replay of {len(results)} runs side by side" if len(results) > 1 else "replay"
     print(f"{shown} written to {out} ({out.stat().st_size / 1e6:.2f} MB); open it in a browser")

@@ -1024,33 +1024,75 @@
     return lists;
   }
 
-  // A disc in its fill colour; around it a dark band and the role's ring (so that the ring shows on
-  // every fill); a heading line; what it carries at its gripper.
-  function drawRobots(g, run, xs, ys, visible) {
-    const c = g.ctx;
-    const radius = robotRadius(g, run);
-    const palette = colourGroup(run, 0)[0];
-    byKey(visible, (r) => colourGroup(run, r)[1] % palette.length, palette.length).forEach((members, k) => {
-      if (!members.length) return;
-      discs(c, members, xs, ys, radius);
+  // Robot bodies: a disc in its fill colour (fillOf(r): an index into `palette`); unless robots are
+  // coloured by role, around it a dark band and the ring of its role (roleOf(r)), so that the ring
+  // shows on every fill. Batched: one path per colour.
+  function paintBodies(c, members, xs, ys, radius, u, palette, fillOf, roleOf) {
+    byKey(members, fillOf, palette.length).forEach((group, k) => {
+      if (!group.length) return;
+      discs(c, group, xs, ys, radius);
       c.fillStyle = palette[k];
       c.fill();
     });
-    if (state.colourKey !== "role") {
-      const ring = Math.max(g.u, radius * 0.25);
-      const band = Math.max(g.u, radius * 0.15);
-      c.lineWidth = band;
-      discs(c, visible, xs, ys, radius + band / 2);
-      c.strokeStyle = style.heading;
+    if (state.colourKey === "role") return;
+    const { ring, band } = ringWidths(radius, u);
+    c.lineWidth = band;
+    discs(c, members, xs, ys, radius + band / 2);
+    c.strokeStyle = style.heading;
+    c.stroke();
+    c.lineWidth = ring;
+    byKey(members, roleOf, style.roleColours.length).forEach((group, role) => {
+      if (!group.length) return;
+      discs(c, group, xs, ys, radius + band + ring / 2);
+      c.strokeStyle = style.roleColours[role];
       c.stroke();
-      c.lineWidth = ring;
-      byKey(visible, (r) => run.code(run.role, r) % style.roleColours.length, style.roleColours.length)
-        .forEach((members, role) => {
-          if (!members.length) return;
-          discs(c, members, xs, ys, radius + band + ring / 2);
-          c.strokeStyle = style.roleColours[role];
-          c.stroke();
-        });
+    });
+  }
+
+  function ringWidths(radius, u) {  // device px: the role's ring, and the dark band inside it
+    return { ring: Math.max(u, radius * 0.25), band: Math.max(u, radius * 0.15) };
+  }
+
+  // Bodies on screen are copies of sprites, one per (fill, role) at the current size, each painted
+  // once by paintBodies: a software rasteriser strokes three circles per robot far slower than it
+  // copies a small image (following in the 1,000-robot run: 10-12 fps before, docs/viewer.md).
+  const sprites = { key: "", images: new Map() };
+
+  function bodySprite(palette, fill, role, radius, u) {
+    const key = `${state.colourKey}:${radius}:${u}`;
+    if (sprites.key !== key) {
+      sprites.key = key;
+      sprites.images.clear();
+    }
+    const name = `${fill}:${role}`;
+    let sprite = sprites.images.get(name);
+    if (!sprite) {
+      const { ring, band } = ringWidths(radius, u);
+      const half = Math.ceil(radius + band + ring) + 1;  // whole px: the centre on a pixel corner
+      const canvas = document.createElement("canvas");
+      canvas.width = canvas.height = 2 * half;
+      paintBodies(canvas.getContext("2d"), [0], [half], [half], radius, u, palette, () => fill, () => role);
+      sprite = { canvas, half };
+      sprites.images.set(name, sprite);
+    }
+    return sprite;
+  }
+
+  // The robots: bodies (vector paths when `direct`, for exports; else sprites), a heading line,
+  // and what each carries at its gripper.
+  function drawRobots(g, run, xs, ys, visible, direct) {
+    const c = g.ctx;
+    const radius = robotRadius(g, run);
+    const palette = colourGroup(run, 0)[0];
+    const fillOf = (r) => colourGroup(run, r)[1] % palette.length;
+    const roleOf = (r) => run.code(run.role, r) % style.roleColours.length;
+    if (direct) {
+      paintBodies(c, visible, xs, ys, radius, g.u, palette, fillOf, roleOf);
+    } else {
+      for (const r of visible) {
+        const sprite = bodySprite(palette, fillOf(r), state.colourKey === "role" ? 0 : roleOf(r), radius, g.u);
+        c.drawImage(sprite.canvas, Math.round(xs[r]) - sprite.half, Math.round(ys[r]) - sprite.half);
+      }
     }
     c.beginPath();
     for (const r of visible) {
@@ -1202,7 +1244,7 @@
     if (state.layers.encounters) drawEncounters(g, run, t);
     if (state.layers.camera) drawCameras(g, run, xs, ys, visible);
     if (state.layers.belief && run.meta.hasBelief) drawBelief(g, run, xs, ys, visible);
-    if (state.layers.robots) drawRobots(g, run, xs, ys, visible);
+    if (state.layers.robots) drawRobots(g, run, xs, ys, visible, direct);
     if (state.layers.labels) drawLabels(g, run, xs, ys, visible);
     if (state.followed && state.followed.run === run.index && state.layers.robots) drawFollowed(g, run, state.followed.robot, xs, ys);
     if (state.pinned && state.pinned.run === run.index) drawTargetMark(g, run, state.pinned.target, style.text);
