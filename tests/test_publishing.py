@@ -456,3 +456,52 @@ def test_png_export_at_two_and_three_times_the_screen(open_page, pages):
         image = Image.open(io.BytesIO(base64.b64decode(data.split(",", 1)[1])))
         assert image.size == (round(width * scale), round(height * scale))
     assert replay.page.input_value("#export-scale") == "2"  # the button's default
+
+
+@pytest.fixture(scope="session")
+def crowd(tmp_path_factory):
+    """60 robots near their nest at 20 s: a crowd in view, as in the 1,000-robot run."""
+    from forage.viewer import write_replay
+
+    result = forage.simulate(robots=60, targets=2000, arena_size=40, duration=30, seed=3)
+    return write_replay(result, tmp_path_factory.mktemp("crowd") / "crowd.html")
+
+
+def test_robots_on_screen_are_copies_not_three_circles_each(open_page, crowd):
+    """Following a robot at zoom 20 in the 1,000-robot replay drew 10-12 fps: each frame filled
+    and stroked three circles per robot (a fill, a dark band, a role ring), which a software
+    rasteriser strokes slowly. Now a frame copies one sprite per robot; circles are painted only
+    into the few sprites (benchmarks/bench_follow.py measures the frame rate)."""
+    replay = open_page(crowd, hash="#t=20&follow=1&zoom=4&colour=mode&layers=robots&speed=1&play=1")
+    visible = replay.call(
+        """() => {
+            let n = 0;
+            for (let r = 1; r <= forageReplay.robotCount(); r++) {
+                const p = forageReplay.robotScreen(r);
+                if (p.x > 0 && p.y > 0 && p.x < innerWidth - 300 && p.y < innerHeight) n++;
+            }
+            return n;
+        }"""
+    )
+    assert visible >= 30
+    counts = replay.call(
+        """async () => {
+            const counted = { arc: 0, drawImage: 0 };
+            const proto = CanvasRenderingContext2D.prototype;
+            const originals = { arc: proto.arc, drawImage: proto.drawImage };
+            for (const name of Object.keys(counted)) {
+                proto[name] = function (...args) { counted[name]++; return originals[name].apply(this, args); };
+            }
+            await new Promise((done) => requestAnimationFrame(() => requestAnimationFrame(done)));
+            for (const name of Object.keys(counted)) counted[name] = 0;
+            const frames = forageReplay.frameCount();
+            await new Promise((done) => setTimeout(done, 500));
+            const drawn = forageReplay.frameCount() - frames;
+            Object.assign(proto, originals);
+            return { ...counted, drawn };
+        }"""
+    )
+    assert counts["drawn"] >= 2  # it plays: every frame is drawn
+    per_frame = counts["arc"] / counts["drawn"]
+    assert per_frame < visible / 2, counts  # not three circles a robot: sprites
+    assert counts["drawImage"] / counts["drawn"] >= visible  # one copy per robot in view

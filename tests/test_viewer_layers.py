@@ -129,7 +129,7 @@ def test_time_heatmap_changes_pixels_where_robots_drove_and_only_there(open_repl
         replay.world_point(*cell_centre(grid, c)) for c in quiet[:: max(1, len(quiet) // 300)]
     ]
     assert all(np.array_equal(after[y, x], before[y, x]) for x, y in points)
-    assert "time robots spent per cell" in replay.page.locator("#legend").inner_text()
+    assert "time robots spent per cell" in replay.page.locator("#heat-scale").inner_text()
     assert replay.errors == []
 
 
@@ -282,7 +282,7 @@ def test_mode_strip_counts_the_robots_in_each_mode(open_replay, runs):
     chart = replay.page.locator("#charts")
     image = np.asarray(Image.open(io.BytesIO(chart.screenshot())).convert("RGB")).astype(int)
     box = chart.bounding_box()
-    strip_top = 56 + 14 + 2  # replay.js DELIVERY_CHART + AXIS + 2
+    strip_top = 56 + 16 + 2  # replay.js DELIVERY_CHART + AXIS + 2
     for time in (20.0, 70.0, 110.0):
         replay.call(f"forageReplay.setTime({time})")
         x = round(replay.call("forageReplay.playheadX()") - box["x"]) + 3

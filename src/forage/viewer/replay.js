@@ -1100,10 +1100,8 @@
       c.lineTo(xs[r] + radius * Math.cos(run.pose.theta[r]), ys[r] - radius * Math.sin(run.pose.theta[r]));
     }
     c.lineWidth = Math.max(g.u, radius * 0.3);
-    c.lineCap = "round";
     c.strokeStyle = style.heading;
-    c.stroke();
-    c.lineCap = "butt";
+    c.stroke();  // butt caps: a round cap is a half circle more per robot to rasterise
     drawCarried(g, run, xs, ys, radius, visible);
   }
 
