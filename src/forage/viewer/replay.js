@@ -1058,20 +1058,20 @@
   // copies a small image (following in the 1,000-robot run: 10-12 fps before, docs/viewer.md).
   const sprites = { key: "", images: new Map() };
 
-  function bodySprite(palette, fill, role, radius, u) {
+  function bodySprite(colour, role, radius, u) {
     const key = `${state.colourKey}:${radius}:${u}`;
     if (sprites.key !== key) {
       sprites.key = key;
       sprites.images.clear();
     }
-    const name = `${fill}:${role}`;
+    const name = `${colour}:${role}`;
     let sprite = sprites.images.get(name);
     if (!sprite) {
       const { ring, band } = ringWidths(radius, u);
       const half = Math.ceil(radius + band + ring) + 1;  // whole px: the centre on a pixel corner
       const canvas = document.createElement("canvas");
       canvas.width = canvas.height = 2 * half;
-      paintBodies(canvas.getContext("2d"), [0], [half], [half], radius, u, palette, () => fill, () => role);
+      paintBodies(canvas.getContext("2d"), [0], [half], [half], radius, u, [colour], () => 0, () => role);
       sprite = { canvas, half };
       sprites.images.set(name, sprite);
     }
@@ -1090,7 +1090,8 @@
       paintBodies(c, visible, xs, ys, radius, g.u, palette, fillOf, roleOf);
     } else {
       for (const r of visible) {
-        const sprite = bodySprite(palette, fillOf(r), state.colourKey === "role" ? 0 : roleOf(r), radius, g.u);
+        const [fills, fill] = colourGroup(run, r);
+        const sprite = bodySprite(fills[fill % fills.length], state.colourKey === "role" ? 0 : roleOf(r), radius, g.u);
         c.drawImage(sprite.canvas, Math.round(xs[r]) - sprite.half, Math.round(ys[r]) - sprite.half);
       }
     }
