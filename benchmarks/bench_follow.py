@@ -9,9 +9,10 @@ tree's viewer (``forage/viewer``), one with the reference commit's ``replay.html
 ``replay.js`` and ``svg.js`` (``git show REF:...``). Each is opened in headless Chromium (software
 rendering, 1400 x 900) at 60 s, following robot 1 at ``--zoom`` times the fitted scale, playing at
 10x (where robot 1 is then, some 900 robots are in view), and its frames are counted over 3 s after
-0.7 s; the pages alternate, ``--repeats`` times, so that both see the same load. Printed: each
-page's median frames per second, the ratio, and the load average before and after. Goal
-(issue 23): at least 30 fps.
+0.7 s; then the time one frame takes to draw there (drawn synchronously and flushed; median of
+40). The pages alternate, ``--repeats`` times, so that both see the same load. Printed: each
+page's median frames per second and frame time, the ratio, and the load average before and after.
+Goal (issue 23): at least 30 fps.
 """
 
 from __future__ import annotations
@@ -70,7 +71,27 @@ def reference_page(result: forage.Result, reference: str, path: Path) -> Path:
         page_module._template = own
 
 
-def following_fps(browser, path: Path, zoom: float) -> float:
+# One frame drawn synchronously (the hook's setTime draws) and flushed (reading a pixel waits for
+# the canvas's drawing), 40 times a quarter second apart: the median, ms.
+DRAW_MS = """() => {
+    const canvas = document.querySelector('.pane canvas');
+    const context = canvas.getContext('2d');
+    forageReplay.pause();
+    const times = [];
+    for (let k = 0; k < 40; k++) {
+        const started = performance.now();
+        forageReplay.setTime(60 + k * 0.25);
+        context.getImageData(0, 0, 1, 1);
+        times.push(performance.now() - started);
+    }
+    times.sort((a, b) => a - b);
+    return times[20];
+}"""
+
+
+def following(browser, path: Path, zoom: float) -> tuple[float, float]:
+    """Frames per second following robot 1 while playing, then the median time to draw a frame
+    (ms) following it."""
     page = browser.new_page(viewport=VIEWPORT)
     page.goto(path.as_uri() + f"#t=60&follow=1&zoom={zoom:g}&speed=10&play=1")
     page.wait_for_function(
@@ -81,8 +102,9 @@ def following_fps(browser, path: Path, zoom: float) -> float:
     started = time.perf_counter()
     page.wait_for_timeout(3000)
     rate = (page.evaluate("forageReplay.frameCount()") - frames) / (time.perf_counter() - started)
+    draw_ms = page.evaluate(DRAW_MS)
     page.close()
-    return rate
+    return rate, draw_ms
 
 
 def main() -> int:
@@ -102,6 +124,7 @@ def main() -> int:
             result.save(args.result)
     load_before = os.getloadavg()
     rates: dict[str, list[float]] = {"reference": [], "this tree": []}
+    draws: dict[str, list[float]] = {"reference": [], "this tree": []}
     with tempfile.TemporaryDirectory() as scratch, sync_playwright() as playwright:
         pages = {
             "reference": reference_page(result, args.reference, Path(scratch) / "reference.html"),
@@ -112,11 +135,14 @@ def main() -> int:
         )
         for _ in range(args.repeats):
             for name, path in pages.items():
-                rates[name].append(following_fps(browser, path, args.zoom))
-                print(f"{name}: {rates[name][-1]:.1f} fps", file=sys.stderr)
+                rate, draw_ms = following(browser, path, args.zoom)
+                rates[name].append(rate)
+                draws[name].append(draw_ms)
+                print(f"{name}: {rate:.1f} fps, a frame {draw_ms:.1f} ms", file=sys.stderr)
         browser.close()
     load_after = os.getloadavg()
     medians = {name: statistics.median(values) for name, values in rates.items()}
+    draw_medians = {name: statistics.median(values) for name, values in draws.items()}
     print(
         f"following robot 1 at zoom {args.zoom:g}, 1,000 robots, 100,000 targets "
         f"(medians of {args.repeats}; headless Chromium, software rendering, "
@@ -125,7 +151,10 @@ def main() -> int:
     for name, values in rates.items():
         runs = ", ".join(f"{v:.1f}" for v in values)
         label = f"{name} ({args.reference})" if name == "reference" else name
-        print(f"  {label:24} {medians[name]:5.1f} fps  (runs: {runs})")
+        print(
+            f"  {label:24} {medians[name]:5.1f} fps  (runs: {runs}); "
+            f"a frame drawn in {draw_medians[name]:.1f} ms"
+        )
     ratio = medians["this tree"] / max(medians["reference"], 1e-9)
     print(
         f"  ratio {ratio:.2f}; load average (1, 5, 15 min): before {load_before}, after {load_after}"
@@ -137,6 +166,8 @@ def main() -> int:
             "reference": args.reference,
             "fps": rates,
             "median_fps": medians,
+            "draw_ms": draws,
+            "median_draw_ms": draw_medians,
             "ratio": ratio,
             "load_average": {"before": load_before, "after": load_after},
         },

@@ -1056,24 +1056,21 @@
   // Bodies on screen are copies of sprites, one per (fill, role) at the current size, each painted
   // once by paintBodies: a software rasteriser strokes three circles per robot far slower than it
   // copies a small image (following in the 1,000-robot run: 10-12 fps before, docs/viewer.md).
-  const sprites = { key: "", images: new Map() };
+  const sprites = new Map();
+  const MAX_SPRITES = 512;  // more (many zoom levels seen): start again
 
   function bodySprite(colour, role, radius, u) {
-    const key = `${state.colourKey}:${radius}:${u}`;
-    if (sprites.key !== key) {
-      sprites.key = key;
-      sprites.images.clear();
-    }
-    const name = `${colour}:${role}`;
-    let sprite = sprites.images.get(name);
+    const name = `${state.colourKey}:${radius}:${u}:${colour}:${role}`;
+    let sprite = sprites.get(name);
     if (!sprite) {
+      if (sprites.size >= MAX_SPRITES) sprites.clear();
       const { ring, band } = ringWidths(radius, u);
       const half = Math.ceil(radius + band + ring) + 1;  // whole px: the centre on a pixel corner
       const canvas = document.createElement("canvas");
       canvas.width = canvas.height = 2 * half;
       paintBodies(canvas.getContext("2d"), [0], [half], [half], radius, u, [colour], () => 0, () => role);
       sprite = { canvas, half };
-      sprites.images.set(name, sprite);
+      sprites.set(name, sprite);
     }
     return sprite;
   }
