@@ -5,6 +5,7 @@ no workers, a scheduler killed mid-run and a cluster that loses its workers each
 from __future__ import annotations
 
 import contextlib
+import re
 import socket
 import subprocess
 import sys
@@ -47,18 +48,35 @@ def config(tmp_path) -> Path:
     return path
 
 
-def campaign_cli(config: Path, out: Path, scheduler: str, seconds: float) -> str:
-    """``forage campaign`` on ``scheduler`` in this process: it must fail within ``seconds`` with
-    one ``error:`` line (returned) and store nothing damaged."""
+def campaign_cli(config: Path, out: Path, scheduler: str, within: float | None = None) -> str:
+    """``forage campaign`` on ``scheduler`` in this process: it must fail with one ``error:`` line
+    (returned), within ``within`` seconds if given, and store nothing damaged."""
     started = time.monotonic()
     err = []
     with contextlib.redirect_stderr(_Lines(err)):
         dask = ["--executor", "dask", "--scheduler", scheduler]
         status = main(["campaign", "--config", str(config), "--out", str(out), "--quiet", *dask])
-    assert time.monotonic() - started < seconds
+    if within is not None:
+        assert time.monotonic() - started < within
     assert status == 2 and len(err) == 1 and err[0].startswith("error: "), err
     assert_store_intact(out)
     return err[0]
+
+
+def refused_at_once_s(config: Path, folder: Path) -> float:
+    """Seconds a ``forage campaign`` refused at once (an invalid scheduler port) takes here, in
+    this process: what a command costs on this machine before it waits for anything."""
+    started = time.monotonic()
+    campaign_cli(config, folder / "refused", "tcp://127.0.0.1:99999")
+    return time.monotonic() - started
+
+
+def connect_s(address: str) -> float:
+    """Seconds a Dask client takes here to connect to the scheduler at ``address`` and close."""
+    started = time.monotonic()
+    with distributed.Client(address, timeout=60):
+        pass
+    return time.monotonic() - started
 
 
 class _Lines:
@@ -88,21 +106,47 @@ def test_a_port_that_accepts_connections_but_is_not_a_scheduler(config, tmp_path
         server.bind(("127.0.0.1", 0))
         server.listen()
         address = f"tcp://127.0.0.1:{server.getsockname()[1]}"
-        line = campaign_cli(config, tmp_path / "out", address, seconds=10)
+        slack = 3 * refused_at_once_s(config, tmp_path)  # the stated bound, and the command's cost
+        line = campaign_cli(config, tmp_path / "out", address, within=2.0 + 5.0 + slack)
     assert f"cannot connect to the Dask scheduler at {address}" in line
     assert "no Dask scheduler answered within 2 s" in line
 
 
-@pytest.mark.parametrize("address", ["tcp://127.0.0.1:99999", "tcp://127.0.0.1:abc", "tcp://:0"])
-def test_an_invalid_port_is_refused_at_once(config, tmp_path, address):
-    line = campaign_cli(config, tmp_path / "out", address, seconds=3)
+@pytest.mark.parametrize(
+    "address",
+    ["tcp://127.0.0.1:99999", "tcp://127.0.0.1:abc", "tcp://:0", "foo", "inproc://x", "ucx://h:1"],
+)
+def test_an_invalid_port_is_refused_at_once(config, tmp_path, address, monkeypatch):
+    monkeypatch.setattr(executors_module, "DASK_CONNECT_TIMEOUT_S", 3600.0)  # never reached
+    line = campaign_cli(config, tmp_path / "out", address)
     assert "is not a Dask scheduler address (tcp://HOST:PORT, PORT 1-65535)" in line
+
+
+def test_a_server_that_answers_garbage_is_not_a_scheduler(config, tmp_path):
+    """Something answers, but not Dask's handshake: the message says so (before the fix it said
+    that nothing answered within the time-out, beside Dask's MemoryError)."""
+    with socket.socket() as server:
+        server.bind(("127.0.0.1", 0))
+        server.listen()
+        address = f"tcp://127.0.0.1:{server.getsockname()[1]}"
+
+        def answer() -> None:
+            connection, _ = server.accept()
+            connection.sendall(b"\xff" * 64)  # a frame header claiming exabytes
+
+        threading.Thread(target=answer, daemon=True).start()
+        line = campaign_cli(config, tmp_path / "out", address)
+    assert (
+        f"cannot connect to the Dask scheduler at {address}: what answered there is not a " in line
+    )
 
 
 def test_a_scheduler_without_workers(config, tmp_path, monkeypatch):
     monkeypatch.setattr(executors_module, "DASK_WORKER_TIMEOUT_S", 2.0)
     with distributed.LocalCluster(n_workers=0, processes=False, dashboard_address=":0") as cluster:
-        line = campaign_cli(config, tmp_path / "out", cluster.scheduler_address, seconds=15)
+        address = cluster.scheduler_address
+        slack = 3 * (refused_at_once_s(config, tmp_path) + connect_s(address))
+        line = campaign_cli(config, tmp_path / "out", address, within=2.0 + slack)
     assert "has no workers (none joined within 2 s)" in line
 
 
@@ -143,15 +187,22 @@ def scheduler_and_worker():
 
 
 def kill_after_stored(process: subprocess.Popen, folder: Path, runs: int) -> list[float]:
-    """From a thread: kill ``process`` once ``folder`` stores ``runs`` runs; returns [when]."""
+    """From a thread: kill ``process`` once ``folder`` stores ``runs`` runs (> 1); returns
+    ``[when it was killed, seconds per run]``, the runs timed from the first stored to the last."""
     killed_at: list[float] = []
 
+    def stored() -> int:
+        return len(list(folder.glob("runs/*.parquet")))
+
     def watch() -> None:
-        deadline = time.monotonic() + 120
-        while len(list(folder.glob("runs/*.parquet"))) < runs and time.monotonic() < deadline:
+        deadline = time.monotonic() + 600
+        while stored() < 1 and time.monotonic() < deadline:
+            time.sleep(0.01)
+        first = time.monotonic()
+        while stored() < runs and time.monotonic() < deadline:
             time.sleep(0.01)
         process.kill()
-        killed_at.append(time.monotonic())
+        killed_at.extend([time.monotonic(), (time.monotonic() - first) / (runs - 1)])
 
     threading.Thread(target=watch, daemon=True).start()
     return killed_at
@@ -175,7 +226,9 @@ def test_a_scheduler_killed_mid_run(config, tmp_path):
     assert (
         lines[0].startswith("error: the Dask cluster failed") and "run the same command" in lines[0]
     )
-    assert killed_at and ended - killed_at[0] < executors_module.DASK_CONNECT_TIMEOUT_S + 10
+    # the client gives up reconnecting after the connect time-out; a run's time covers the rest
+    when, per_run = killed_at
+    assert ended - when < executors_module.DASK_CONNECT_TIMEOUT_S + 10 * per_run
     assert_store_intact(out)
     stored = len(RunStore(out).stored_ids())
     assert stored >= 3
@@ -188,9 +241,54 @@ def test_a_cluster_that_loses_every_worker(config, tmp_path):
     with scheduler_and_worker() as (address, _, worker):
         killed_at = kill_after_stored(worker, out, 3)
         with (
-            pytest.raises(ExecutionError, match="the Dask cluster has had no workers for 3 s"),
+            pytest.raises(ExecutionError, match=NO_WORKERS_FOR_3_S),
             DaskExecutor(address, worker_timeout=3.0) as executor,
         ):
             run_campaign(config, out, executor=executor, progress=False)
-        assert killed_at and time.monotonic() - killed_at[0] < 3.0 + 10
+        when, per_run = killed_at
+        assert time.monotonic() - when < within_the_worker_timeout(executor, 3.0, per_run)
     assert_store_intact(out)
+
+
+# The scheduler says it has no workers, or (busy) does not answer in time: either ends it.
+NO_WORKERS_FOR_3_S = r"the Dask cluster has had no (workers|answer from its scheduler .*) for 3 s"
+
+
+def within_the_worker_timeout(executor: DaskExecutor, worker_timeout: float, slack: float) -> float:
+    """The stated bound after the last worker is lost (docs/campaigns.md): the worker time-out,
+    one more count of the workers (a question of up to the connect time-out, asked every
+    ``DASK_WORKER_CHECK_S``), plus ten times ``slack``, a duration measured on this machine."""
+    check = executors_module.DASK_WORKER_CHECK_S
+    return worker_timeout + executor.connect_timeout + 2 * check + 10 * slack
+
+
+def test_results_held_by_a_lost_worker_do_not_hang_the_client():
+    """Runs that finished on a worker killed before their results were fetched are computed
+    again, which needs a worker: with none left, the campaign ends after the worker time-out
+    (before the fix it waited in ``Future.result()`` for ever)."""
+    with (
+        scheduler_and_worker() as (address, _, worker),
+        DaskExecutor(address, worker_timeout=3.0) as executor,
+    ):
+        started = time.monotonic()
+        results = executor.map_unordered(abs, list(range(-500, 0)))  # quick: most finish at once
+        next(results)
+        first_result_s = time.monotonic() - started
+        worker.kill()
+        worker.wait()
+        killed = time.monotonic()
+        outcome: list[BaseException | int] = []
+
+        def drain() -> None:
+            try:
+                outcome.append(sum(1 for _ in results))
+            except BaseException as exc:
+                outcome.append(exc)
+
+        thread = threading.Thread(target=drain, daemon=True)
+        thread.start()
+        thread.join(within_the_worker_timeout(executor, 3.0, first_result_s))
+        assert outcome, "the client still waits for results held by the lost worker"
+        assert isinstance(outcome[0], ExecutionError), outcome
+        assert re.search(NO_WORKERS_FOR_3_S, str(outcome[0])), outcome[0]
+        assert time.monotonic() - killed >= 3.0  # it waited for a worker to come back first

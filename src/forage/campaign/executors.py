@@ -137,20 +137,26 @@ DASK_WORKER_CHECK_S = 2.0  # while no run finishes, how often the workers are co
 _DASK_POLL_S = 0.02  # how often finished runs are collected
 
 
+SCHEDULER_SCHEMES = ("tcp", "tls")  # how a scheduler in another process is reached
+
+
 def check_scheduler_address(address: str) -> str:
-    """``address`` if it is a Dask address with a valid port (``tcp://HOST:PORT``, port 1-65535);
-    ConfigError otherwise, at once rather than after a connection time-out."""
+    """``address`` if it is the address of a Dask scheduler in another process, with a port
+    (``tcp://HOST:PORT`` or ``tls://HOST:PORT``, port 1-65535); ConfigError saying what is wrong
+    otherwise, at once rather than after a connection time-out."""
     from distributed.comm.addressing import parse_address, parse_host_port
 
     try:
         scheme, location = parse_address(address)
-        if scheme in ("tcp", "tls"):
-            _, port = parse_host_port(location, default_port=8786)
-            if not 1 <= int(port) <= 65535:
-                raise ValueError(port)
-    except (ValueError, TypeError):
+        if scheme not in SCHEDULER_SCHEMES:
+            raise ValueError(f"{scheme}:// reaches no scheduler of another process")
+        _, port = parse_host_port(location)
+        if not 1 <= int(port) <= 65535:
+            raise ValueError(f"port {port} is not 1-65535")
+    except (ValueError, TypeError) as exc:
+        reason = " ".join(str(exc).split()) or type(exc).__name__
         raise ConfigError(
-            f"{address!r} is not a Dask scheduler address (tcp://HOST:PORT, PORT 1-65535)"
+            f"{address!r} is not a Dask scheduler address (tcp://HOST:PORT, PORT 1-65535): {reason}"
         ) from None
     return address
 
@@ -250,16 +256,19 @@ class DaskExecutor:
         thread = threading.Thread(target=attempt, name="forage-dask-handshake", daemon=True)
         thread.start()
         thread.join(self.connect_timeout + 5.0)
-        if not outcome or outcome[0] is not None:
-            reason = (
-                f" ({type(outcome[0]).__name__}: {outcome[0]})"
-                if outcome and str(outcome[0])
-                else ""
-            )
+        failure = outcome[0] if outcome else TimeoutError()
+        if failure is None:
+            return
+        reason = f" ({type(failure).__name__}: {' '.join(str(failure).split())})"
+        if isinstance(failure, TimeoutError | OSError):  # silence, refused, unreachable
             raise ExecutionError(
                 f"cannot connect to the Dask scheduler at {address}: no Dask scheduler answered "
-                f"within {self.connect_timeout:g} s{reason}"
+                f"within {self.connect_timeout:g} s{reason if str(failure) else ''}"
             )
+        raise ExecutionError(  # something answered, but not Dask's handshake
+            f"cannot connect to the Dask scheduler at {address}: what answered there is not a "
+            f"Dask scheduler{reason}"
+        )
 
     def _wait_for_a_worker(self) -> None:
         try:
@@ -285,28 +294,18 @@ class DaskExecutor:
     ) -> Iterator[Output]:
         futures = self.client.map(function, list(items), pure=False)
         finished = self.distributed.as_completed(futures)
-        last_seen = last_check = time.monotonic()  # when the cluster last had a worker
+        watch = _WorkerWatch(self.client, self.worker_timeout, self.connect_timeout)
         try:
             while not finished.is_empty():
                 batch = finished.next_batch(block=False)
                 if not batch:
-                    now = time.monotonic()
-                    if now - last_check >= DASK_WORKER_CHECK_S:
-                        last_check = now
-                        if self.client.nthreads(callback_timeout=self.connect_timeout):
-                            last_seen = now
-                        elif now - last_seen > self.worker_timeout:
-                            raise ExecutionError(
-                                f"the Dask cluster has had no workers for {self.worker_timeout:g} "
-                                f"s; every run finished before is stored: run the same command "
-                                "again to resume"
-                            )
+                    watch.check()
                     time.sleep(_DASK_POLL_S)
                     continue
                 for future in batch:
-                    yield future.result()
+                    yield self._result(future, watch)
                     future.release()
-                last_seen = time.monotonic()
+                    watch.saw_a_worker()
         except ExecutionError:
             raise
         except Exception as exc:  # the scheduler or a worker was lost (Dask's own families)
@@ -317,6 +316,57 @@ class DaskExecutor:
         finally:
             if self.client.status == "running":  # (from a thread: it waits for the scheduler)
                 _bounded(lambda: self.client.cancel(futures), self.connect_timeout)
+
+    @staticmethod
+    def _result(future: Any, watch: _WorkerWatch) -> Any:
+        """The result of a finished future, fetched a few seconds at a time: a result held by a
+        worker that has died is computed again (Dask reschedules it), which needs a worker, so
+        the workers are counted between attempts instead of waiting in ``result()`` for ever."""
+        while True:
+            try:
+                return future.result(timeout=DASK_WORKER_CHECK_S)
+            except TimeoutError:
+                watch.check()
+
+
+class _WorkerWatch:
+    """Whether a Dask cluster still has a worker: :meth:`check` asks its scheduler at most every
+    :data:`DASK_WORKER_CHECK_S` seconds (each question given ``connect_timeout`` seconds) and
+    raises ExecutionError once no worker has been seen for ``worker_timeout`` seconds."""
+
+    def __init__(self, client: Any, worker_timeout: float, connect_timeout: float) -> None:
+        self.client = client
+        self.worker_timeout = worker_timeout
+        self.connect_timeout = connect_timeout
+        self.last_seen = self.last_check = time.monotonic()
+        self.answered = True  # whether the scheduler answered the last question
+
+    def saw_a_worker(self) -> None:
+        """A run has just finished: a worker was there."""
+        self.last_seen = time.monotonic()
+
+    def check(self) -> None:
+        now = time.monotonic()
+        if now - self.last_check < DASK_WORKER_CHECK_S:
+            return
+        try:
+            workers = self.client.nthreads(callback_timeout=self.connect_timeout)
+            self.answered = True
+        except TimeoutError:  # a scheduler that does not answer does not vouch for a worker
+            workers, self.answered = {}, False
+        self.last_check = now = time.monotonic()
+        if workers:
+            self.last_seen = now
+        elif now - self.last_seen > self.worker_timeout:
+            why = (
+                "no workers"
+                if self.answered
+                else f"no answer from its scheduler (asked every {DASK_WORKER_CHECK_S:g} s)"
+            )
+            raise ExecutionError(
+                f"the Dask cluster has had {why} for {self.worker_timeout:g} s; every run "
+                "finished before is stored: run the same command again to resume"
+            )
 
 
 def _bounded(call: Callable[[], object], seconds: float) -> None:
