@@ -120,3 +120,49 @@ def test_a_killed_worker_is_one_error_line(tmp_path):
         "error: a worker process died (killed, or out of memory?); every run finished before is "
         "stored: run the same command again to resume"
     ]
+
+
+def start_cold(folder: Path, wanted: str) -> subprocess.Popen:
+    """A campaign on 2 workers with an empty compiled cache (the engine compiles, for a minute
+    under load), once a process of its session runs ``wanted`` (part of its command line)."""
+    (folder / "c.toml").write_text(CAMPAIGN)
+    process = subprocess.Popen(
+        [sys.executable, "-m", "forage", *COMMANDS["campaign"]],
+        start_new_session=True,
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+        cwd=folder,
+        env={**os.environ, "NUMBA_CACHE_DIR": str(folder / "cache")},
+    )
+    deadline = time.monotonic() + 300
+    while not any(wanted in command for _, command in session_processes(process.pid).values()):
+        assert process.poll() is None, process.communicate()
+        assert time.monotonic() < deadline, f"no {wanted} in five minutes"
+        time.sleep(0.005)
+    return process
+
+
+@pytest.mark.skipif(len(os.sched_getaffinity(0)) < 2, reason="a compile helper needs a second CPU")
+@pytest.mark.parametrize(
+    ("stop", "when", "said"),
+    [
+        (signal.SIGKILL, "multiprocessing.forkserver", []),  # it is importing the engine
+        (signal.SIGKILL, "forage.campaign.warmup", []),  # a helper compiles beside it
+        (signal.SIGTERM, "multiprocessing.forkserver", ["error: terminated (SIGTERM)"]),
+        (-signal.SIGINT, "forage.campaign.warmup", ["error: interrupted"]),  # Ctrl-C: the group
+    ],
+)
+def test_stopping_a_campaign_while_the_engine_compiles(tmp_path, stop, when, said):
+    """The fork server and the compile helpers die with the campaign from their first line, and
+    none prints a traceback; the resource tracker says nothing of the semaphores it removes
+    after a SIGKILL (before the fix: processes left compiling for a minute holding the output
+    pipes, ``KeyboardInterrupt`` tracebacks, a "leaked semaphore" warning)."""
+    process = start_cold(tmp_path, when)
+    if stop < 0:
+        os.killpg(process.pid, -stop)
+    else:
+        os.kill(process.pid, stop)
+    status, err = finish(process)
+    assert status in (-signal.SIGKILL, 143, 130)
+    assert err.strip().splitlines() == said, err

@@ -14,18 +14,62 @@
 The file format is documented in ``docs/campaigns.md``.
 """
 
-from .executors import DaskExecutor, Executor, InProcessExecutor, ProcessExecutor, make_executor
-from .runner import CampaignResult, RunTables, execute_run, run_campaign, run_scenarios
-from .spec import CampaignSpec, RunSpec, run_id, run_seed
-from .store import DamagedRunError, RunRecord, RunStore
-from .tables import (
-    NONDETERMINISTIC_COLUMNS,
-    RUN_METRICS,
-    SUMMARY_METRICS,
-    MeanCI,
-    mean_ci,
-    summarize,
-)
+import importlib
+from typing import TYPE_CHECKING, Any
+
+if TYPE_CHECKING:
+    from .executors import (
+        DaskExecutor,
+        Executor,
+        InProcessExecutor,
+        ProcessExecutor,
+        make_executor,
+    )
+    from .runner import CampaignResult, RunTables, execute_run, run_campaign, run_scenarios
+    from .spec import CampaignSpec, RunSpec, run_id, run_seed
+    from .store import DamagedRunError, RunRecord, RunStore
+    from .tables import (
+        NONDETERMINISTIC_COLUMNS,
+        RUN_METRICS,
+        SUMMARY_METRICS,
+        MeanCI,
+        mean_ci,
+        summarize,
+    )
+
+# name -> its module, imported when first used: helper processes import forage.campaign.lifeline
+# first, before anything heavy (see lifeline).
+_LAZY = {
+    **dict.fromkeys(
+        ("DaskExecutor", "Executor", "InProcessExecutor", "ProcessExecutor", "make_executor"),
+        "executors",
+    ),
+    **dict.fromkeys(
+        ("CampaignResult", "RunTables", "execute_run", "run_campaign", "run_scenarios"), "runner"
+    ),
+    **dict.fromkeys(("CampaignSpec", "RunSpec", "run_id", "run_seed"), "spec"),
+    **dict.fromkeys(("DamagedRunError", "RunRecord", "RunStore"), "store"),
+    **dict.fromkeys(
+        (
+            "NONDETERMINISTIC_COLUMNS",
+            "RUN_METRICS",
+            "SUMMARY_METRICS",
+            "MeanCI",
+            "mean_ci",
+            "summarize",
+        ),
+        "tables",
+    ),
+}
+
+
+def __getattr__(name: str) -> Any:
+    if name not in _LAZY:
+        raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+    value = getattr(importlib.import_module(f".{_LAZY[name]}", __name__), name)
+    globals()[name] = value
+    return value
+
 
 __all__ = [
     "NONDETERMINISTIC_COLUMNS",

@@ -83,6 +83,28 @@ def _start_worker(campaign_pid: int) -> None:
     lifeline.watch(campaign_pid)
 
 
+# The resource tracker's warning at its exit about semaphores it had to remove itself: it comes
+# only after this process was killed (SIGKILL), when removing them is the tracker's job, done.
+_LEAK_WARNING = "ignore:resource_tracker:UserWarning"
+
+
+def _start_resource_tracker() -> None:
+    """Start multiprocessing's resource tracker (once per process: later calls find it running)
+    without its warning about leaked semaphores (:data:`_LEAK_WARNING`), through the one channel
+    it reads its warning filters from, ``PYTHONWARNINGS``, set for its start only."""
+    from multiprocessing import resource_tracker
+
+    previous = os.environ.get("PYTHONWARNINGS")
+    os.environ["PYTHONWARNINGS"] = ",".join(filter(None, (previous, _LEAK_WARNING)))
+    try:
+        resource_tracker.ensure_running()
+    finally:
+        if previous is None:
+            del os.environ["PYTHONWARNINGS"]
+        else:
+            os.environ["PYTHONWARNINGS"] = previous
+
+
 class ProcessExecutor(_NothingToOpen):
     """Runs items in ``workers`` local processes (started fresh, never forked from a busy parent).
 
@@ -105,6 +127,8 @@ class ProcessExecutor(_NothingToOpen):
     ) -> Iterator[Output]:
         if not items:
             return
+        _start_resource_tracker()
+        os.environ[lifeline.PARENT_VARIABLE] = str(os.getpid())  # for the fork server, if it starts
         pool = concurrent.futures.ProcessPoolExecutor(
             min(self.workers, len(items)),
             mp_context=self.context,

@@ -11,17 +11,16 @@ from __future__ import annotations
 
 import contextlib
 
-from . import (
-    lifeline,
-    runner,  # noqa: F401  (the workers' entry point, imported once here)
-)
-from .warmup import warm_up_all, warm_up_list
+from . import lifeline
 
 # Killed with the campaign while it loads or compiles (later it exits once the campaign and its
-# workers are gone: see forage.campaign.lifeline). A failure here would stop the server; left to
-# the runs, it is reported as each run's error.
-lifeline.die_with_parent()
+# workers are gone: see forage.campaign.lifeline), armed before anything heavy is imported. A
+# failure here would stop the server; left to the runs, it is reported as each run's error.
+lifeline.arm_helper()
 try:
+    from . import runner  # noqa: F401  (the workers' entry point, imported once here)
+    from .warmup import warm_up_all, warm_up_list
+
     with contextlib.suppress(Exception):
         warm_up_all(warm_up_list())
 finally:

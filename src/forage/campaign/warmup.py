@@ -2,8 +2,9 @@
 
 Each algorithm has its own compiled loop (``engine.loop.algorithm_of``), so their compilations are
 independent: with more than one CPU they are shared out between this process and helper processes
-(``python -m forage.campaign.warmup NAME ...``), one per further CPU, each taking the largest
-remaining compilation in turn (its size estimated by the algorithm's source); the helpers write to
+(``python -m forage.campaign.lifeline forage.campaign.warmup NAME ...``: each dies with this
+process from its first line, see :mod:`forage.campaign.lifeline`), one per further CPU, each
+taking the largest remaining compilation in turn (its size estimated by the algorithm's source); the helpers write to
 the disk cache while this process compiles its own share, and this process then loads the rest
 from it. A cold ``forage reproduce`` waits for the busiest lane instead of the sum
 (docs/benchmarks.md). When this process's first loop comes from the disk cache, the others very
@@ -29,6 +30,7 @@ from ..engine import loop
 from ..engine.jit import cache_dir, jit_disabled
 from ..scenario import Scenario
 from ..simulation import simulate
+from . import lifeline
 from .executors import available_cpus
 
 WARM_UP_VARIABLE = "FORAGE_WARM_UP"  # comma-separated algorithm names
@@ -101,7 +103,8 @@ def warm_up_all(algorithms: Sequence[str]) -> None:
         try:
             helpers.append(
                 subprocess.Popen(
-                    [sys.executable, "-m", __name__, *share],
+                    [sys.executable, "-m", lifeline.__name__, __name__, *share],
+                    env=lifeline.helper_environment(),
                     stdout=subprocess.DEVNULL,
                     stderr=subprocess.DEVNULL,
                 )
@@ -124,9 +127,6 @@ def warm_up_all(algorithms: Sequence[str]) -> None:
             warm_up(algorithm)
 
 
-if __name__ == "__main__":
-    from .lifeline import die_with_parent
-
-    die_with_parent()  # a helper of the fork server: never outlives it
+if __name__ == "__main__":  # a helper of the fork server, armed by lifeline: never outlives it
     for name in sys.argv[1:]:
         warm_up(name)
