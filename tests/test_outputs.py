@@ -10,13 +10,13 @@ import io
 import os
 import subprocess
 import sys
-import time
 import uuid
 from pathlib import Path
 
 import pandas as pd
 import pytest
 
+import forage.simulation
 from forage import ResultError
 from forage.cli import main
 from forage.io import write_bytes
@@ -173,17 +173,22 @@ def test_two_reproductions_on_one_folder_never_mix(tmp_path):
     assert not list(out.rglob("*.tmp"))
 
 
-def test_run_out_refuses_a_result_unless_forced_and_then_replaces_it_whole(tmp_path, capsys):
+def test_run_out_refuses_a_result_unless_forced_and_then_replaces_it_whole(
+    tmp_path, capsys, monkeypatch
+):
     out = tmp_path / "result"
     assert main(["run", "--duration", "20", "--out", str(out), "--quiet"]) == 0
     first = (out / "metrics.json").read_text()
     (out / "replay.html").write_text("the old run's replay")
     capsys.readouterr()
-    started = time.monotonic()
-    assert main(["run", "--duration", "30", "--out", str(out), "--quiet"]) == 2
+    with monkeypatch.context() as patched:  # refused before the run
+        patched.setattr(forage.simulation, "simulate", _no_run)
+        assert main(["run", "--duration", "30", "--out", str(out), "--quiet"]) == 2
     error = capsys.readouterr().err
-    assert error.startswith("error: ") and "already holds a result: --force" in error
-    assert time.monotonic() - started < 5  # refused before the run
+    assert (
+        error.startswith("error: ")
+        and "already holds a run's result (forage run): --force" in error
+    )
     assert (out / "metrics.json").read_text() == first
     assert main(["run", "--duration", "30", "--out", str(out), "--quiet", "--force"]) == 0
     assert not (out / "replay.html").exists()  # the folder was replaced whole
@@ -191,12 +196,16 @@ def test_run_out_refuses_a_result_unless_forced_and_then_replaces_it_whole(tmp_p
     assert sorted(p.name for p in tmp_path.iterdir()) == ["result"]  # nothing left beside it
 
 
+def _no_run(*args, **kwargs):
+    raise AssertionError("a run was started")
+
+
 def test_run_out_never_replaces_a_folder_that_is_not_a_result(tmp_path, capsys):
     mine = tmp_path / "mine"
     mine.mkdir()
     (mine / "thesis.tex").write_text(str(uuid.uuid4()))
     assert main(["run", "--duration", "10", "--out", str(mine), "--force", "--quiet"]) == 2
-    assert "is not a result folder; it is left alone" in capsys.readouterr().err
+    assert "holds files forage did not write; it is left alone" in capsys.readouterr().err
     assert [p.name for p in mine.iterdir()] == ["thesis.tex"]
     empty = tmp_path / "empty"
     empty.mkdir()

@@ -23,7 +23,8 @@ import pandas as pd
 
 from .campaign import RunSpec, RunStore, mean_ci, run_scenarios, run_seed
 from .errors import ConfigError
-from .io import atomic_write, write_text
+from .io import atomic_write, claim_folder, output_set, remove_outputs, write_text
+from .limits import check_run_count
 from .scenario import Scenario
 
 MINUTES = (15, 30, 45, 60)
@@ -72,6 +73,10 @@ def paper_runs(
     shared by every algorithm. Trajectories are not recorded (the figures re-run what they draw)."""
     if runs < 2:
         raise ConfigError(f"--runs must be >= 2 (a confidence interval needs two runs), got {runs}")
+    check_run_count(
+        len(DISTRIBUTIONS) * len(algorithms) * runs,
+        f"--runs {runs} x {len(DISTRIBUTIONS)} distributions x {len(algorithms)} algorithms",
+    )
     specs = []
     for distribution in DISTRIBUTIONS:
         for replicate in range(runs):
@@ -277,11 +282,13 @@ def reproduce(
     figure_format: str = "png",
     dpi: int = 150,
     repair: bool = False,
+    force: bool = False,
 ) -> Reproduction:
     """Run the paper's protocol into ``out`` (resumable: its ``store/`` keeps every finished run),
     write Table I (``table1.csv``, ``table1.md``), MMDF's search phase (``search_phase.csv``), the
     runs (``runs.parquet``) and Figures 5-8 (``figure_format``: png, pdf or svg, at ``dpi``), and
-    return them. ``repair`` runs again the stored runs whose files are damaged.
+    return them. ``repair`` runs again the stored runs whose files are damaged; ``force`` empties
+    a folder of another kind (:func:`forage.io.claim_folder`) first instead of refusing it.
 
     The store's lock is held until every output is written, each atomically, after the outputs of
     an earlier reproduction are removed: a folder never mixes two reproductions' files."""
@@ -291,10 +298,11 @@ def reproduce(
         check_figure_options(figure_format, dpi)
 
     base = base if base is not None else paper_scenario()
-    out = Path(out)
+    planned = paper_runs(base, runs, algorithms=ALGORITHMS + EXTRA_ALGORITHMS)
+    out = claim_folder(out, "reproduction", force=force)
     with RunStore(out / "store").open() as store:
         tables = run_scenarios(
-            paper_runs(base, runs, algorithms=ALGORITHMS + EXTRA_ALGORITHMS),
+            planned,
             store,
             executor=executor,
             workers=workers,
@@ -306,30 +314,32 @@ def reproduce(
         table = table_one(tables.runs)
         search = search_phase(tables.runs, tables.targets)
         earlier = [name for fmt in FIGURE_FORMATS for name in paper_figure_names(fmt)]
-        for name in (*REPRODUCTION_TABLES, *earlier):  # an earlier reproduction's
-            (out / name).unlink(missing_ok=True)
-        files = [
-            atomic_write(out / "table1.csv", lambda s: table.to_csv(s, index=False)),
-            write_text(out / "table1.md", table_one_markdown(table)),
-            atomic_write(out / "search_phase.csv", lambda s: search.to_csv(s, index=False)),
-            atomic_write(out / "runs.parquet", lambda s: tables.runs.to_parquet(s, index=False)),
-        ]
-        if figures:
-            if on_status:
-                on_status("drawing figures")
-            curves = {
-                (d, a): collection_times(tables.targets, tables.runs, d, a)
-                for d in DISTRIBUTIONS
-                for a in ALGORITHMS
-            }
-            files += paper_figures(
-                out,
-                base,
-                curves,
-                seed=run_seed(PAPER_SEED, {"targets.distribution": "uniform"}, 0, None),
-                dpi=dpi,
-                fmt=figure_format,
-            )
+        remove_outputs(out, (*REPRODUCTION_TABLES, *earlier))  # an earlier reproduction's
+        with output_set():  # complete or absent
+            files = [
+                atomic_write(out / "table1.csv", lambda s: table.to_csv(s, index=False)),
+                write_text(out / "table1.md", table_one_markdown(table)),
+                atomic_write(out / "search_phase.csv", lambda s: search.to_csv(s, index=False)),
+                atomic_write(
+                    out / "runs.parquet", lambda s: tables.runs.to_parquet(s, index=False)
+                ),
+            ]
+            if figures:
+                if on_status:
+                    on_status("drawing figures")
+                curves = {
+                    (d, a): collection_times(tables.targets, tables.runs, d, a)
+                    for d in DISTRIBUTIONS
+                    for a in ALGORITHMS
+                }
+                files += paper_figures(
+                    out,
+                    base,
+                    curves,
+                    seed=run_seed(PAPER_SEED, {"targets.distribution": "uniform"}, 0, None),
+                    dpi=dpi,
+                    fmt=figure_format,
+                )
     return Reproduction(table, search, tables.runs, tables.targets, files)
 
 
@@ -386,6 +396,12 @@ def calibrate(
     """
     from scipy.optimize import minimize
 
+    if runs < 2 or evaluations < 1:
+        raise ConfigError("--runs must be >= 2 and --evaluations >= 1")
+    check_run_count(
+        len(DISTRIBUTIONS) * runs * (evaluations + 1),
+        f"--runs {runs} x {len(DISTRIBUTIONS)} distributions x (--evaluations {evaluations} + 1)",
+    )
     base = base if base is not None else Scenario()
     names = list(PLATFORM_RANGES)
     low = np.array([PLATFORM_RANGES[n][0] for n in names])

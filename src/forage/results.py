@@ -35,7 +35,7 @@ from .algorithms.contract import Plan
 from .algorithms.registry import get_algorithm
 from .engine import codes
 from .errors import ConfigError, ResultError
-from .io import write_folder
+from .io import read_parquet, write_folder
 from .scenario import Scenario
 
 CHECKPOINTS_S = (900, 1800, 2700, 3600)  # the paper's 15, 30, 45 and 60 minutes
@@ -87,8 +87,9 @@ class Result:
         keeps the replay or figures of an earlier one).
 
         Args:
-            folder: where; it must not exist, or be empty, or (with ``replace``) hold a result.
-            replace: replace a result already there (the whole folder).
+            folder: where; it must not exist, or be empty, or (with ``replace``) hold a result or
+                another folder forage wrote (:func:`forage.io.check_folder`).
+            replace: replace what is there (the whole folder).
 
         Raises:
             ResultError: ``folder`` holds a result and not ``replace``, holds anything else, or
@@ -100,9 +101,10 @@ class Result:
             (staging / "metrics.json").write_text(json.dumps(self.metrics, indent=2) + "\n")
             (staging / "plan.json").write_text(json.dumps(self.plan.to_dict()) + "\n")
             for name in TABLES:
-                getattr(self, name).to_parquet(staging / f"{name}.parquet", index=False)
+                with open(staging / f"{name}.parquet", "wb") as stream:  # any path, even not UTF-8
+                    getattr(self, name).to_parquet(stream, index=False)
 
-        return write_folder(folder, fill, replace=replace, replaceable=is_result_folder)
+        return write_folder(folder, fill, replace=replace, kind="run")
 
     @classmethod
     def load(cls, folder: str | Path) -> Result:
@@ -119,7 +121,7 @@ class Result:
             scenario = Scenario.load(folder / "scenario.json")
             metrics = json.loads((folder / "metrics.json").read_text())
             plan = Plan.from_dict(json.loads((folder / "plan.json").read_text()))
-            tables = {name: pd.read_parquet(folder / f"{name}.parquet") for name in TABLES}
+            tables = {name: read_parquet(folder / f"{name}.parquet").to_pandas() for name in TABLES}
             for (
                 table,
                 column,
@@ -155,11 +157,6 @@ class Result:
                 problems.append(f"{name} lacks {', '.join(absent)}")
         if problems:
             raise ResultError("damaged result: " + "; ".join(problems))
-
-
-def is_result_folder(folder: Path) -> bool:
-    """Whether ``folder`` holds a result written by :meth:`Result.save` (its scenario and metrics)."""
-    return (folder / "scenario.json").is_file() and (folder / "metrics.json").is_file()
 
 
 _CATEGORIES = (

@@ -19,7 +19,7 @@ import pandas as pd
 
 from .campaign import RunSpec, RunStore, mean_ci, run_scenarios, run_seed
 from .errors import ConfigError
-from .io import atomic_write, write_text
+from .io import atomic_write, claim_folder, output_set, remove_outputs, write_text
 from .limits import check_run_count
 from .scenario import Scenario
 
@@ -168,10 +168,12 @@ def robustness(
     figure_format: str = "png",
     dpi: int = 150,
     repair: bool = False,
+    force: bool = False,
 ) -> Robustness:
     """Run the experiment into ``out`` (resumable), write ``robustness.csv``, ``robustness.md`` and
     the figure ``robustness.<figure_format>`` (png, pdf or svg) atomically, under the store's lock,
-    and return the summary. ``repair`` runs again the stored runs whose files are damaged."""
+    and return the summary. ``repair`` runs again the stored runs whose files are damaged;
+    ``force`` empties a folder of another kind (:func:`forage.io.claim_folder`) first."""
     from .paper import paper_scenario
     from .plots import FIGURE_FORMATS, check_figure_options, plot_robustness, save_figure
 
@@ -180,8 +182,8 @@ def robustness(
     base = (base if base is not None else paper_scenario()).replace(
         {"targets.distribution": "uniform"}
     )
-    out = Path(out)
     specs, plan = robustness_runs(base, runs)
+    out = claim_folder(out, "robustness", force=force)
     with RunStore(out / "store").open() as store:
         tables = run_scenarios(
             specs,
@@ -195,18 +197,18 @@ def robustness(
         )
         summary = summarize_robustness(plan, tables.runs)
         earlier = [f"robustness.{fmt}" for fmt in FIGURE_FORMATS]
-        for name in (*OUTPUT_TABLES, *earlier):  # an earlier run's
-            (out / name).unlink(missing_ok=True)
-        files = [
-            atomic_write(out / "robustness.csv", lambda s: summary.to_csv(s, index=False)),
-            write_text(out / "robustness.md", robustness_markdown(summary)),
-            save_figure(
-                plot_robustness(summary, AXES),
-                out / f"robustness.{figure_format}",
-                dpi,
-                f"forage robustness study, {runs} runs per level",
-            ),
-        ]
+        remove_outputs(out, (*OUTPUT_TABLES, *earlier))  # an earlier run's
+        with output_set():  # complete or absent
+            files = [
+                atomic_write(out / "robustness.csv", lambda s: summary.to_csv(s, index=False)),
+                write_text(out / "robustness.md", robustness_markdown(summary)),
+                save_figure(
+                    plot_robustness(summary, AXES),
+                    out / f"robustness.{figure_format}",
+                    dpi,
+                    f"forage robustness study, {runs} runs per level",
+                ),
+            ]
     return Robustness(summary, tables.runs, files)
 
 

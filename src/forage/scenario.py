@@ -784,8 +784,10 @@ class Scenario:
 
     def save(self, path: str | Path) -> None:
         """Write as TOML (``.toml``) or JSON (any other suffix)."""
+        from .io import write_text  # whole or not at all
+
         path = Path(path)
-        path.write_text(self.to_toml() if path.suffix == ".toml" else self.to_json() + "\n")
+        write_text(path, self.to_toml() if path.suffix == ".toml" else self.to_json() + "\n")
 
     @classmethod
     def load(cls, path: str | Path) -> Scenario:

@@ -25,7 +25,7 @@ import pandas as pd
 
 from .campaign import CampaignSpec, mean_ci, run_campaign
 from .errors import ConfigError
-from .io import write_text
+from .io import output_set, write_text
 
 ALGORITHMS = ("mmdf", "ddsa", "cpfa")
 DISTRIBUTIONS = ("uniform", "clustered")
@@ -160,9 +160,11 @@ def run_study(
     progress: bool = True,
     fmt: str = "png",
     dpi: int = 150,
+    force: bool = False,
 ) -> dict[str, Path]:
     """Run study ``name`` into ``out`` (its campaign's store and tables), then write
-    ``NAME.md`` (its table) and its figures; returns the paths written."""
+    ``NAME.md`` (its table) and its figures; returns the paths written. A folder of another kind
+    (:func:`forage.io.claim_folder`) is refused, or with ``force`` emptied first."""
     from .plots import check_figure_options, save_figure
 
     check_figure_options(fmt, dpi)
@@ -176,23 +178,33 @@ def run_study(
         spec = replace(spec, replicates=replicates)
     folder = Path(out)
     result = run_campaign(
-        spec, folder, executor=executor, workers=workers, scheduler=scheduler, progress=progress
+        spec,
+        folder,
+        executor=executor,
+        workers=workers,
+        scheduler=scheduler,
+        progress=progress,
+        force=force,
+        kind=f"study {name}",
     )
     table = study_table(result.runs, which)
     written = {"table": folder / f"{name}.md"}
     runs_per_cell = int(table["runs"].max()) if len(table) else 0
-    write_text(  # atomically: never a torn table
-        written["table"],
-        f"{which.title}. Mean ± 95% confidence interval over {runs_per_cell} paired runs per "
-        f"row (Student t).\n\n{markdown(table)}\n",
-    )
-    figure = plot_study(result.runs, which)
-    written["figure"] = save_figure(figure, folder / f"{name}.{fmt}", dpi, f"forage study {name}")
-    if name == "arenas":
-        arenas = plot_arenas(spec)
-        written["arenas"] = save_figure(
-            arenas, folder / f"arenas_plans.{fmt}", dpi, "forage study arenas: plans"
+    with output_set():  # the table and its figures: all or none
+        write_text(  # atomically: never a torn table
+            written["table"],
+            f"{which.title}. Mean ± 95% confidence interval over {runs_per_cell} paired runs per "
+            f"row (Student t).\n\n{markdown(table)}\n",
         )
+        figure = plot_study(result.runs, which)
+        written["figure"] = save_figure(
+            figure, folder / f"{name}.{fmt}", dpi, f"forage study {name}"
+        )
+        if name == "arenas":
+            arenas = plot_arenas(spec)
+            written["arenas"] = save_figure(
+                arenas, folder / f"arenas_plans.{fmt}", dpi, "forage study arenas: plans"
+            )
     return written
 
 

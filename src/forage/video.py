@@ -31,6 +31,7 @@ from matplotlib.transforms import Bbox, TransformedBbox
 from .arena import robot_nests, shape_of
 from .engine.codes import ROLE_NAMES
 from .errors import ConfigError, ForageError
+from .io import written_whole
 from .plots import draw_arena, draw_regions
 from .progress import progress_bar
 from .results import Result
@@ -553,7 +554,6 @@ def animate(
         result, settings.width, settings.speed, start=settings.start, end=settings.end
     )
     first = renderer.render(settings.start)
-    size = (first.shape[1], first.shape[0])
     encoding = (
         {"codec": "libx264", "quality": 7, "output_params": ["-preset", "veryfast"]}
         if video_format(path) == ".mp4"
@@ -564,23 +564,42 @@ def animate(
         }
     )
     try:
-        writer = imageio_ffmpeg.write_frames(
-            str(path),
-            size,
-            pix_fmt_in="rgba",
-            fps=settings.fps,
-            macro_block_size=2,
-            ffmpeg_log_level="error",
-            **encoding,
-        )
-        writer.send(None)
-        with progress_bar(settings.frame_count, "frames", f"rendering {path.name}", quiet) as bar:
-            writer.send(first.data)
-            bar.update(1)
-            for index in range(1, settings.frame_count):
-                writer.send(renderer.render(settings.frame_time(index)).data)
-                bar.update(1)
-        writer.close()
+        with written_whole(path) as temporary:  # never a torn video
+            _encode(
+                imageio_ffmpeg, renderer, settings, first, temporary, encoding, path.name, quiet
+            )
     except (OSError, RuntimeError) as exc:
         raise ForageError(f"cannot write {path}: {exc}") from None
     return path
+
+
+def _encode(
+    imageio_ffmpeg: Any,
+    renderer: FrameRenderer,
+    settings: Any,
+    first: Any,
+    path: Path,
+    encoding: dict[str, Any],
+    name: str,
+    quiet: bool,
+) -> None:
+    """Encode every frame of ``settings`` (``first`` already drawn) into the video ``path``
+    (``name``: what the progress bar calls it)."""
+    size = (first.shape[1], first.shape[0])
+    writer = imageio_ffmpeg.write_frames(
+        str(path),
+        size,
+        pix_fmt_in="rgba",
+        fps=settings.fps,
+        macro_block_size=2,
+        ffmpeg_log_level="error",
+        **encoding,
+    )
+    writer.send(None)
+    with progress_bar(settings.frame_count, "frames", f"rendering {name}", quiet) as bar:
+        writer.send(first.data)
+        bar.update(1)
+        for index in range(1, settings.frame_count):
+            writer.send(renderer.render(settings.frame_time(index)).data)
+            bar.update(1)
+    writer.close()

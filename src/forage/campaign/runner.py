@@ -15,7 +15,7 @@ from typing import BinaryIO
 import pandas as pd
 
 from ..errors import ConfigError, ResultError
-from ..io import atomic_write
+from ..io import atomic_write, claim_folder, output_set, remove_outputs
 from ..progress import progress_bar, restart_estimate, show_note
 from ..scenario import Scenario
 from ..simulation import simulate
@@ -239,13 +239,18 @@ def run_campaign(
     progress: bool = True,
     retry_failed: bool = False,
     repair: bool = False,
+    force: bool = False,
+    kind: str = "campaign",
 ) -> CampaignResult:
     """Run a campaign into ``out_dir`` (resuming what a previous call stored) and write its tables.
 
     Args:
         spec: the campaign, or the path of its file (or the name of a shipped campaign).
-        out_dir: the store folder; the tables are written there too.
+        out_dir: the store folder; the tables are written there too. A folder of another kind
+            (:func:`forage.io.claim_folder`: a run's result, a reproduction...) is refused.
         executor, workers, scheduler, progress, retry_failed, repair: see :func:`run_scenarios`.
+        force: empty a folder of another kind first, instead of refusing it.
+        kind: the kind of folder it is (``study NAME`` for a study's campaign).
 
     Example:
         >>> result = run_campaign("sweep_robots", "out/sweep", workers=2)  # doctest: +SKIP
@@ -253,11 +258,10 @@ def run_campaign(
     """
     if not isinstance(spec, CampaignSpec):
         spec = CampaignSpec.load(spec)
-    folder = Path(out_dir)
+    folder = claim_folder(out_dir, kind, force=force)
     runs = spec.runs()
     with RunStore(folder).open() as store:
-        for name in OUTPUT_FILES:  # those of an earlier campaign in this folder are out of date
-            (folder / name).unlink(missing_ok=True)
+        remove_outputs(folder, OUTPUT_FILES)  # those of an earlier campaign here are out of date
         tables = run_scenarios(
             runs,
             store,
@@ -281,7 +285,7 @@ def write_tables(
     tables: RunTables,
     summary: pd.DataFrame,
 ) -> None:
-    """Write the :data:`OUTPUT_FILES` of a campaign into ``folder``, each atomically."""
+    """Write the :data:`OUTPUT_FILES` of a campaign into ``folder``: all of them or none."""
     description = {
         "name": spec.name,
         "seed": spec.seed,
@@ -299,5 +303,6 @@ def write_tables(
         "summary.parquet": lambda s: summary.to_parquet(s, index=False),
         "summary.csv": lambda s: s.write(summary.to_csv(index=False).encode()),
     }
-    for name, write in writers.items():
-        atomic_write(folder / name, write)
+    with output_set():  # complete or absent
+        for name, write in writers.items():
+            atomic_write(folder / name, write)

@@ -141,6 +141,13 @@ class CampaignSpec:
     paired: bool
     base_dir: Path = field(default_factory=Path.cwd, compare=False)
 
+    def __post_init__(self) -> None:
+        """The run-count limit, whichever way the campaign is made (a file, ``replace``)."""
+        check_run_count(
+            math.prod(len(axis) for axis in self.axes) * self.replicates * len(self.algorithms),
+            "the grid points x campaign.replicates x campaign.algorithms",
+        )
+
     @classmethod
     def load(cls, path: str | Path) -> CampaignSpec:
         """Read a campaign file (TOML or JSON), or a shipped campaign by name (``sweep_robots``)."""
@@ -185,10 +192,6 @@ class CampaignSpec:
             seed=settings["seed"],
             paired=settings["paired"],
             base_dir=base_dir,
-        )
-        check_run_count(
-            math.prod(len(axis) for axis in spec.axes) * spec.replicates * len(spec.algorithms),
-            "the grid points x campaign.replicates x campaign.algorithms",
         )
         spec.runs()  # every grid point must make a valid scenario, and every run must be distinct
         return spec

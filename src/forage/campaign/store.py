@@ -36,7 +36,7 @@ import pyarrow.parquet as pq
 from .. import __version__
 from ..engine.jit import source_fingerprint
 from ..errors import ConfigError, ResultError
-from ..io import TEMP_SUFFIX, atomic_write, create_once
+from ..io import TEMP_SUFFIX, atomic_write, create_once, read_parquet
 from .spec import canonical_json, content_id
 
 RECORD_KEY = b"forage.run"
@@ -99,12 +99,6 @@ def record_checksum(header: Mapping[str, Any], targets: pd.DataFrame) -> str:
             ]
             digest.update(canonical_json(texts).encode())
     return f"sha256:{digest.hexdigest()}"
-
-
-def _read_parquet(path: Path) -> pa.Table:
-    """One small Parquet file, read in this thread (a few times faster than ``pq.read_table``)."""
-    with pq.ParquetFile(path) as parquet:
-        return parquet.read(use_threads=False)
 
 
 class RunStore:
@@ -189,7 +183,7 @@ class RunStore:
         """
         path = self.path(run_id)
         try:
-            table = _read_parquet(path)
+            table = read_parquet(path)  # in this thread: a few times faster than pq.read_table
         except Exception as exc:  # pyarrow raises its own families for damaged files
             raise DamagedRunError(path, f"damaged run file ({exc})") from None
         try:

@@ -7,7 +7,7 @@ import sys
 from pathlib import Path
 from typing import TYPE_CHECKING
 
-from .options import add_execution_options, prepare_execution
+from .options import add_execution_options, add_force_option, prepare_execution
 
 if TYPE_CHECKING:
     from ..campaign.runner import CampaignResult
@@ -39,6 +39,7 @@ def register(commands: argparse._SubParsersAction) -> None:
         action="store_true",
         help="run again the stored runs whose files are damaged (checksum mismatch)",
     )
+    add_force_option(campaign)
     campaign.add_argument("--quiet", action="store_true", help="no progress bar and no notes")
     campaign.set_defaults(handler=cmd_campaign)
 
@@ -58,6 +59,7 @@ def cmd_campaign(args: argparse.Namespace) -> int:
         progress=not args.quiet,
         retry_failed=args.retry_failed,
         repair=args.repair,
+        force=args.force,
     )
     if not args.quiet:
         print_notes(result)

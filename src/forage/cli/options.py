@@ -91,6 +91,16 @@ def add_execution_options(parser: argparse.ArgumentParser) -> None:
     )
 
 
+def add_force_option(parser: argparse.ArgumentParser) -> None:
+    """--force of a command that writes a folder (forage.io.claim_folder)."""
+    parser.add_argument(
+        "--force",
+        action="store_true",
+        help="write into a folder of another kind (a run's result, a campaign, a reproduction, a "
+        "study): what it holds is deleted first",
+    )
+
+
 def prepare_execution(args: argparse.Namespace) -> None:
     """Raise ConfigError, naming the options, if --executor, --scheduler and --workers clash. With
     Dask, its own log messages are turned off: a lost scheduler or worker ends the command with

@@ -8,7 +8,13 @@ import sys
 import time
 from pathlib import Path
 
-from .options import add_execution_options, add_figure_options, prepare_execution, set_overrides
+from .options import (
+    add_execution_options,
+    add_figure_options,
+    add_force_option,
+    prepare_execution,
+    set_overrides,
+)
 
 
 def register(commands: argparse._SubParsersAction) -> None:
@@ -84,6 +90,7 @@ def _add_study_options(
         action="store_true",
         help="run again the stored runs whose files are damaged (checksum mismatch)",
     )
+    add_force_option(parser)
     parser.add_argument("--quiet", action="store_true", help="no progress bar")
 
 
@@ -112,6 +119,7 @@ def cmd_robustness(args: argparse.Namespace) -> int:
         figure_format=args.format,
         dpi=args.dpi,
         repair=args.repair,
+        force=args.force,
     )
     print(robustness_markdown(done.summary))
     print(_written(done, args.out, started))
@@ -120,11 +128,7 @@ def cmd_robustness(args: argparse.Namespace) -> int:
 
 def cmd_reproduce(args: argparse.Namespace) -> int:
     from ..errors import ConfigError
-    from ..limits import check_run_count
     from ..paper import (
-        ALGORITHMS,
-        DISTRIBUTIONS,
-        EXTRA_ALGORITHMS,
         paper_scenario,
         reproduce,
         search_phase_text,
@@ -134,12 +138,6 @@ def cmd_reproduce(args: argparse.Namespace) -> int:
 
     if args.runs < 2:
         raise ConfigError(f"--runs must be >= 2, got {args.runs}")
-    per_seed = len(DISTRIBUTIONS) * len(ALGORITHMS + EXTRA_ALGORITHMS)
-    check_run_count(
-        per_seed * args.runs,
-        f"--runs {args.runs} x {len(DISTRIBUTIONS)} distributions x "
-        f"{len(ALGORITHMS + EXTRA_ALGORITHMS)} algorithms",
-    )
     prepare_execution(args)
     base = (Scenario.load(args.config) if args.config else paper_scenario()).replace(
         set_overrides(args.set)
@@ -158,6 +156,7 @@ def cmd_reproduce(args: argparse.Namespace) -> int:
         figure_format=args.format,
         dpi=args.dpi,
         repair=args.repair,
+        force=args.force,
     )
     print(table_one_text(done.table))
     paper = done.table[done.table["paper_mean"].notna()]
@@ -181,18 +180,12 @@ def _written(done, out: str, started: float) -> str:
 
 
 def cmd_calibrate(args: argparse.Namespace) -> int:
-    from ..errors import ConfigError
-    from ..limits import check_run_count
+    from ..io import check_writable
     from ..paper import calibrate
     from ..scenario import Scenario
 
-    if args.runs < 2 or args.evaluations < 1:
-        raise ConfigError("--runs must be >= 2 and --evaluations >= 1")
-    check_run_count(
-        2 * args.runs * (args.evaluations + 1),
-        f"--runs {args.runs} x 2 distributions x (--evaluations {args.evaluations} + 1)",
-    )
     base = Scenario.load(args.config) if args.config else Scenario()
+    check_writable(Path(args.out).parent)  # before the hours of computing, not after
     show = (
         None
         if args.quiet
@@ -202,10 +195,7 @@ def cmd_calibrate(args: argparse.Namespace) -> int:
     )
     result = calibrate(base, runs=args.runs, evaluations=args.evaluations, progress=show)
     scenario = base.replace(result.platform)
-    try:
-        scenario.save(Path(args.out))
-    except OSError as exc:
-        raise ConfigError(f"cannot write {args.out}: {exc.strerror or exc}") from None
+    scenario.save(Path(args.out))
     print("calibrated platform (DDSA rows only):")
     for name, value in result.platform.items():
         print(f"  {name} = {value}")

@@ -122,12 +122,11 @@ def cmd_run(args: argparse.Namespace) -> int:
     from ..io import check_folder
     from ..layouts import outside_margins
     from ..progress import progress_bar
-    from ..results import is_result_folder
     from ..simulation import simulate
 
     scenario = scenario_from_args(args)
     if args.out:  # refused before the run, not after it
-        check_folder(Path(args.out), replace=args.force, replaceable=is_result_folder)
+        check_folder(Path(args.out), replace=args.force, kind="run")
     elif args.force:
         raise ConfigError("--force needs --out (the result folder to replace)")
     layout = layout_for(scenario)

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import argparse
 
-from .options import add_execution_options, add_figure_options
+from .options import add_execution_options, add_figure_options, add_force_option
 
 STUDY_NAMES = ("nests", "capacity", "arenas")  # forage.studies.STUDIES (not imported: quick start)
 
@@ -29,6 +29,7 @@ def register(commands: argparse._SubParsersAction) -> None:
     )
     add_execution_options(study)
     add_figure_options(study)
+    add_force_option(study)
     study.add_argument("--quiet", action="store_true", help="no progress bar")
     study.set_defaults(handler=cmd_study)
 
@@ -52,6 +53,7 @@ def cmd_study(args: argparse.Namespace) -> int:
         progress=not args.quiet,
         fmt=args.format,
         dpi=args.dpi,
+        force=args.force,
     )
     print(written["table"].read_text())
     print("written: " + ", ".join(str(path) for path in written.values()))

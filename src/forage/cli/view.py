@@ -119,6 +119,7 @@ def _run_numbers(text: str | None) -> list[int]:
 
 
 def cmd_view(args: argparse.Namespace) -> int:
+    from ..io import check_writable
     from ..results import Result
     from ..viewer import write_replay
     from ..viewer.page import MAX_RUNS
@@ -128,6 +129,9 @@ def cmd_view(args: argparse.Namespace) -> int:
     out = Path(args.out) if args.out else default_out or Path("replay.html")
     if out.suffix.lower() not in (".html", ".htm"):
         raise ConfigError(f"--out must end in .html, got {out.name!r}")
+    if out.is_dir():
+        raise ConfigError(f"--out {out}: is a folder")
+    check_writable(out.parent)  # before the runs are simulated again, not after
     numbers = _run_numbers(args.runs)
     campaigns = [source for source in args.sources if store_of(source) is not None]
     if (numbers or args.where or args.list) and not campaigns:

@@ -28,6 +28,7 @@ import numpy as np
 from ..arena import robot_nests, shape_of
 from ..engine import codes
 from ..errors import ResultError
+from ..io import write_text
 from ..results import Result
 from ..scenario import Scenario
 from . import style
@@ -302,11 +303,6 @@ def replay_html(results: Result | Sequence[Result]) -> str:
 
 def write_replay(results: Result | Sequence[Result], path: str | Path) -> Path:
     """Write the replay page of one run or several (see :func:`replay_html`) to ``path`` (an .html
-    file) and return the path."""
-    path = Path(path)
-    text = replay_html(results)
-    try:
-        path.write_text(text, encoding="utf-8")
-    except OSError as exc:
-        raise ResultError(f"cannot write {path}: {exc.strerror or exc}") from None
-    return path
+    file), whole or not at all (:func:`forage.io.write_text`: a full disk keeps the old file), and
+    return the path."""
+    return write_text(path, replay_html(results))

@@ -20,6 +20,7 @@ import pandas as pd
 
 from ..campaign.store import RunStore
 from ..errors import ConfigError, ResultError
+from ..io import read_parquet
 from ..results import Result
 from ..scenario import Scenario
 
@@ -74,7 +75,7 @@ def stored_runs(folder: str | Path) -> list[StoredRun]:
     )
     if table_path is not None:
         try:
-            table = pd.read_parquet(table_path)
+            table = read_parquet(table_path).to_pandas()
         except Exception as exc:  # pyarrow raises its own families for damaged files
             raise ResultError(f"{table_path}: damaged runs table ({exc})") from None
         table = table[table["status"] == "ok"]
