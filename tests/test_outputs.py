@@ -117,8 +117,9 @@ def test_the_store_lock_is_never_an_empty_file(tmp_path, monkeypatch):
     config = tmp_path / "c.toml"
     config.write_text(CAMPAIGN)
     status, lines = run_cli(["campaign", "--config", str(config), "--out", str(tmp_path / "o")])
-    assert status == 2 and "cannot use" in lines[0] and "No space left on device" in lines[0]
+    assert status == 2 and "cannot " in lines[0] and "No space left on device" in lines[0]
     assert not (tmp_path / "o" / ".lock").exists()
+    assert not (tmp_path / "o" / ".forage-kind").exists()  # its first file, made the same way
     assert_nothing_torn(tmp_path / "o")
 
 
@@ -166,7 +167,9 @@ def test_two_reproductions_on_one_folder_never_mix(tmp_path):
     assert (
         len(finished) == 2 or len(runs) // per_seed == finished[0]
     )  # the refused one wrote nothing
+    assert (out / ".forage-kind").read_text() == "reproduction\n"  # marked when first claimed
     written = {p.name: p.stat().st_mtime_ns for p in out.iterdir() if p.is_file()}
+    del written[".forage-kind"]
     assert sorted(written) == sorted([*REPRODUCTION_TABLES, *paper_figure_names("png")])
     first = written["table1.csv"]  # all written after it, by the same reproduction
     assert all(when >= first for when in written.values())
