@@ -373,6 +373,7 @@ def write_folder(
             write), or it cannot be written.
     """
     folder = Path(folder)
+    noun = "result" if kind == "run" else kind  # for messages
     check_folder(folder, replace=replace, kind=kind)
     try:
         folder.parent.mkdir(parents=True, exist_ok=True)
@@ -380,7 +381,7 @@ def write_folder(
             tempfile.mkdtemp(dir=folder.parent, prefix=f".{folder.name}.", suffix=TEMP_SUFFIX)
         )
     except OSError as exc:
-        raise _cannot("write", folder, exc) from None
+        raise _cannot(f"write the {noun} to", folder, exc) from None
     try:
         os.chmod(staging, 0o777 & ~_UMASK)
         fill(staging)
@@ -406,7 +407,7 @@ def write_folder(
                 shutil.rmtree(old)
     except OSError as exc:
         shutil.rmtree(staging, ignore_errors=True)
-        raise _cannot("write", folder, exc) from None
+        raise _cannot(f"write the {noun} to", folder, exc) from None
     except BaseException:
         shutil.rmtree(staging, ignore_errors=True)
         raise
