@@ -251,7 +251,7 @@ def test_a_cluster_that_loses_every_worker(config, tmp_path):
 
 
 # The scheduler says it has no workers, or (busy) does not answer in time: either ends it.
-NO_WORKERS_FOR_3_S = r"the Dask cluster has had no (workers|answer from its scheduler .*) for 3 s"
+NO_WORKERS_FOR_3_S = r"the Dask cluster has had no (workers for 3 s|answer from its scheduler)"
 
 
 def within_the_worker_timeout(executor: DaskExecutor, worker_timeout: float, slack: float) -> float:

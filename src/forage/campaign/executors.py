@@ -161,7 +161,7 @@ DASK_WORKER_CHECK_S = 2.0  # while no run finishes, how often the workers are co
 _DASK_POLL_S = 0.02  # how often finished runs are collected
 
 
-SCHEDULER_SCHEMES = ("tcp", "tls")  # how a scheduler in another process is reached
+SCHEDULER_SCHEMES = ("tcp", "tls", "inproc")  # inproc: a scheduler of this very process
 
 
 def check_scheduler_address(address: str) -> str:
@@ -173,7 +173,12 @@ def check_scheduler_address(address: str) -> str:
     try:
         scheme, location = parse_address(address)
         if scheme not in SCHEDULER_SCHEMES:
-            raise ValueError(f"{scheme}:// reaches no scheduler of another process")
+            raise ValueError(f"{scheme}:// is not supported (tcp:// or tls://)")
+        if scheme == "inproc":
+            parts = location.split("/")
+            if len(parts) != 3 or parts[1] != str(os.getpid()):
+                raise ValueError("inproc:// reaches only a scheduler of this process (HOST/PID/N)")
+            return address
         _, port = parse_host_port(location)
         if not 1 <= int(port) <= 65535:
             raise ValueError(f"port {port} is not 1-65535")
@@ -356,14 +361,15 @@ class DaskExecutor:
 class _WorkerWatch:
     """Whether a Dask cluster still has a worker: :meth:`check` asks its scheduler at most every
     :data:`DASK_WORKER_CHECK_S` seconds (each question given ``connect_timeout`` seconds) and
-    raises ExecutionError once no worker has been seen for ``worker_timeout`` seconds."""
+    raises ExecutionError once it has said it has no worker for ``worker_timeout`` seconds, or
+    has not answered for ``worker_timeout + connect_timeout`` seconds (a busy scheduler that
+    answers late is not taken for a lost one)."""
 
     def __init__(self, client: Any, worker_timeout: float, connect_timeout: float) -> None:
         self.client = client
         self.worker_timeout = worker_timeout
         self.connect_timeout = connect_timeout
-        self.last_seen = self.last_check = time.monotonic()
-        self.answered = True  # whether the scheduler answered the last question
+        self.last_seen = self.last_check = self.last_answer = time.monotonic()
 
     def saw_a_worker(self) -> None:
         """A run has just finished: a worker was there."""
@@ -375,20 +381,21 @@ class _WorkerWatch:
             return
         try:
             workers = self.client.nthreads(callback_timeout=self.connect_timeout)
-            self.answered = True
-        except TimeoutError:  # a scheduler that does not answer does not vouch for a worker
-            workers, self.answered = {}, False
-        self.last_check = now = time.monotonic()
+        except TimeoutError:  # busy, or frozen: only a long silence ends the campaign
+            self.last_check = now = time.monotonic()
+            silence = now - self.last_answer
+            if silence > self.worker_timeout + self.connect_timeout:
+                raise ExecutionError(
+                    f"the Dask cluster has had no answer from its scheduler for {silence:.0f} s; "
+                    "every run finished before is stored: run the same command again to resume"
+                ) from None
+            return
+        self.last_check = self.last_answer = now = time.monotonic()
         if workers:
             self.last_seen = now
         elif now - self.last_seen > self.worker_timeout:
-            why = (
-                "no workers"
-                if self.answered
-                else f"no answer from its scheduler (asked every {DASK_WORKER_CHECK_S:g} s)"
-            )
             raise ExecutionError(
-                f"the Dask cluster has had {why} for {self.worker_timeout:g} s; every run "
+                f"the Dask cluster has had no workers for {self.worker_timeout:g} s; every run "
                 "finished before is stored: run the same command again to resume"
             )
 
