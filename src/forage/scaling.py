@@ -27,7 +27,7 @@ import pandas as pd
 from .campaign import RunSpec, mean_ci, run_scenarios, run_seed
 from .engine.codes import BUDGET_NAMES
 from .errors import ConfigError
-from .io import atomic_write, write_text
+from .io import atomic_write, claim_folder, output_set, write_text
 from .scenario import Scenario
 
 SIZES = (3, 6, 12, 24, 48, 96, 192, 384, 768)
@@ -245,13 +245,14 @@ def run_swarm_study(
     progress: bool = True,
     fmt: str = "png",
     dpi: int = 150,
+    force: bool = False,
 ) -> dict[str, Path]:
     """Run the swarm-size study into ``out`` (resuming what its store holds), then write its
-    table and figures; returns the paths written. ``replicates`` (>= 2) replaces
-    :data:`REPLICATES` for every size; ``sizes`` must be among :data:`SIZES`."""
+    table and figures, all or none; returns the paths written. ``replicates`` (>= 2) replaces
+    :data:`REPLICATES` for every size; ``sizes`` must be among :data:`SIZES`. A folder of another
+    kind (:func:`forage.io.claim_folder`) is refused, or with ``force`` emptied first."""
     from .campaign import RunStore
-    from .plots import check_figure_options, save_figure
-    from .studies import markdown
+    from .plots import check_figure_options
 
     check_figure_options(fmt, dpi)
     unknown = sorted(set(sizes) - set(SIZES))
@@ -262,10 +263,11 @@ def run_swarm_study(
     if replicates is not None and replicates < 2:
         raise ConfigError(f"--replicates must be >= 2 (for confidence intervals), got {replicates}")
     counts = REPLICATES if replicates is None else dict.fromkeys(SIZES, replicates)
-    folder = Path(out)
+    runs = swarm_runs(sizes=tuple(sizes), replicates=counts)  # the run limit is checked first
+    folder = claim_folder(Path(out), "study swarm", force=force)
     with RunStore(folder / "store").open() as store:  # held until every output is written
         tables = run_scenarios(
-            swarm_runs(sizes=tuple(sizes), replicates=counts),
+            runs,
             store,
             executor=executor,
             workers=workers,
@@ -275,24 +277,33 @@ def run_swarm_study(
         )
         limit = NestLimit.of(Scenario())
         table = swarm_table(tables.runs)
-        written = {
-            "runs": atomic_write(
-                folder / "runs.parquet", lambda s: tables.runs.to_parquet(s, index=False)
-            ),
-            "table": write_text(
-                folder / "swarm.md",
-                "Swarm size at the paper's density (15 m and 256 targets per 3 robots), one hour, "
-                "uniform targets: targets delivered per robot-hour and percent collected (mean ± "
-                "95% confidence interval over the paired runs, Student t), and the time budget's "
-                f"mean shares. The nest's limit: {limit.per_hour:,.0f} deliveries per hour "
-                f"({limit.places} drop-offs at once, {limit.dropoff_s:g} s each).\n\n"
-                f"{markdown(table)}\n",
-            ),
-            "figure": save_figure(
-                plot_rates(tables.runs, limit), folder / f"swarm.{fmt}", dpi, "forage study swarm"
-            ),
-            "budget": save_figure(
-                plot_budget(tables.runs), folder / f"swarm_budget.{fmt}", dpi, "forage study swarm"
-            ),
-        }
+        with output_set():  # the tables and figures: all or none
+            written = _write_outputs(folder, tables.runs, table, limit, fmt, dpi)
     return written
+
+
+def _write_outputs(
+    folder: Path, runs: pd.DataFrame, table: pd.DataFrame, limit: NestLimit, fmt: str, dpi: int
+) -> dict[str, Path]:
+    """The study's runs table, its Markdown table and its two figures, into ``folder``."""
+    from .plots import save_figure
+    from .studies import markdown
+
+    return {
+        "runs": atomic_write(folder / "runs.parquet", lambda s: runs.to_parquet(s, index=False)),
+        "table": write_text(
+            folder / "swarm.md",
+            "Swarm size at the paper's density (15 m and 256 targets per 3 robots), one hour, "
+            "uniform targets: targets delivered per robot-hour and percent collected (mean ± "
+            "95% confidence interval over the paired runs, Student t), and the time budget's "
+            f"mean shares. The nest's limit: {limit.per_hour:,.0f} deliveries per hour "
+            f"({limit.places} drop-offs at once, {limit.dropoff_s:g} s each).\n\n"
+            f"{markdown(table)}\n",
+        ),
+        "figure": save_figure(
+            plot_rates(runs, limit), folder / f"swarm.{fmt}", dpi, "forage study swarm"
+        ),
+        "budget": save_figure(
+            plot_budget(runs), folder / f"swarm_budget.{fmt}", dpi, "forage study swarm"
+        ),
+    }

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import argparse
 
-from .options import add_execution_options, add_figure_options
+from .options import add_execution_options, add_figure_options, add_force_option
 
 # forage.studies.STUDIES and the swarm-size study (forage.scaling); not imported: a quick start
 STUDY_NAMES = ("nests", "capacity", "arenas", "swarm")
@@ -38,6 +38,7 @@ def register(commands: argparse._SubParsersAction) -> None:
     )
     add_execution_options(study)
     add_figure_options(study)
+    add_force_option(study)
     study.add_argument("--quiet", action="store_true", help="no progress bar")
     study.set_defaults(handler=cmd_study)
 
@@ -61,6 +62,7 @@ def cmd_study(args: argparse.Namespace) -> int:
         "progress": not args.quiet,
         "fmt": args.format,
         "dpi": args.dpi,
+        "force": args.force,
     }
     if args.name == "swarm":
         from ..scaling import run_swarm_study

@@ -28,6 +28,7 @@ import numpy as np
 from ..arena import robot_nests, shape_of
 from ..engine import codes
 from ..errors import ResultError
+from ..io import write_text
 from ..results import Result
 from ..scenario import Scenario
 from . import style
@@ -319,11 +320,6 @@ def write_replay(
     results: Result | Sequence[Result], path: str | Path, labels: Sequence[str] | None = None
 ) -> Path:
     """Write the replay page of one run or several (see :func:`replay_html`) to ``path`` (an .html
-    file) and return the path."""
-    path = Path(path)
-    text = replay_html(results, labels)
-    try:
-        path.write_text(text, encoding="utf-8")
-    except OSError as exc:
-        raise ResultError(f"cannot write {path}: {exc.strerror or exc}") from None
-    return path
+    file), whole or not at all (:func:`forage.io.write_text`: a full disk keeps the old file), and
+    return the path."""
+    return write_text(path, replay_html(results, labels))
