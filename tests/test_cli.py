@@ -169,3 +169,43 @@ def test_params_toml_is_a_commented_scenario_file(tmp_path, capsys):
         "inside it); > 0 and <= 100000" in text
     )
     assert "seed = 0  # seed of the run" in text and "< 9223372036854775808" in text
+
+
+HEAVY_MODULES = ("pandas", "pyarrow", "scipy", "matplotlib")
+
+
+def test_run_json_imports_no_tables_scipy_or_plots():
+    """`forage run --json` (no --out) computes its metrics from the engine's arrays: the process
+    never imports pandas, pyarrow, SciPy or matplotlib (docs/benchmarks.md: a warm start-up)."""
+    probe = (
+        "import sys\n"
+        "from forage.cli import main\n"
+        "status = main(['run', '--json', '--duration', '120', '--seed', '3'])\n"
+        f"heavy = sorted(m for m in sys.modules if m.split('.')[0] in {HEAVY_MODULES!r})\n"
+        "print('HEAVY', status, heavy)\n"
+    )
+    done = subprocess.run([sys.executable, "-c", probe], capture_output=True, text=True)
+    assert done.returncode == 0, done.stderr
+    assert done.stdout.splitlines()[-1] == "HEAVY 0 []"
+
+
+def test_run_metrics_agree_with_the_tables():
+    """The metrics computed without tables (`run_metrics`, what `run --json` prints) are the
+    tables' own sums and counts, as `simulate` builds them."""
+    from forage.simulation import run_metrics, simulate
+
+    overrides = {"algorithm": "mmdf", "seed": 4, "robots": 4, "duration": 1200.0}
+    scenario, metrics = run_metrics(**overrides)
+    result = simulate(**overrides)
+    assert scenario == result.scenario
+    robots = result.robots
+    assert metrics["distance_m"] == robots["distance_m"].sum() > 0
+    assert metrics["delivered"] == result.targets["delivered_time"].notna().sum() > 0
+    assert metrics["percent_collected"] == {"900": result.percent_collected(900)}
+    assert metrics["time_by_activity_s"] == {
+        name: robots[f"{name}_s"].sum() for name in metrics["time_by_activity_s"]
+    }
+    assert metrics["obstacle_events"]["total"] == robots["obstacle_events"].sum()
+    assert metrics["trips"]["count"] == robots["trips"].sum()
+    for key in set(metrics) - {"wall_time_s"}:
+        assert metrics[key] == result.metrics[key], key

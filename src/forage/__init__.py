@@ -3,12 +3,23 @@
 >>> import forage
 >>> result = forage.simulate(algorithm="mmdf", seed=1)      # doctest: +SKIP
 >>> result.metrics["percent_collected"]                      # doctest: +SKIP
+
+``Result``, ``Scenario`` and ``simulate`` are imported on first use (PEP 562): a command that needs
+neither the engine nor the tables (``forage params``, ``forage --help``) starts without Numba, and
+one that needs only the engine without pandas (docs/benchmarks.md).
 """
 
+from __future__ import annotations
+
+import importlib
+from typing import TYPE_CHECKING, Any
+
 from .errors import ConfigError, ExecutionError, ForageError, LayoutError, ResultError
-from .results import Result
-from .scenario import Scenario
-from .simulation import simulate
+
+if TYPE_CHECKING:
+    from .results import Result
+    from .scenario import Scenario
+    from .simulation import simulate
 
 __version__ = "0.1.0"
 __all__ = [
@@ -21,3 +32,17 @@ __all__ = [
     "Scenario",
     "simulate",
 ]
+_LAZY = {"Result": ".results", "Scenario": ".scenario", "simulate": ".simulation"}
+
+
+def __getattr__(name: str) -> Any:
+    module = _LAZY.get(name)
+    if module is None:
+        raise AttributeError(f"module 'forage' has no attribute {name!r}")
+    value = getattr(importlib.import_module(module, __name__), name)
+    globals()[name] = value  # later look-ups skip this function
+    return value
+
+
+def __dir__() -> list[str]:
+    return sorted({*globals(), *_LAZY})

@@ -18,18 +18,22 @@ plus ``metrics`` (a JSON-ready dict), the resolved ``scenario`` and the algorith
 
 ``Result.save(folder)`` writes ``scenario.json``, ``metrics.json``, ``plan.json`` and a Parquet file
 per table; ``Result.load(folder)`` reads them back, with a clear error for a missing or damaged folder.
+
+The metrics are computed from the engine's arrays (:func:`metrics_of`), not from the tables: a run
+that only reports its metrics (``forage run --json``, ``simulation.run_metrics``) never imports
+pandas, which is a third of a warm command's start-up (docs/benchmarks.md).
 """
 
 from __future__ import annotations
 
 import json
 import math
+from collections.abc import Mapping
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
-import pandas as pd
 
 from .algorithms.contract import Plan
 from .algorithms.registry import get_algorithm
@@ -37,6 +41,9 @@ from .engine import codes
 from .errors import ConfigError, ResultError
 from .io import write_folder
 from .scenario import Scenario
+
+if TYPE_CHECKING:
+    import pandas as pd
 
 CHECKPOINTS_S = (900, 1800, 2700, 3600)  # the paper's 15, 30, 45 and 60 minutes
 TABLES = ("targets", "robots", "trajectory", "events", "messages")
@@ -107,6 +114,8 @@ class Result:
     @classmethod
     def load(cls, folder: str | Path) -> Result:
         """Read a result folder written by :meth:`save`."""
+        import pandas as pd
+
         folder = Path(folder)
         if not folder.is_dir():
             raise ResultError(f"{folder}: no such result folder")
@@ -185,16 +194,69 @@ def _times(steps: np.ndarray, dt: float) -> np.ndarray:
 
 def _robot_ids(robots: np.ndarray) -> pd.arrays.IntegerArray:
     """0-based robot indices (-1 = none) as nullable 1-based ids."""
+    import pandas as pd
+
     return pd.arrays.IntegerArray(np.where(robots >= 0, robots + 1, 0).astype(np.int64), robots < 0)
+
+
+def _robot_columns(scenario: Scenario, world: Any) -> dict[str, Any]:
+    """The columns of the ``robots`` table, as arrays (N,) in robot order (lists for the names)."""
+    dt = scenario.dt
+    rb = world.robots
+    module = get_algorithm(scenario.algorithm).load()
+    activity = {
+        f"{name}_s": rb.activity_steps[:, k] * dt for k, name in enumerate(codes.ACTIVITY_NAMES)
+    }
+    return {
+        "id": np.arange(1, len(rb) + 1),
+        "start_x": np.ascontiguousarray(rb.park_x),
+        "start_y": np.ascontiguousarray(rb.park_y),
+        "distance_m": np.ascontiguousarray(rb.distance),
+        "robot_contacts": rb.robot_contacts,
+        "wall_contacts": rb.wall_contacts,
+        "nest_area_contacts": rb.nest_contacts,
+        "obstacle_events": rb.obstacle_events,
+        "nest_area_obstacle_events": rb.nest_obstacle_events,
+        "pickups": rb.pickups,
+        "deliveries": rb.deliveries,
+        **activity,
+        "died_at_s": _times(np.where(rb.alive, -1, rb.death_step), dt),
+        "final_role": [codes.ROLE_NAMES[k] for k in rb.role],
+        "final_mode": [module.MODE_NAMES[k] for k in rb.mode],
+        "nest": rb.nest + 1,
+        "trips": rb.trips,
+        "trip_distance_m": np.ascontiguousarray(rb.trip_distance),
+        "trip_targets": rb.trip_targets,
+    }
+
+
+def _delivery_times(scenario: Scenario, world: Any) -> np.ndarray:
+    """(M,) float64: each real target's delivery time in seconds, NaN if never delivered."""
+    return _times(world.targets[: int(world.params[0].n_real)].delivered_step, scenario.dt)
+
+
+def metrics_of(scenario: Scenario, plan: Plan, outcome: Any) -> dict[str, Any]:
+    """The metrics of a finished run (``Result.metrics``), from the engine's final World alone:
+    what ``forage run --json`` prints, without building the tables (nor importing pandas)."""
+    world = outcome.world
+    return _metrics(
+        scenario,
+        plan,
+        outcome,
+        _delivery_times(scenario, world),
+        _robot_columns(scenario, world),
+    )
 
 
 def build_result(scenario: Scenario, plan: Plan, layout_groups: np.ndarray, outcome: Any) -> Result:
     """Tables and metrics of a finished run from the engine's final World."""
+    import pandas as pd
+
     dt = scenario.dt
     w = outcome.world
     m_real = int(w.params[0].n_real)
     tg, rb, c = w.targets[:m_real], w.robots, w.counters[0]
-    module = get_algorithm(scenario.algorithm).load()
+    delivery_times = _delivery_times(scenario, w)
     targets = pd.DataFrame(
         {
             "id": np.arange(len(tg)),
@@ -208,36 +270,12 @@ def build_result(scenario: Scenario, plan: Plan, layout_groups: np.ndarray, outc
             "claims": tg.n_claims,
             "picked_up_time": _times(tg.picked_step, dt),
             "picked_up_by": _robot_ids(tg.picked_by),
-            "delivered_time": _times(tg.delivered_step, dt),
+            "delivered_time": delivery_times,
             "delivered_by": _robot_ids(tg.delivered_by),
         }
     )
-    activity = {
-        f"{name}_s": rb.activity_steps[:, k] * dt for k, name in enumerate(codes.ACTIVITY_NAMES)
-    }
-    robots = pd.DataFrame(
-        {
-            "id": np.arange(1, len(rb) + 1),
-            "start_x": rb.park_x,
-            "start_y": rb.park_y,
-            "distance_m": rb.distance,
-            "robot_contacts": rb.robot_contacts,
-            "wall_contacts": rb.wall_contacts,
-            "nest_area_contacts": rb.nest_contacts,
-            "obstacle_events": rb.obstacle_events,
-            "nest_area_obstacle_events": rb.nest_obstacle_events,
-            "pickups": rb.pickups,
-            "deliveries": rb.deliveries,
-            **activity,
-            "died_at_s": _times(np.where(rb.alive, -1, rb.death_step), dt),
-            "final_role": [codes.ROLE_NAMES[k] for k in rb.role],
-            "final_mode": [module.MODE_NAMES[k] for k in rb.mode],
-            "nest": rb.nest + 1,
-            "trips": rb.trips,
-            "trip_distance_m": rb.trip_distance,
-            "trip_targets": rb.trip_targets,
-        }
-    )
+    robot_columns = _robot_columns(scenario, w)
+    robots = pd.DataFrame(robot_columns)
     n_samples = int(c.samples)
     n = len(rb)
     record_every = int(w.params[0].record_every)
@@ -286,12 +324,11 @@ def build_result(scenario: Scenario, plan: Plan, layout_groups: np.ndarray, outc
             "y": log.y,
         }
     )
-    result = Result(scenario, plan, {}, targets, robots, trajectory, events, messages)
-    result.metrics = _metrics(result, outcome)
-    return result
+    metrics = _metrics(scenario, plan, outcome, delivery_times, robot_columns)
+    return Result(scenario, plan, metrics, targets, robots, trajectory, events, messages)
 
 
-def _trips(robots: pd.DataFrame) -> dict[str, Any]:
+def _trips(robots: Mapping[str, np.ndarray]) -> dict[str, Any]:
     """Round trips (a drop-off that delivered, after an earlier drop-off): how many, their mean
     length (m driven between the two drop-offs) and mean load (targets delivered), or None."""
     count = int(robots["trips"].sum())
@@ -302,11 +339,17 @@ def _trips(robots: pd.DataFrame) -> dict[str, Any]:
     }
 
 
-def _metrics(result: Result, outcome: Any) -> dict[str, Any]:
-    s = result.scenario
-    times = result.delivery_times
+def _metrics(
+    s: Scenario,
+    plan: Plan,
+    outcome: Any,
+    times: np.ndarray,
+    rb: Mapping[str, np.ndarray],
+) -> dict[str, Any]:
+    """The metrics from the delivery times ((M,) s, NaN: never) and the robots' columns
+    (:func:`_robot_columns`; sums of contiguous float64 arrays, as pandas sums its columns)."""
     delivered = int(np.isfinite(times).sum())
-    rb = result.robots
+    total = len(times)
     c = outcome.world.counters[0]
     pairs, pairs_nest, walls, walls_nest = (int(v) for v in c.contact_tally)
     obstacle = int(rb["obstacle_events"].sum())
@@ -324,10 +367,12 @@ def _metrics(result: Result, outcome: Any) -> dict[str, Any]:
         "seed": s.seed,
         "delivered": delivered,
         "percent_collected": {
-            str(t): result.percent_collected(t) for t in CHECKPOINTS_S if t <= s.duration + 1e-9
+            str(t): 100.0 * int(np.count_nonzero(times <= t + 1e-9)) / total if total else 0.0
+            for t in CHECKPOINTS_S
+            if t <= s.duration + 1e-9
         },
         "time_to_deliver_all_s": float(np.nanmax(times))
-        if delivered == len(times) and delivered
+        if delivered == total and delivered
         else None,
         "delivery_times_s": [None if math.isnan(t) else float(t) for t in times],
         "contacts": {
@@ -351,9 +396,7 @@ def _metrics(result: Result, outcome: Any) -> dict[str, Any]:
         "takeovers": int(c.takeovers),
         "nests": int(outcome.world.params[0].n_nests),
         "trips": _trips(rb),
-        "plan_skipped_m": None
-        if result.plan.skipped_m is None
-        else float(sum(result.plan.skipped_m)),
+        "plan_skipped_m": None if plan.skipped_m is None else float(sum(plan.skipped_m)),
         "steps": outcome.steps,
         "finished_early": outcome.finished_early,
         "wall_time_s": outcome.wall_time,

@@ -4,13 +4,16 @@ from __future__ import annotations
 
 from collections.abc import Callable, Mapping
 from pathlib import Path, PurePath
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
-from .assembly import assemble
+from .assembly import Assembly, assemble
 from .errors import ConfigError
 from .layouts import Layout
-from .results import Result, build_result
+from .results import Result, build_result, metrics_of
 from .scenario import ALIASES, Scenario
+
+if TYPE_CHECKING:
+    from .engine.loop import Outcome
 
 
 def resolve(scenario: Scenario | None = None, **overrides: Any) -> Scenario:
@@ -70,17 +73,44 @@ def simulate(
         >>> result = simulate(algorithm="mmdf", seed=3, duration=600)
         >>> result.metrics["percent_collected"]["900"]  # doctest: +SKIP
     """
+    run_of, outcome = _run(scenario, layout, progress, threads, overrides)
+    return build_result(run_of.scenario, run_of.plan, run_of.layout.groups, outcome)
+
+
+def run_metrics(
+    scenario: Scenario | None = None,
+    *,
+    layout: Layout | str | Path | None = None,
+    progress: Callable[[float], None] | None = None,
+    threads: int = 1,
+    **overrides: Any,
+) -> tuple[Scenario, dict[str, Any]]:
+    """One run, as :func:`simulate`, returning only its resolved scenario and its metrics (those
+    of ``simulate(...).metrics``): no tables are built, so neither pandas nor pyarrow is imported
+    (``forage run`` without ``--out``)."""
+    run_of, outcome = _run(scenario, layout, progress, threads, overrides)
+    return run_of.scenario, metrics_of(run_of.scenario, run_of.plan, outcome)
+
+
+def _run(
+    scenario: Scenario | None,
+    layout: Layout | str | Path | None,
+    progress: Callable[[float], None] | None,
+    threads: int,
+    overrides: dict[str, Any],
+) -> tuple[Assembly, Outcome]:
+    """Assemble the run and drive the engine to its end (see :func:`simulate`)."""
     from .engine.loop import run
 
     if isinstance(layout, str | Path):
         overrides["layout"] = str(layout)
         layout = None
     run_of = assemble(resolve(scenario, **overrides), layout=layout)
-    scenario = run_of.scenario
+    dt = run_of.scenario.dt
     outcome = run(
         run_of.world,
-        progress=None if progress is None else (lambda step: progress(step * scenario.dt)),
-        chunk_steps=int(round(60.0 / scenario.dt)),
+        progress=None if progress is None else (lambda step: progress(step * dt)),
+        chunk_steps=int(round(60.0 / dt)),
         threads=threads,
     )
-    return build_result(scenario, run_of.plan, run_of.layout.groups, outcome)
+    return run_of, outcome

@@ -6,15 +6,12 @@ import argparse
 import math
 import sys
 from pathlib import Path
-from typing import TYPE_CHECKING, Any
+from typing import Any
 
 from ..algorithms.registry import algorithm_names, get_algorithm
 from ..errors import ConfigError
 from ..scenario import Scenario
 from .options import add_scenario_options, print_json, scenario_from_args, set_overrides
-
-if TYPE_CHECKING:
-    from ..results import Result
 
 JSON_KEYS = (
     "algorithm",
@@ -123,7 +120,7 @@ def cmd_run(args: argparse.Namespace) -> int:
     from ..layouts import outside_margins
     from ..progress import progress_bar
     from ..results import is_result_folder
-    from ..simulation import simulate
+    from ..simulation import run_metrics, simulate
 
     scenario = scenario_from_args(args)
     if args.out:  # refused before the run, not after it
@@ -142,27 +139,30 @@ def cmd_run(args: argparse.Namespace) -> int:
     with progress_bar(
         scenario.duration, "simulated s", f"{scenario.algorithm} run", args.quiet or args.json
     ) as bar:
-        result = simulate(
-            scenario,
-            layout=layout,
-            threads=args.threads,
-            progress=lambda t: bar.update(t - bar.n),
-        )
+
+        def update(t: float) -> None:
+            bar.update(t - bar.n)
+
+        if args.out:  # the tables too (pandas), to write them
+            result = simulate(scenario, layout=layout, threads=args.threads, progress=update)
+            scenario, metrics = result.scenario, result.metrics
+        else:  # the metrics alone: no tables, no pandas (a warm run starts at once)
+            scenario, metrics = run_metrics(
+                scenario, layout=layout, threads=args.threads, progress=update
+            )
     if args.out:
         result.save(args.out, replace=args.force)
     if args.json:
-        print_json({key: result.metrics[key] for key in JSON_KEYS})
+        print_json({key: metrics[key] for key in JSON_KEYS})
     else:
-        print(summary(result))
+        print(summary(scenario, metrics))
         if args.out:
             print(f"results written to {args.out}")
     return 0
 
 
-def summary(result: Result) -> str:
-    """A readable multi-line summary of one run."""
-    m = result.metrics
-    s = result.scenario
+def summary(s: Scenario, m: dict[str, Any]) -> str:
+    """A readable multi-line summary of one run: its resolved scenario and its metrics."""
     lines = [
         f"{s.algorithm.upper()}: {m['layout']} layout, {m['robots']} robots, {m['targets']} targets, "
         f"{s.arena.size:g} m arena, {s.duration:g} s, seed {s.seed}",

@@ -20,6 +20,8 @@ reach (measured: a one-line test 2,000 times slower; see docs/architecture.md).
 
 With ``NUMBA_DISABLE_JIT=1`` the decorated functions run as plain Python (for debugging), and give
 exactly the same results.
+
+Numba is imported without SciPy, which it would otherwise import for nothing (``engine/_numba.py``).
 """
 
 from __future__ import annotations
@@ -34,11 +36,12 @@ from importlib.metadata import entry_points
 from pathlib import Path
 from typing import TypeVar
 
-import numba
 from filelock import FileLock
-from numba.core.caching import FunctionCache
+
+from ._numba import numba  # first: Numba without SciPy
 
 F = TypeVar("F", bound=Callable[..., object])
+
 
 _PACKAGE_ROOT = Path(__file__).resolve().parent.parent
 _COMPILED_PACKAGES = ("engine", "algorithms", "env")
@@ -96,7 +99,7 @@ def cache_dir() -> str:
     return str(base / "forage" / f"numba-{source_fingerprint()}")
 
 
-class SerialisedCache(FunctionCache):
+class SerialisedCache(numba.core.caching.FunctionCache):
     """Numba's on-disk cache of a function, saving under a lock that every process shares.
 
     To save a new signature Numba reads the function's index, takes the first data-file number
@@ -117,7 +120,9 @@ def _njit(func: F, *, python_callable: bool, **options: object) -> F:
     numba.config.CACHE_DIR = cache_dir()
     try:
         options = {"_nrt": False, "no_cpython_wrapper": not python_callable, **options}
-        dispatcher = numba.njit(cache=True, nogil=True, **options)(func)
+        # cache=False, then our cache in place of Numba's (``enable_caching``): Numba's would
+        # locate its folder (and test-write a file there) for nothing, 180 times at import.
+        dispatcher = numba.njit(nogil=True, **options)(func)
         if isinstance(dispatcher, numba.core.dispatcher.Dispatcher):  # not NUMBA_DISABLE_JIT=1
             dispatcher._cache = SerialisedCache(func)
         return dispatcher  # type: ignore[no-any-return]
