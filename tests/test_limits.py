@@ -251,7 +251,12 @@ def test_bad_campaigns_are_refused(tmp_path, campaign, expected):
 @pytest.mark.parametrize(
     ("argv", "expected"),
     [
-        (["reproduce", "--runs", "100000000"], "make 600,000,000 runs"),
+        (["reproduce", "--runs", "100000000"], "make 400,000,000 runs"),
+        (
+            ["reproduce", "--runs", "100000000", "--also", "cpfa"],
+            "make 600,000,000 runs",
+        ),
+        (["reproduce", "--also", "nonesuch"], "nonesuch"),
         (["robustness", "--runs", "100000000"], "make 9,500,000,000 runs"),
         (["calibrate", "--runs", "100000000"], "make 24,200,000,000 runs"),
         (["reproduce", "--workers", "0"], "argument --workers: must be a whole number >= 1"),

@@ -28,8 +28,7 @@ from .scenario import Scenario
 
 MINUTES = (15, 30, 45, 60)
 DISTRIBUTIONS = ("uniform", "clustered")
-ALGORITHMS = ("mmdf", "ddsa")  # the paper's
-EXTRA_ALGORITHMS = ("cpfa",)  # run on the same layouts, reported beside the table, not in it
+ALGORITHMS = ("mmdf", "ddsa")  # the paper's; others only on request (reproduce's ``also``)
 PAPER_SEED = 2018  # the campaign seed the per-run seeds derive from (the paper's year)
 
 # Table I of the paper: (mean, 95% half-width) of percent collected at 15, 30, 45, 60 min.
@@ -95,9 +94,10 @@ def paper_runs(
 def table_one(runs: pd.DataFrame) -> pd.DataFrame:
     """Table I from the runs table: one row per (distribution, algorithm, minute) with our mean and
     95% half-width, the paper's, and the difference of the means (percentage points). Algorithms
-    the paper did not run (:data:`EXTRA_ALGORITHMS`) follow, with no paper values (NaN)."""
+    the paper did not run (``reproduce``'s ``also``) follow, with no paper values (NaN)."""
     rows = []
-    extra = {(d, a): ((math.nan, math.nan),) * 4 for d in DISTRIBUTIONS for a in EXTRA_ALGORITHMS}
+    others = [a for a in dict.fromkeys(runs["algorithm"]) if a not in ALGORITHMS]
+    extra = {(d, a): ((math.nan, math.nan),) * 4 for d in DISTRIBUTIONS for a in others}
     for (distribution, algorithm), paper in {**PAPER_TABLE_I, **extra}.items():
         mine = runs[
             (runs["distribution"] == distribution)
@@ -277,11 +277,16 @@ def reproduce(
     figure_format: str = "png",
     dpi: int = 150,
     repair: bool = False,
+    also: Sequence[str] = (),
 ) -> Reproduction:
     """Run the paper's protocol into ``out`` (resumable: its ``store/`` keeps every finished run),
     write Table I (``table1.csv``, ``table1.md``), MMDF's search phase (``search_phase.csv``), the
     runs (``runs.parquet``) and Figures 5-8 (``figure_format``: png, pdf or svg, at ``dpi``), and
     return them. ``repair`` runs again the stored runs whose files are damaged.
+
+    ``also`` names algorithms the paper did not run (such as ``"cpfa"``): they run on the same
+    layouts and follow the paper's rows in Table I, without paper values. None by default: the
+    first command does the paper's job alone, compiling only its two engines (docs/reproduction.md).
 
     The store's lock is held until every output is written, each atomically, after the outputs of
     an earlier reproduction are removed: a folder never mixes two reproductions' files."""
@@ -294,7 +299,7 @@ def reproduce(
     out = Path(out)
     with RunStore(out / "store").open() as store:
         tables = run_scenarios(
-            paper_runs(base, runs, algorithms=ALGORITHMS + EXTRA_ALGORITHMS),
+            paper_runs(base, runs, algorithms=_algorithms_with(also)),
             store,
             executor=executor,
             workers=workers,
@@ -331,6 +336,14 @@ def reproduce(
                 fmt=figure_format,
             )
     return Reproduction(table, search, tables.runs, tables.targets, files)
+
+
+def _algorithms_with(also: Sequence[str]) -> tuple[str, ...]:
+    """The paper's algorithms, then those of ``also`` (registered names, each once)."""
+    from .algorithms.registry import get_algorithm
+
+    extra = [get_algorithm(name).name for name in also]
+    return ALGORITHMS + tuple(dict.fromkeys(a for a in extra if a not in ALGORITHMS))
 
 
 def describe_platform(scenario: Scenario) -> dict[str, Any]:

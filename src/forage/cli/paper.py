@@ -21,6 +21,14 @@ def register(commands: argparse._SubParsersAction) -> None:
         "runs are kept in OUT/store: running again resumes.",
     )
     _add_study_options(reproduce, runs=25, runs_of="distribution", out="reproduction")
+    reproduce.add_argument(
+        "--also",
+        action="append",
+        default=[],
+        metavar="NAME",
+        help="also run this algorithm (not in the paper, e.g. cpfa) on the same layouts, reported "
+        "after the paper's rows; repeatable",
+    )
     reproduce.set_defaults(handler=cmd_reproduce)
 
     calibrate = commands.add_parser(
@@ -119,12 +127,12 @@ def cmd_robustness(args: argparse.Namespace) -> int:
 
 
 def cmd_reproduce(args: argparse.Namespace) -> int:
+    from ..algorithms.registry import get_algorithm
     from ..errors import ConfigError
     from ..limits import check_run_count
     from ..paper import (
         ALGORITHMS,
         DISTRIBUTIONS,
-        EXTRA_ALGORITHMS,
         paper_scenario,
         reproduce,
         search_phase_text,
@@ -134,11 +142,11 @@ def cmd_reproduce(args: argparse.Namespace) -> int:
 
     if args.runs < 2:
         raise ConfigError(f"--runs must be >= 2, got {args.runs}")
-    per_seed = len(DISTRIBUTIONS) * len(ALGORITHMS + EXTRA_ALGORITHMS)
+    also = [get_algorithm(name).name for name in args.also]  # an unknown name: error, now
+    algorithms = len(set(ALGORITHMS) | set(also))
     check_run_count(
-        per_seed * args.runs,
-        f"--runs {args.runs} x {len(DISTRIBUTIONS)} distributions x "
-        f"{len(ALGORITHMS + EXTRA_ALGORITHMS)} algorithms",
+        len(DISTRIBUTIONS) * algorithms * args.runs,
+        f"--runs {args.runs} x {len(DISTRIBUTIONS)} distributions x {algorithms} algorithms",
     )
     prepare_execution(args)
     base = (Scenario.load(args.config) if args.config else paper_scenario()).replace(
@@ -158,6 +166,7 @@ def cmd_reproduce(args: argparse.Namespace) -> int:
         figure_format=args.format,
         dpi=args.dpi,
         repair=args.repair,
+        also=also,
     )
     print(table_one_text(done.table))
     paper = done.table[done.table["paper_mean"].notna()]
@@ -165,8 +174,13 @@ def cmd_reproduce(args: argparse.Namespace) -> int:
     print(
         f"\nLargest difference from the paper: {paper['difference'].abs().max():.1f} points; "
         f"{len(outside)} of {len(paper)} cells differ by more than the two confidence intervals "
-        "(see docs/reproduction.md). CPFA is not in the paper: run on the same layouts, for "
-        "comparison."
+        "(see docs/reproduction.md)."
+        + (
+            f" {', '.join(a.upper() for a in also)}: not in the paper, run on the same layouts "
+            "for comparison."
+            if also
+            else ""
+        )
     )
     if not done.search.empty:
         print("\n" + search_phase_text(done.search))
