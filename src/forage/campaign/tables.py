@@ -15,7 +15,6 @@ from typing import Any
 
 import numpy as np
 import pandas as pd
-from scipy import stats
 
 from ..engine.codes import N_TOPICS, TOPIC_NAMES
 from ..results import CHECKPOINTS_S, Result
@@ -167,6 +166,8 @@ def mean_ci(values: Sequence[float] | np.ndarray, confidence: float = 0.95) -> M
     if n == 1:
         return MeanCI(1, mean, math.nan, math.nan, confidence)
     std = float(data.std(ddof=1))
+    from scipy import stats  # when asked: the slowest import (3.1 s at load 7); workers never ask
+
     t = float(stats.t.ppf((1 + confidence) / 2, n - 1))
     return MeanCI(n, mean, std, t * std / math.sqrt(n), confidence)
 
