@@ -8,7 +8,8 @@ the disk cache while this process compiles its own share, and this process then 
 from it. A cold ``forage reproduce`` waits for the busiest lane instead of the sum
 (docs/benchmarks.md). When this process's first loop comes from the disk cache, the others very
 likely do too: the helpers are stopped (their start-up would cost more than loading everything
-here) and this process loads the rest itself.
+here) and this process loads the rest itself; when the cache already holds as many compiled loops
+as there are algorithms (:func:`engine_cached`), no helper is started at all.
 
 A campaign names the algorithms it runs in :data:`WARM_UP_VARIABLE` before its workers start, so
 that their fork server compiles only those (:func:`warm_up_for`).
@@ -94,6 +95,10 @@ def warm_up_all(algorithms: Sequence[str]) -> None:
     process and a helper per further CPU (:func:`lanes`). A helper that fails changes nothing:
     this process compiles what it left."""
     if not algorithms:
+        return
+    if engine_cached(algorithms):  # nothing to compile, very likely: no helper to start
+        for algorithm in algorithms:
+            warm_up(algorithm)
         return
     shares = lanes(algorithms, 1 if jit_disabled() else available_cpus())
     helpers = []
