@@ -153,11 +153,13 @@ def bench_reproduce(trees: list[Tree], repeats: int, scratch: Path) -> dict[str,
     """Cold then warm ``forage reproduce`` per tree and repeat, each with its own cache."""
     cold: dict[str, list[float]] = {tree.name: [] for tree in trees}
     warm: dict[str, list[float]] = {tree.name: [] for tree in trees}
+    caches: dict[str, Path] = {}
     loads = []
 
     for tree in alternating(trees, repeats):
         folder = Path(tempfile.mkdtemp(dir=scratch))
-        env = child_env(XDG_CACHE_HOME=str(folder / "cache"))
+        caches[tree.name] = folder / "cache"
+        env = child_env(XDG_CACHE_HOME=str(caches[tree.name]))
         argv = [*tree.forage, "reproduce", "--quiet", "--out"]
         loads.append(load())
         cold[tree.name].append(tree.timed([*argv, str(folder / "cold")], env, folder))
@@ -168,16 +170,19 @@ def bench_reproduce(trees: list[Tree], repeats: int, scratch: Path) -> dict[str,
             f"warm {warm[tree.name][-1]:.1f} s (load {loads[-2]:.1f}-{loads[-1]:.1f})",
             flush=True,
         )
-    return {"cold_s": cold, "warm_s": warm, "load": loads}
+    return {"cold_s": cold, "warm_s": warm, "load": loads, "caches": caches}
 
 
-def bench_run_json(trees: list[Tree], repeats: int, scratch: Path) -> dict[str, Any]:
-    """Warm ``forage run --json`` (the whole process), after one run that fills the cache."""
-    caches = {}
+def bench_run_json(
+    trees: list[Tree], repeats: int, scratch: Path, caches: dict[str, Path]
+) -> dict[str, Any]:
+    """Warm ``forage run --json`` (the whole process), in the caches a reproduction left, or in
+    new ones after one run that fills them."""
     for tree in trees:
-        caches[tree.name] = Path(tempfile.mkdtemp(dir=scratch))
+        if tree.name not in caches:
+            caches[tree.name] = Path(tempfile.mkdtemp(dir=scratch))
         env = child_env(XDG_CACHE_HOME=str(caches[tree.name]))
-        tree.timed([*tree.forage, "run", "--json"], env, caches[tree.name])  # compile, once
+        tree.timed([*tree.forage, "run", "--json"], env, caches[tree.name])  # compile or load
     loads = [load()]
     figures: dict[str, list[float]] = {tree.name: [] for tree in trees}
     for tree in alternating(trees, repeats):
@@ -186,7 +191,7 @@ def bench_run_json(trees: list[Tree], repeats: int, scratch: Path) -> dict[str, 
             tree.timed([*tree.forage, "run", "--json"], env, caches[tree.name])
         )
     loads.append(load())
-    return {"whole_process_s": figures, "load": loads, "caches": caches}
+    return {"whole_process_s": figures, "load": loads}
 
 
 def bench_paper(
@@ -265,15 +270,14 @@ def main() -> None:
         old = build_old(args.old_commit, scratch) if sections & {"reproduce", "startup"} else None
         trees = [old, new] if old is not None else [new]
         try:
+            caches: dict[str, Path] = {}
             if "reproduce" in sections:
                 print("forage reproduce, cold and warm, interleaved", flush=True)
                 report["reproduce"] = bench_reproduce(trees, args.cold_repeats, scratch)
-            caches: dict[str, Path] = {}
+                caches = report["reproduce"].pop("caches")
             if "startup" in sections:
                 print("warm forage run --json, interleaved", flush=True)
-                startup = bench_run_json(trees, args.json_repeats, scratch)
-                caches = startup.pop("caches")
-                report["run_json"] = startup
+                report["run_json"] = bench_run_json(trees, args.json_repeats, scratch, caches)
                 print("the paper run in process, and the yardstick", flush=True)
                 report["paper"] = bench_paper(trees, args.paper_repeats, caches, yardstick)
             if "swarm" in sections and args.swarm_algorithms:
