@@ -209,3 +209,16 @@ def test_run_metrics_agree_with_the_tables():
     assert metrics["trips"]["count"] == robots["trips"].sum()
     for key in set(metrics) - {"wall_time_s"}:
         assert metrics[key] == result.metrics[key], key
+
+
+def test_import_forage_loads_neither_the_engine_nor_the_tables():
+    """`import forage` is light (its names load on first use); `forage.simulate` brings the engine."""
+    probe = (
+        "import sys, forage\n"
+        "first = sorted({m.split('.')[0] for m in sys.modules} & {'numba', 'pandas'})\n"
+        "forage.simulate\n"
+        "print(first, 'numba' in sys.modules, 'pandas' in sys.modules)\n"
+    )
+    done = subprocess.run([sys.executable, "-c", probe], capture_output=True, text=True)
+    assert done.returncode == 0, done.stderr
+    assert done.stdout.split("\n")[0] == "[] True False"
