@@ -34,7 +34,7 @@ import types
 from collections.abc import Callable
 from importlib.metadata import entry_points
 from pathlib import Path
-from typing import TypeVar
+from typing import ClassVar, TypeVar
 
 from filelock import FileLock
 
@@ -99,6 +99,24 @@ def cache_dir() -> str:
     return str(base / "forage" / f"numba-{source_fingerprint()}")
 
 
+class _FolderCheckedOnce(numba.core.caching.UserProvidedCacheLocator):
+    """Numba's locator of a cache in the folder ``numba.config.CACHE_DIR`` (which :func:`_njit`
+    sets), testing that a folder can be written to once per process instead of once per function
+    (Numba creates and deletes a file there each time: 180 files as forage is imported)."""
+
+    _checked: ClassVar[set[str]] = set()
+
+    def ensure_cache_path(self) -> None:
+        path = self.get_cache_path()
+        if path not in self._checked:
+            super().ensure_cache_path()
+            self._checked.add(path)
+
+
+class _CacheImpl(numba.core.caching.CompileResultCacheImpl):
+    _locator_classes: ClassVar[list[type]] = [_FolderCheckedOnce]
+
+
 class SerialisedCache(numba.core.caching.FunctionCache):
     """Numba's on-disk cache of a function, saving under a lock that every process shares.
 
@@ -108,6 +126,8 @@ class SerialisedCache(numba.core.caching.FunctionCache):
     same number, and one signature would then load the other's machine code. Loads need no lock:
     files are replaced atomically, and an index entry whose data is not written yet reads as a miss.
     """
+
+    _impl_class = _CacheImpl
 
     def _save_overload(self, sig: object, data: object) -> None:
         os.makedirs(cache_dir(), exist_ok=True)
@@ -119,7 +139,14 @@ def _njit(func: F, *, python_callable: bool, **options: object) -> F:
     previous = numba.config.CACHE_DIR
     numba.config.CACHE_DIR = cache_dir()
     try:
-        options = {"_nrt": False, "no_cpython_wrapper": not python_callable, **options}
+        # No C-callable wrapper either: Numba makes one for every function, for passing it as a
+        # first-class function value, which forage never does (a tenth of a cold compile).
+        options = {
+            "_nrt": False,
+            "no_cpython_wrapper": not python_callable,
+            "no_cfunc_wrapper": True,
+            **options,
+        }
         # cache=False, then our cache in place of Numba's (``enable_caching``): Numba's would
         # locate its folder (and test-write a file there) for nothing, 180 times at import.
         dispatcher = numba.njit(nogil=True, **options)(func)
