@@ -292,9 +292,12 @@ def main() -> None:
                     capture_output=True,
                 )
     report["load_at_end"] = load()
-    report["old_commit"] = args.old_commit
     print_report(report, old.name if old else None, new.name)
-    save("first_command", {"first_command": report})
+    stamp = {
+        key: report.pop(key) for key in ("load_at_start", "load_at_end", "uptime") if key in report
+    }
+    stamp["old_commit"] = args.old_commit
+    save("first_command", {name: {**figures, "run": stamp} for name, figures in report.items()})
 
 
 def _uptime() -> str:
