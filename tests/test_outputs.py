@@ -20,7 +20,7 @@ import pytest
 from forage import ResultError
 from forage.cli import main
 from forage.io import write_bytes
-from forage.paper import ALGORITHMS, DISTRIBUTIONS, EXTRA_ALGORITHMS, REPRODUCTION_TABLES
+from forage.paper import ALGORITHMS, DISTRIBUTIONS, REPRODUCTION_TABLES
 from forage.plots import paper_figure_names
 
 CAMPAIGN = """
@@ -161,7 +161,7 @@ def test_two_reproductions_on_one_folder_never_mix(tmp_path):
     assert finished, errors
     table = pd.read_csv(out / "table1.csv")
     runs = pd.read_parquet(out / "runs.parquet")
-    per_seed = len(DISTRIBUTIONS) * len(ALGORITHMS + EXTRA_ALGORITHMS)
+    per_seed = len(DISTRIBUTIONS) * len(ALGORITHMS)  # the paper's alone, without --also
     assert set(table["runs"]) == {len(runs) // per_seed}
     assert (
         len(finished) == 2 or len(runs) // per_seed == finished[0]
