@@ -18,8 +18,8 @@ on both), it measures:
 * the paper run in process (3 robots, 256 targets, 15 m, 60 min), DDSA and MMDF: the engine's
   time (``metrics["wall_time_s"]``) and the whole ``simulate`` call, median of 7 seeds in a
   process that has loaded its compiled code, three processes per tree;
-* the machine's yardstick (``--yardstick``, default ``../shared/yardstick.py``: the paper's job as
-  a bare Numba loop), run between the trees' paper runs;
+* the machine's yardstick (``--yardstick FILE``, a script kept outside the repository that prints
+  the seconds of the paper's job as a bare Numba loop), run between the trees' paper runs;
 * 10,000 robots, 100,000 targets, 300 m, 600 simulated seconds (this tree only: the goal is
   absolute), per algorithm of ``--swarm-algorithms``.
 
@@ -245,8 +245,8 @@ def main() -> None:
     parser.add_argument(
         "--yardstick",
         type=Path,
-        default=REPOSITORY.parent / "shared" / "yardstick.py",
-        help="the machine's yardstick script (default ../shared/yardstick.py)",
+        metavar="FILE",
+        help="the machine's yardstick script, which prints seconds (none: no yardstick)",
     )
     parser.add_argument(
         "--swarm-algorithms",
@@ -262,7 +262,9 @@ def main() -> None:
     )
     args = parser.parse_args()
     sections = set(args.only or ("reproduce", "startup", "swarm"))
-    yardstick = args.yardstick if args.yardstick.is_file() else None
+    yardstick = args.yardstick
+    if yardstick is not None and not yardstick.is_file():
+        parser.error(f"--yardstick: no such file {yardstick}")
     report: dict[str, Any] = {"load_at_start": load(), "uptime": _uptime()}
     with tempfile.TemporaryDirectory(prefix="forage-bench-") as scratch_name:
         scratch = Path(scratch_name)
