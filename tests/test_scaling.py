@@ -22,7 +22,7 @@ from forage.scaling import (
 
 
 def test_sizes_double_from_3_to_768_at_the_papers_density():
-    assert SIZES == tuple(3 * 2**k for k in range(9))
+    assert tuple(3 * 2**k for k in range(9)) == SIZES
     for robots in SIZES:
         s = size_scenario(Scenario(), robots)
         assert s.arena.size**2 / robots == pytest.approx(15.0**2 / 3)

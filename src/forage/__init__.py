@@ -3,7 +3,13 @@
 >>> import forage
 >>> result = forage.simulate(algorithm="mmdf", seed=1)      # doctest: +SKIP
 >>> result.metrics["percent_collected"]                      # doctest: +SKIP
+
+``Result``, ``Scenario`` and ``simulate`` are imported on first use (PEP 562): a command that needs
+neither the engine nor the tables (``forage params``, ``forage --help``) starts without Numba, and
+one that needs only the engine without pandas (docs/benchmarks.md).
 """
+
+from __future__ import annotations
 
 import importlib
 from typing import TYPE_CHECKING, Any
@@ -16,19 +22,6 @@ if TYPE_CHECKING:
     from .simulation import simulate
 
 __version__ = "0.1.0"
-# Imported when first used: importing a light module of the package (forage.campaign.lifeline,
-# which helper processes import first) imports no NumPy, pandas or Numba.
-_LAZY = {"Result": "results", "Scenario": "scenario", "simulate": "simulation"}
-
-
-def __getattr__(name: str) -> Any:
-    if name not in _LAZY:
-        raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
-    value = getattr(importlib.import_module(f".{_LAZY[name]}", __name__), name)
-    globals()[name] = value
-    return value
-
-
 __all__ = [
     "ConfigError",
     "ExecutionError",
@@ -39,3 +32,17 @@ __all__ = [
     "Scenario",
     "simulate",
 ]
+_LAZY = {"Result": ".results", "Scenario": ".scenario", "simulate": ".simulation"}
+
+
+def __getattr__(name: str) -> Any:
+    module = _LAZY.get(name)
+    if module is None:
+        raise AttributeError(f"module 'forage' has no attribute {name!r}")
+    value = getattr(importlib.import_module(module, __name__), name)
+    globals()[name] = value  # later look-ups skip this function
+    return value
+
+
+def __dir__() -> list[str]:
+    return sorted({*globals(), *_LAZY})
