@@ -32,9 +32,9 @@ from .scenario import Scenario
 
 SIZES = (3, 6, 12, 24, 48, 96, 192, 384, 768)
 ALGORITHMS = ("mmdf", "ddsa", "cpfa")
-# Paired replicates per swarm size: enough for a 95% interval everywhere, fewer where a run costs
-# most (a 768-robot hour is about 250 times a 3-robot one).
-REPLICATES = {3: 10, 6: 10, 12: 10, 24: 10, 48: 8, 96: 6, 192: 4, 384: 3, 768: 3}
+# Paired replicates per swarm size: a 95% interval everywhere (two runs give one, wide), fewer
+# where a run costs most (a 768-robot hour is about 250 times a 3-robot one).
+REPLICATES = {3: 10, 6: 10, 12: 10, 24: 10, 48: 8, 96: 6, 192: 4, 384: 2, 768: 2}
 PAPER_ROBOTS, PAPER_ARENA_M, PAPER_TARGETS = 3, 15.0, 256
 DURATION_S = 3600.0
 STUDY_SEED = 2015  # the campaign seed of the study's runs (the year of the CPFA paper)
