@@ -43,24 +43,6 @@ def test_with_contacts_hold_a_standing_robot_is_not_pushed():
     assert abs(world.robots.x[1] - 0.34) < 1e-6
 
 
-def test_a_pushing_crowd_never_overlaps_nor_leaves_the_arena():
-    scenario = Scenario().replace(
-        {"robots.count": 60, "arena.size": 9.0, "targets.count": 200, "duration": 150}
-    )
-    world = world_of(scenario)
-    reach = 4.5 - 0.17
-
-    def check(w, step):
-        xy = np.stack([w.robots.x, w.robots.y], axis=1)
-        d = np.hypot(*(xy[:, None] - xy[None]).transpose(2, 0, 1))
-        d[np.diag_indices(len(xy))] = np.inf
-        assert d.min() >= 0.34 - 1e-9, f"overlap at step {step}"
-        assert np.abs(xy).max() <= reach + 1e-12
-
-    step_through(world, 1500, check)
-    assert world.counters[0].contact_tally[0] > 0  # they did meet
-
-
 # ------------------------------------------------------------------------------ obstacle responses
 def _facing_an_obstacle(**overrides):
     """Robot 0 at (0, 3) facing east, driving to (4, 3); robot 1 stands 0.55 m ahead of it."""

@@ -88,6 +88,7 @@ def test_speed_and_turn_limits_and_unicycle_motion():
 
 
 def test_crowded_swarm_never_overlaps_nor_leaves_the_arena():
+    """A crowd of 40 pushing robots (the default contacts) in an 8 m arena."""
     scenario = Scenario().replace(
         {"robots.count": 40, "arena.size": 8.0, "targets.count": 60, "duration": 200}
     )

@@ -371,6 +371,20 @@ def _end_episode(rob):
 
 
 @jit
+def _episode_goes_on(p, rob):
+    """An episode's step toward its side step (or its waypoint ahead): True while it lasts; it
+    ends, the oldest goal resumed, when that goal is reached or ``sidestep_timeout`` after it was
+    set. False if there is no episode."""
+    if not rob.avoiding:
+        return False
+    rob.sidestep_left -= 1
+    if goal_reached(p, rob) or rob.sidestep_left <= 0:
+        _end_episode(rob)
+        return False
+    return True
+
+
+@jit
 def _side_step(p, rob, mask, nearest):
     """The paper's response (section II): on each event a new side step from where the robot is,
     except while it is turning in place toward its side step (re-planning then, each time its
@@ -385,13 +399,7 @@ def _side_step(p, rob, mask, nearest):
         if (mask & SONAR_RIGHT) and not (mask & SONAR_LEFT):
             turn = p.sidestep_angle
         _goal_ahead(p, rob, rob.est_theta + turn, p.sidestep_distance)
-    if rob.avoiding:
-        rob.sidestep_left -= 1
-        if goal_reached(p, rob) or rob.sidestep_left <= 0:
-            _end_episode(rob)
-            return False
-        return True
-    return False
+    return _episode_goes_on(p, rob)
 
 
 @jit
@@ -425,13 +433,7 @@ def _rotate_away(p, rob, mask, nearest, nest):
         rob.rotate_dir = 1.0 if nest and (mask & SONAR_RIGHT) else -1.0
         _spin(rob)
         return True
-    if rob.avoiding:
-        rob.sidestep_left -= 1
-        if goal_reached(p, rob) or rob.sidestep_left <= 0:
-            _end_episode(rob)
-            return False
-        return True
-    return False
+    return _episode_goes_on(p, rob)
 
 
 @jit
