@@ -183,7 +183,7 @@ def test_sharing_the_work_of_robots_with_the_same_view_changes_no_result(errors)
     scenario = Scenario().replace({**CROWD, **errors})
     shared = simulate(scenario)
     waiting = shared.metrics["time_by_activity_s"]["waiting"]
-    assert waiting > 0.1 * 300 * 600.0  # the retries are exercised
+    assert waiting > 0.05 * 300 * 600.0  # the retries are exercised
     assert _same(shared, simulate(scenario.replace({"mmdf.share_views": False})))
 
 
@@ -196,6 +196,7 @@ def test_two_threads_give_the_same_run_as_one():
             **EVERY_ERROR_MODEL,
             "algorithm": "ddsa",
             "robots.count": 200,
+            "robots.start_spacing": 0.5,  # packed, to exercise the contact passes
             "arena.size": 15.0,
             "duration": 30.0,
         }

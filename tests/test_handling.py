@@ -199,10 +199,17 @@ def test_a_robot_carrying_drives_into_the_nest():
 # -------------------------------------------------------------------------------------- in a run
 @pytest.fixture(scope="module", params=["ddsa", "mmdf"])
 def fine_run(request):
-    """A run recorded at every step (10 Hz)."""
+    """A run recorded at every step (10 Hz), with contacts that hold: a robot standing still for
+    its grasp is then moved by nothing (pushing contacts may shove it: test_crowd_rules.py)."""
     return simulate(
         Scenario().replace(
-            {"algorithm": request.param, "seed": 2, "duration": 1500, "recording.rate": 10.0}
+            {
+                "algorithm": request.param,
+                "seed": 2,
+                "duration": 1500,
+                "recording.rate": 10.0,
+                "robots.contacts": "hold",
+            }
         )
     )
 
@@ -282,9 +289,10 @@ def test_conformance(name):
 
 def test_conformance_at_ten_thousand_robots():
     """The world's rules hold at every step of a 10,000-robot crowd (2.8 robots per m^2 in a 60 m
-    arena: DDSA's spirals pack them about the nest)."""
+    arena: started half a metre apart, DDSA's spirals pack them about the nest)."""
     crowd = Scenario().replace(
         {
+            "robots.start_spacing": 0.5,
             "robots.count": 10_000,
             "targets.count": 20_000,
             "arena.size": 60.0,

@@ -249,10 +249,12 @@ def run_labels(results: Sequence[Result]) -> list[str]:
     if len(results) < 2:
         return [""] * len(results)
     flat = [_flatten(result.scenario.to_dict()) for result in results]
+    # A scenario holds only its own algorithm's section: keys of another's are not differences.
+    shared = set.intersection(*(set(f) for f in flat))
     differing = [
         key
         for key in flat[0]
-        if key != "algorithm" and len({json.dumps(f.get(key)) for f in flat}) > 1
+        if key in shared and key != "algorithm" and len({json.dumps(f[key]) for f in flat}) > 1
     ]
     labels = [
         " · ".join(
