@@ -97,8 +97,11 @@ def register(commands: argparse._SubParsersAction) -> None:
 
     params = commands.add_parser(
         "params",
-        help="list every scenario parameter with its default, unit and meaning",
-        description="List every scenario parameter (dotted names, for --set and campaign grids).",
+        help="list a scenario's parameters with their defaults, units and meanings",
+        description=(
+            "List a scenario's parameters (dotted names, for --set and campaign grids): the common "
+            "sections and its algorithm's (`forage algorithms` lists every algorithm's)."
+        ),
     )
     params.add_argument(
         "--config", metavar="FILE.toml", help="show this scenario's values instead of the defaults"

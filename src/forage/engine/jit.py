@@ -125,6 +125,14 @@ def _njit(func: F, *, python_callable: bool, **options: object) -> F:
         numba.config.CACHE_DIR = previous
 
 
+def inlined(func: F) -> F:
+    """Compile ``func`` like :func:`jit`, but inlined into each compiled caller at Numba's IR
+    level: for the steps one decision is split into, which would otherwise pass their many arrays
+    on every call (MMDF's decide split in four cost 15% of the paper run's CPU time; inlined, none).
+    Compiled callers only."""
+    return _njit(func, python_callable=False, inline="always")
+
+
 def entry(func: F) -> F:
     """Compile ``func`` like :func:`jit`, with the wrapper that lets Python call it: for the few
     functions the Python driver calls (``engine/loop.py``)."""

@@ -44,7 +44,7 @@ from __future__ import annotations
 
 from ...engine.bus import known
 from ...engine.codes import DETECTED, DRIVE, ROLE_COLLECTOR, ROLE_SEARCHER
-from ...engine.jit import jit
+from ...engine.jit import inlined, jit
 from .. import behaviours
 from .camera import camera_swath, inner_corner_inset
 from .collector import believed_position, broadcast, collect_step, end_action
@@ -116,7 +116,7 @@ def start(p, ap, robots, waypoints, memory, shared):
             rob.mode = NEED_TARGET
 
 
-@jit
+@inlined
 def report_in_view(p, c, board, view, r, step, n_seen):
     """Algorithm 1, lines 1-3: robot ``r`` reports every target in view its table has UNKNOWN."""
     robots, targets, messages, seen = view.robots, view.targets, view.messages, view.seen

@@ -27,7 +27,7 @@ from ...engine.codes import (
     UNCLAIMED,
 )
 from ...engine.geometry import angle_between
-from ...engine.jit import jit
+from ...engine.jit import inlined, jit
 from ...engine.recording import log_event
 from ...engine.rules import release_cargo
 from .. import behaviours
@@ -458,7 +458,7 @@ def drop_route(p, c, board, targets, robots, events, mem, r, step):
     mem.route_pos = mem.route_len
 
 
-@jit
+@inlined
 def end_action(p, ap, c, board, view, r, step, completed):
     """What robot ``r`` does as its timed action ``completed`` ends: after a pick-up, claim again
     or (full) head home, its claims left going; after a drop-off, report and release what it
@@ -491,7 +491,7 @@ def end_action(p, ap, c, board, view, r, step, completed):
     return True
 
 
-@jit
+@inlined
 def collect_step(p, ap, c, board, view, r, step, n_seen, mode):
     """The collector's step of robot ``r`` in ``mode`` (Algorithm 2): keep or drop its claim,
     take a target in view, approach and pick up, claim the next, travel, search about a claimed

@@ -6,7 +6,7 @@ from __future__ import annotations
 
 from ...engine.bus import visible
 from ...engine.codes import DRIVE, PIVOT, ROLE_COLLECTOR, ROLE_SEARCHER, SEARCHED, TAKEOVER
-from ...engine.jit import jit
+from ...engine.jit import inlined, jit
 from .. import behaviours
 from .collector import broadcast
 from .heartbeats import presumed_dead
@@ -61,7 +61,7 @@ def finish_search(p, ap, c, board, targets, robots, memory, r, step):
     robots[r].role = ROLE_COLLECTOR
 
 
-@jit
+@inlined
 def search_step(p, ap, c, board, view, r, step, mode):
     """The searcher's step of robot ``r`` in ``mode``: cover its region waypoint after waypoint
     (or a dead searcher's, until another robot is found to cover it), then become a collector;
