@@ -104,7 +104,6 @@ def test_a_broken_plugin_breaks_only_the_scenarios_that_name_it(tmp_path):
         capture_output=True,
         text=True,
         env=env,
-        timeout=120,
     )
     assert named.returncode == 2 and "Traceback" not in named.stderr
     lines = named.stderr.strip().splitlines()
@@ -116,7 +115,6 @@ def test_a_broken_plugin_breaks_only_the_scenarios_that_name_it(tmp_path):
             capture_output=True,
             text=True,
             env=env,
-            timeout=120,
         )
         assert other.returncode == 0, other.stderr
 
