@@ -44,7 +44,7 @@ from __future__ import annotations
 
 from ...engine.bus import known
 from ...engine.codes import DETECTED, DRIVE, ROLE_COLLECTOR, ROLE_SEARCHER
-from ...engine.jit import jit
+from ...engine.jit import inlined, jit
 from .. import behaviours
 from .camera import camera_swath, inner_corner_inset
 from .collector import believed_position, broadcast, collect_step, end_action
@@ -57,14 +57,21 @@ from .planning import (
 )
 from .searcher import search_step
 from .state import (
+    APPROACH,
     DECIDED,
+    GO_TO_HOME,
+    GO_TO_TARGET,
+    IDLE,
     MEMORY,
     MODE_ACTIVITY,
     MODE_NAMES,
     NAME,
     NEED_TARGET,
     PARAMS,
+    PARK,
     SEARCH,
+    SEARCH_TARGET,
+    WAIT,
     Board,
     Params,
     memory,
@@ -80,13 +87,22 @@ SUMMARY = (
 USES_BUS = True
 
 __all__ = [
+    "APPROACH",
+    "GO_TO_HOME",
+    "GO_TO_TARGET",
+    "IDLE",
     "MEMORY",
     "MODE_ACTIVITY",
     "MODE_NAMES",
     "NAME",
+    "NEED_TARGET",
     "PARAMS",
+    "PARK",
+    "SEARCH",
+    "SEARCH_TARGET",
     "SUMMARY",
     "USES_BUS",
+    "WAIT",
     "Params",
     "camera_swath",
     "decide",
@@ -116,7 +132,7 @@ def start(p, ap, robots, waypoints, memory, shared):
             rob.mode = NEED_TARGET
 
 
-@jit
+@inlined
 def report_in_view(p, c, board, view, r, step, n_seen):
     """Algorithm 1, lines 1-3: robot ``r`` reports every target in view its table has UNKNOWN."""
     robots, targets, messages, seen = view.robots, view.targets, view.messages, view.seen
