@@ -195,7 +195,9 @@ def test_contact_heatmap_and_contacts_layer_mark_where_robots_met(open_replay, r
         "forageReplay.setLayer('encounters', false); forageReplay.setLayer('heatEncounters', true)"
     )
     heat = replay.screenshot()
-    assert np.abs(heat[point[1], point[0]] - before[point[1], point[0]]).sum() > 30
+    x, y = point  # the heat cell holding the contact, within a robot's reach of it, is painted
+    window = (slice(max(0, y - radius), y + radius + 1), slice(max(0, x - radius), x + radius + 1))
+    assert np.abs(heat[window].astype(int) - before[window].astype(int)).sum(axis=-1).max() > 30
 
 
 # ---------------------------------------------------------------------------------- inspection

@@ -16,7 +16,7 @@ def register(commands: argparse._SubParsersAction) -> None:
         help="a study: several nests, capacity, arenas with obstacles, the swarm's size",
         description="Run one of the studies of the paper's future work (docs/future-work.md): its "
         "shipped campaign (MMDF, DDSA and CPFA, paired runs) into OUT, resuming what OUT holds, then "
-        "write OUT/NAME.md (percent collected by 15, 30 and 60 min, mean and 95%% confidence "
+        "write OUT/NAME.md (percent collected by 15, 30 and 60 min, mean and 95% confidence "
         "interval) and its figure. Studies: nests (1, 2, 4 nests), capacity (1, 2, 4, 8), arenas "
         "(square, L-shaped, two obstacle maps); swarm (3 to 768 robots at the paper's density: "
         "delivered per robot-hour on log axes against the nest's limit, and the time budget per "
@@ -28,7 +28,7 @@ def register(commands: argparse._SubParsersAction) -> None:
         "--replicates",
         type=int,
         metavar="N",
-        help="paired runs per point (default: the campaign's, 10; swarm: 10 down to 3 at "
+        help="paired runs per point (default: the campaign's, 10; swarm: 10 down to 2 at "
         "the largest sizes)",
     )
     study.add_argument(
