@@ -27,20 +27,11 @@ import time
 from pathlib import Path
 
 import forage
+from bench_viewer import CHROMIUM_ARGS, VIEWPORT  # the same headless browser and window
 from forage.viewer import page as page_module
 from forage.viewer import write_replay
 from results_file import save
 
-CHROMIUM_ARGS = [
-    "--headless=new",
-    "--no-sandbox",
-    "--disable-gpu",
-    "--disable-background-networking",
-    "--disable-component-update",
-    "--disable-sync",
-    "--no-first-run",
-]
-VIEWPORT = {"width": 1400, "height": 900}
 SWARM = {
     "algorithm": "ddsa",
     "robots": 1000,
