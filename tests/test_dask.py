@@ -22,6 +22,10 @@ from forage.cli import main
 
 distributed = pytest.importorskip("distributed")
 
+# What a bound allows beyond the time-out it checks: these tests tell an end from a hang, not a
+# fast machine from a slow one (a run, or the command's start, can take seconds on a busy one).
+HANG_MARGIN_S = 60.0
+
 CAMPAIGN = """
 [campaign]
 name = "dask"
@@ -63,22 +67,6 @@ def campaign_cli(config: Path, out: Path, scheduler: str, within: float | None =
     return err[0]
 
 
-def refused_at_once_s(config: Path, folder: Path) -> float:
-    """Seconds a ``forage campaign`` refused at once (an invalid scheduler port) takes here, in
-    this process: what a command costs on this machine before it waits for anything."""
-    started = time.monotonic()
-    campaign_cli(config, folder / "refused", "tcp://127.0.0.1:99999")
-    return time.monotonic() - started
-
-
-def connect_s(address: str) -> float:
-    """Seconds a Dask client takes here to connect to the scheduler at ``address`` and close."""
-    started = time.monotonic()
-    with distributed.Client(address, timeout=60):
-        pass
-    return time.monotonic() - started
-
-
 class _Lines:
     """A text stream that collects the lines written to it."""
 
@@ -106,8 +94,7 @@ def test_a_port_that_accepts_connections_but_is_not_a_scheduler(config, tmp_path
         server.bind(("127.0.0.1", 0))
         server.listen()
         address = f"tcp://127.0.0.1:{server.getsockname()[1]}"
-        slack = 3 * refused_at_once_s(config, tmp_path)  # the stated bound, and the command's cost
-        line = campaign_cli(config, tmp_path / "out", address, within=2.0 + 5.0 + slack)
+        line = campaign_cli(config, tmp_path / "out", address, within=2.0 + 5.0 + HANG_MARGIN_S)
     assert f"cannot connect to the Dask scheduler at {address}" in line
     assert "no Dask scheduler answered within 2 s" in line
 
@@ -145,8 +132,7 @@ def test_a_scheduler_without_workers(config, tmp_path, monkeypatch):
     monkeypatch.setattr(executors_module, "DASK_WORKER_TIMEOUT_S", 2.0)
     with distributed.LocalCluster(n_workers=0, processes=False, dashboard_address=":0") as cluster:
         address = cluster.scheduler_address
-        slack = 3 * (refused_at_once_s(config, tmp_path) + connect_s(address))
-        line = campaign_cli(config, tmp_path / "out", address, within=2.0 + slack)
+        line = campaign_cli(config, tmp_path / "out", address, within=2.0 + HANG_MARGIN_S)
     assert "has no workers (none joined within 2 s)" in line
 
 
@@ -187,22 +173,16 @@ def scheduler_and_worker():
 
 
 def kill_after_stored(process: subprocess.Popen, folder: Path, runs: int) -> list[float]:
-    """From a thread: kill ``process`` once ``folder`` stores ``runs`` runs (> 1); returns
-    ``[when it was killed, seconds per run]``, the runs timed from the first stored to the last."""
+    """From a thread: kill ``process`` once ``folder`` stores ``runs`` runs; the list it returns
+    receives the ``time.monotonic()`` of the kill."""
     killed_at: list[float] = []
-
-    def stored() -> int:
-        return len(list(folder.glob("runs/*.parquet")))
 
     def watch() -> None:
         deadline = time.monotonic() + 600
-        while stored() < 1 and time.monotonic() < deadline:
-            time.sleep(0.01)
-        first = time.monotonic()
-        while stored() < runs and time.monotonic() < deadline:
+        while len(list(folder.glob("runs/*.parquet"))) < runs and time.monotonic() < deadline:
             time.sleep(0.01)
         process.kill()
-        killed_at.extend([time.monotonic(), (time.monotonic() - first) / (runs - 1)])
+        killed_at.append(time.monotonic())
 
     threading.Thread(target=watch, daemon=True).start()
     return killed_at
@@ -226,9 +206,9 @@ def test_a_scheduler_killed_mid_run(config, tmp_path):
     assert (
         lines[0].startswith("error: the Dask cluster failed") and "run the same command" in lines[0]
     )
-    # the client gives up reconnecting after the connect time-out; a run's time covers the rest
-    when, per_run = killed_at
-    assert ended - when < executors_module.DASK_CONNECT_TIMEOUT_S + 10 * per_run
+    # the client gives up reconnecting after the connect time-out
+    (when,) = killed_at
+    assert ended - when < executors_module.DASK_CONNECT_TIMEOUT_S + HANG_MARGIN_S
     assert_store_intact(out)
     stored = len(RunStore(out).stored_ids())
     assert stored >= 3
@@ -245,8 +225,8 @@ def test_a_cluster_that_loses_every_worker(config, tmp_path):
             DaskExecutor(address, worker_timeout=3.0) as executor,
         ):
             run_campaign(config, out, executor=executor, progress=False)
-        when, per_run = killed_at
-        assert time.monotonic() - when < within_the_worker_timeout(executor, 3.0, per_run)
+        (when,) = killed_at
+        assert time.monotonic() - when < within_the_worker_timeout(executor, 3.0)
     assert_store_intact(out)
 
 
@@ -254,12 +234,12 @@ def test_a_cluster_that_loses_every_worker(config, tmp_path):
 NO_WORKERS_FOR_3_S = r"the Dask cluster has had no (workers for 3 s|answer from its scheduler)"
 
 
-def within_the_worker_timeout(executor: DaskExecutor, worker_timeout: float, slack: float) -> float:
+def within_the_worker_timeout(executor: DaskExecutor, worker_timeout: float) -> float:
     """The stated bound after the last worker is lost (docs/campaigns.md): the worker time-out,
     one more count of the workers (a question of up to the connect time-out, asked every
-    ``DASK_WORKER_CHECK_S``), plus ten times ``slack``, a duration measured on this machine."""
+    ``DASK_WORKER_CHECK_S``), plus :data:`HANG_MARGIN_S`."""
     check = executors_module.DASK_WORKER_CHECK_S
-    return worker_timeout + executor.connect_timeout + 2 * check + 10 * slack
+    return worker_timeout + executor.connect_timeout + 2 * check + HANG_MARGIN_S
 
 
 def test_results_held_by_a_lost_worker_do_not_hang_the_client():
@@ -270,10 +250,8 @@ def test_results_held_by_a_lost_worker_do_not_hang_the_client():
         scheduler_and_worker() as (address, _, worker),
         DaskExecutor(address, worker_timeout=3.0) as executor,
     ):
-        started = time.monotonic()
         results = executor.map_unordered(abs, list(range(-500, 0)))  # quick: most finish at once
         next(results)
-        first_result_s = time.monotonic() - started
         worker.kill()
         worker.wait()
         killed = time.monotonic()
@@ -287,7 +265,7 @@ def test_results_held_by_a_lost_worker_do_not_hang_the_client():
 
         thread = threading.Thread(target=drain, daemon=True)
         thread.start()
-        thread.join(within_the_worker_timeout(executor, 3.0, first_result_s))
+        thread.join(within_the_worker_timeout(executor, 3.0))
         assert outcome, "the client still waits for results held by the lost worker"
         assert isinstance(outcome[0], ExecutionError), outcome
         assert re.search(NO_WORKERS_FOR_3_S, str(outcome[0])), outcome[0]

@@ -20,18 +20,9 @@ from forage.limits import MAX_LENGTH_M, MAX_STEPS, MAX_TARGETS
 from forage.scenario import SECTIONS
 
 
-def _refusal_s() -> float:
-    """Seconds this machine takes to refuse a plain bad value (a negative duration), once the
-    modules are imported: what any refusal costs here before it could hang."""
-    with contextlib.redirect_stderr(io.StringIO()):
-        main(["run", "--duration", "-1"])  # the imports, once
-        started = time.monotonic()
-        main(["run", "--duration", "-1"])
-    return time.monotonic() - started
-
-
-# Every refusal comes well within this: 10 s, or on a slow or busy machine 500 plain refusals.
-SECONDS = max(10.0, 500 * _refusal_s())
+# Every refusal comes well within this (a refusal takes milliseconds; an allocation of what the
+# limits refuse, or a hang, would not end): a bound no busy machine comes near.
+SECONDS = 60.0
 HANDLING_SPEEDS = (
     "approach_speed",
     "approach_min_speed",

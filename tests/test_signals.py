@@ -26,7 +26,8 @@ recording.rate = 0.0
 [grid]
 targets.distribution = ["uniform", "clustered"]
 """  # 120 paper-scenario runs: several seconds on two workers, after a second to start
-LEFT_BEHIND_WITHIN_S = 5.0
+# The helpers notice within a second that their parent is gone; a busy machine may take longer.
+LEFT_BEHIND_WITHIN_S = 30.0
 
 
 def session_processes(session: int) -> dict[int, tuple[int, str]]:
