@@ -19,7 +19,6 @@ from forage.cli import main
 from forage.limits import MAX_LENGTH_M, MAX_STEPS, MAX_TARGETS
 from forage.scenario import SECTIONS
 
-
 # Every refusal comes well within this (a refusal takes milliseconds; an allocation of what the
 # limits refuse, or a hang, would not end): a bound no busy machine comes near.
 SECONDS = 60.0
