@@ -177,9 +177,22 @@ def compare(saved: dict, now: dict) -> list[str]:
     if saved["plan"] != now["plan"]:
         changed.append("plan")
     for key, value in saved["metrics"].items():
-        if now["metrics"].get(key) != value:
+        if not _same_metric(value, now["metrics"].get(key)):
             changed.append(f"metrics.{key}")
     return changed
+
+
+def _same_metric(saved: str, now: str | None) -> bool:
+    """Equal JSON texts; or, for counts by name (such as ``messages`` per topic), equal on the
+    names the saved one has, where a name now absent counted 0 (a topic its algorithm lacks)."""
+    if now == saved:
+        return True
+    if now is None:
+        return False
+    old, new = json.loads(saved), json.loads(now)
+    if not (isinstance(old, dict) and isinstance(new, dict)):
+        return False
+    return all(new.get(name, 0) == count for name, count in old.items())
 
 
 def main() -> int:

@@ -66,7 +66,7 @@ def test_messages_are_counted_per_topic_and_private_notes_are_not():
     world, _, c = _bus_world()
     for topic in (codes.DETECTED, codes.DETECTED, codes.CLAIMED, codes.PICKED_UP, codes.MARK_LOST):
         _publish(world, topic, 1, 2, step=5)
-    assert list(c.published) == [2, 1, 0, 1, 0, 0, 0, 0]
+    assert list(c.published) == [2, 1, 0, 1, 0] + [0] * (codes.MAX_TOPICS - 5)
     assert c.messages == 5
 
 
@@ -130,3 +130,25 @@ def test_known_agrees_with_the_fold_whatever_reached_the_robot():
                 assert found == (folded != codes.T_UNKNOWN), (t, r, step, folded)
                 answers.add(found)
     assert answers == {True, False}
+
+
+def test_an_algorithm_s_own_topics_are_indexed_as_it_declares():
+    """A topic about a target joins that target's chain (the target tables ignore it); one about
+    a robot or a place stays out of every chain. Each is counted under its own code."""
+    world, p, c = _bus_world()
+    first = codes.FIRST_ALGORITHM_TOPIC
+    p.topic_about[first : first + 3] = (
+        codes.TOPIC_ABOUT_TARGET,
+        codes.TOPIC_ABOUT_ROBOT,
+        codes.TOPIC_ABOUT_PLACE,
+    )
+    detected = _publish(world, codes.DETECTED, 1, 2, step=5)
+    about_target = _publish(world, first, 1, 2, step=6)
+    _publish(world, first + 1, 1, 3, step=6)  # about robot 3: target 3 keeps no chain
+    _publish(world, first + 2, 1, -1, step=6)
+    assert world.targets[2].first_msg == detected and world.targets[2].last_msg == about_target
+    assert world.messages[detected].next_same_target == about_target
+    assert world.targets[3].first_msg == -1
+    assert list(c.published[first : first + 3]) == [1, 1, 1]
+    view = bus.target_view(p, world.messages, world.targets, 2, 1, 6)
+    assert view[0] == codes.T_DETECTED  # the table folds the engine's topics only

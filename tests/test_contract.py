@@ -16,7 +16,7 @@ import pytest
 
 from forage import Scenario, simulate
 from forage.algorithms import registry
-from forage.algorithms.contract import DECIDE_ARGUMENTS, check_module
+from forage.algorithms.contract import DECIDE_ARGUMENTS, Topic, check_module
 from forage.assembly import assemble
 from forage.conformance import check_algorithm
 from forage.errors import ConfigError
@@ -165,6 +165,18 @@ def _decide_with_two_arguments_swapped():
         ({"parameters": None}, "PARAMS is set, so parameters"),
         ({"plan": None}, "plan(scenario) is missing"),
         ({"USES_BUS": "no"}, "USES_BUS must be a bool"),
+        ({"TOPICS": ("found",)}, "TOPICS must be a tuple of forage.algorithms.contract.Topic"),
+        ({"TOPICS": (Topic("found", "place"),)}, "TOPICS are declared, so USES_BUS must be True"),
+        ({"TOPICS": (Topic("claimed", "target"),), "USES_BUS": True}, "is the engine's"),
+        ({"TOPICS": (Topic("a", "place"), Topic("a", "robot")), "USES_BUS": True}, "declared twice"),
+        ({"TOPICS": (Topic("found", "sky"),), "USES_BUS": True}, "one of target, robot, place"),
+        (
+            {"TOPICS": tuple(Topic(f"t{i}", "place") for i in range(11)), "USES_BUS": True},
+            "the bus takes at most 10",
+        ),
+        ({"LAYERS": frozenset({"heat"})}, "LAYERS names heat"),
+        ({"LAYERS": frozenset({"sectors"})}, "sector_half_angle(scenario) must give"),
+        ({"COLOUR": "blue"}, "COLOUR must be a colour as #rrggbb"),
     ],
 )
 def test_the_contract_check_rejects_each_kind_of_malformed_algorithm(changes, message):

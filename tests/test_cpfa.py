@@ -39,7 +39,7 @@ def lay_pheromone(world, robot, x, y, step):
         world.targets,
         world.robots,
         reports,
-        codes.PHEROMONE,
+        cpfa.PHEROMONE,
         robot,
         -1,
         x,

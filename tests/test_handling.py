@@ -12,7 +12,7 @@ import pytest
 
 from conftest import placed_world
 from forage import Scenario, simulate
-from forage.algorithms import behaviours, ddsa, mmdf
+from forage.algorithms import behaviours, contract, ddsa, mmdf
 from forage.algorithms.registry import algorithm_names
 from forage.conformance import check_algorithm
 from forage.engine import codes, loop, rules, sensors
@@ -36,7 +36,7 @@ def carrying_world(pose, algorithm, **overrides):
         p, c, rob, 0, world.cargo, world.targets, world.target_grid, world.events, 0, 0
     )
     rob.action = codes.NO_ACTION
-    rob.role = codes.ROLE_FORAGER if algorithm == "ddsa" else codes.ROLE_COLLECTOR
+    rob.role = contract.ROLE_FORAGER if algorithm == "ddsa" else contract.ROLE_COLLECTOR
     rob.wp_next = rob.wp_end
     rob.mode = ddsa.RETURN if algorithm == "ddsa" else mmdf.GO_TO_HOME
     behaviours.head_home(p, rob)
@@ -155,7 +155,7 @@ def test_the_final_approach_is_slow_and_the_grasp_stands_still(algorithm):
     if algorithm == "ddsa":
         rob.mode[0] = ddsa.SEARCH
     else:
-        rob.role[0], rob.mode[0] = codes.ROLE_COLLECTOR, mmdf.NEED_TARGET
+        rob.role[0], rob.mode[0] = contract.ROLE_COLLECTOR, mmdf.NEED_TARGET
     rob.wp_next[0] = rob.wp_end[0]
     rob.goal_x[0], rob.goal_y[0], rob.motion[0] = 6.0, 2.0, codes.DRIVE
     rows = trace(world, 200)

@@ -10,7 +10,7 @@ import pytest
 
 from conftest import placed_world, publish
 from forage import Scenario, simulate
-from forage.algorithms import mmdf
+from forage.algorithms import contract, mmdf
 from forage.algorithms.mmdf import sectors
 from forage.engine import bus, codes, loop
 from forage.engine.state import grown
@@ -27,7 +27,7 @@ def collector_world(poses, targets, reported=(), claims=(), **overrides):
         messages=grown(world.messages, 4 * ROOM), events=grown(world.events, 4 * ROOM)
     )
     rob = world.robots
-    rob.role = codes.ROLE_COLLECTOR
+    rob.role = contract.ROLE_COLLECTOR
     rob.mode = mmdf.NEED_TARGET
     rob.wp_next = rob.wp_end
     for target, x, y in reported:

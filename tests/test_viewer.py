@@ -290,3 +290,20 @@ def test_every_command_has_help(command, capsys):
         main([command, "--help"])
     assert exit_info.value.code == 0
     assert "RESULT_DIR" in capsys.readouterr().out
+
+
+def test_a_mode_has_one_colour_in_every_algorithm_and_none_shares_one_within_an_algorithm():
+    from forage.algorithms.registry import algorithm_names, get_algorithm
+    from forage.engine.codes import ACTION_NAMES
+
+    seen: dict[str, str] = {}
+    for name in algorithm_names():
+        shown = (*get_algorithm(name).load().MODE_NAMES, *ACTION_NAMES[1:])
+        colours = style.mode_colours(shown)
+        assert len(set(colours)) == len(colours), (name, colours)
+        for mode, colour in zip(shown, colours, strict=True):
+            if mode in style.MODE_COLOURS:
+                assert seen.setdefault(mode, colour) == colour
+    assert style.mode_colours(["search", "approach"])[0] == style.mode_colours(["search"])[0]
+    unknown = style.mode_colours(["search", "dance", "sing"])
+    assert len(set(unknown)) == 3 and unknown[1] not in style.MODE_COLOURS.values()

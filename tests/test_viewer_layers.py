@@ -280,7 +280,8 @@ def test_mode_strip_counts_the_robots_in_each_mode(open_replay, runs):
     replay = open_replay("ddsa")
     result = runs["results"]["ddsa"]
     trajectory = Trajectory.from_result(result)
-    shown, _ = trajectory.shown_modes(result.mode_names())
+    shown, names = trajectory.shown_modes(result.mode_names())
+    colours = style.mode_colours(names)
     chart = replay.page.locator("#charts")
     image = np.asarray(Image.open(io.BytesIO(chart.screenshot())).convert("RGB")).astype(int)
     box = chart.bounding_box()
@@ -291,8 +292,8 @@ def test_mode_strip_counts_the_robots_in_each_mode(open_replay, runs):
         column = image[strip_top : strip_top + 16, x]
         present = {
             m
-            for m in range(len(style.MODE_COLOURS))
-            if (np.abs(column - rgb(style.MODE_COLOURS[m])).sum(axis=-1) < 30).sum() >= 4
+            for m, colour in enumerate(colours)
+            if (np.abs(column - rgb(colour)).sum(axis=-1) < 30).sum() >= 4
         }
         k = trajectory.sample_index(time)  # 3 px right of the playhead: this sample or the next
         assert present in (set(shown[k].tolist()), set(shown[k + 1].tolist()))

@@ -124,7 +124,6 @@ def check_scenario(scenario: Scenario) -> None:
             f"{_count(ghosts)} false detections ({robots} robots x {_count(steps)} frames), more than the "
             f"limit of {_count(MAX_FALSE_DETECTIONS)}: lower it or shorten duration"
         )
-    _check_heartbeats(scenario)
 
 
 def _check_targets(count: int, name: str) -> None:
@@ -144,10 +143,10 @@ def check_search_passes(name: str, spacing: float, arena_size: float) -> None:
         )
 
 
-def _check_heartbeats(scenario: Scenario) -> None:
+def check_heartbeats(scenario: Scenario) -> None:
+    """Refuse heartbeats so frequent, for their time-out, that checking a silent robot would hang
+    (for an algorithm that listens to them: MMDF's failure takeover calls this)."""
     f = scenario.failures
-    if not (f.takeover and scenario.algorithm == "mmdf"):
-        return
     per_timeout = f.heartbeat_timeout / max(f.heartbeat_interval, scenario.dt)
     if per_timeout > MAX_HEARTBEATS_PER_TIMEOUT:
         raise ConfigError(

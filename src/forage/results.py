@@ -38,7 +38,7 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from .algorithms.contract import Plan
+from .algorithms.contract import ROLE_NAMES, Plan, topic_names_by_code
 from .algorithms.registry import get_algorithm
 from .arena import portable
 from .engine import codes
@@ -135,11 +135,14 @@ class Result:
             metrics = json.loads((folder / "metrics.json").read_text())
             plan = Plan.from_dict(json.loads((folder / "plan.json").read_text()))
             tables = {name: read_parquet(folder / f"{name}.parquet").to_pandas() for name in TABLES}
+            categories: dict[tuple[str, str], tuple[str, ...]] = {
+                ("events", "event"): codes.EVENT_NAMES
+            }
+            categories["messages", "topic"] = message_topics(scenario)
             for (
                 table,
                 column,
-                names,
-            ) in _CATEGORIES:  # Parquet drops the categories of empty columns
+            ), names in categories.items():  # Parquet drops empty ones' categories
                 tables[table][column] = pd.Categorical(tables[table][column], categories=names)
         except (ConfigError, ValueError, KeyError, TypeError, OSError) as exc:
             raise ResultError(
@@ -172,10 +175,12 @@ class Result:
             raise ResultError("damaged result: " + "; ".join(problems))
 
 
-_CATEGORIES = (
-    ("events", "event", codes.EVENT_NAMES),
-    ("messages", "topic", codes.TOPIC_NAMES[: codes.N_TOPICS]),
-)
+def message_topics(scenario: Scenario) -> tuple[str, ...]:
+    """The topics of a run's messages: the engine's, then its algorithm's own, in code order."""
+    module = get_algorithm(scenario.algorithm).load()
+    return tuple(name for name in topic_names_by_code(module) if name is not None)
+
+
 _REQUIRED_COLUMNS = {
     "targets": ("id", "x", "y", "delivered_time"),
     "robots": ("id", "distance_m"),
@@ -227,7 +232,7 @@ def _robot_columns(scenario: Scenario, world: Any) -> dict[str, Any]:
         **budget,
         "search_skipped_m": np.ascontiguousarray(rb.skipped),
         "died_at_s": _times(np.where(rb.alive, -1, rb.death_step), dt),
-        "final_role": [codes.ROLE_NAMES[k] for k in rb.role],
+        "final_role": [ROLE_NAMES[k] for k in rb.role],
         "final_mode": [module.MODE_NAMES[k] for k in rb.mode],
         "nest": rb.nest + 1,
         "trips": rb.trips,
@@ -317,14 +322,15 @@ def build_result(scenario: Scenario, plan: Plan, layout_groups: np.ndarray, outc
     )
     log = w.messages[: int(c.messages)]
     log = log[log.topic != codes.MARK_LOST]
-    # Messages about targets name the target; "searched" and "takeover" name a robot (as 1..N).
-    robot_subject = (log.topic == codes.SEARCHED) | (log.topic == codes.TAKEOVER)
+    # Messages about targets name the target, those about a robot name it (as 1..N).
+    robot_subject = w.params[0].topic_about[log.topic] == codes.TOPIC_ABOUT_ROBOT
+    by_code = topic_names_by_code(get_algorithm(scenario.algorithm).load())
+    names = [name for name in by_code if name is not None]
+    category = np.array([names.index(n) if n is not None else -1 for n in by_code], dtype=np.int8)
     messages = pd.DataFrame(
         {
             "time": _times(log.step, dt),
-            "topic": pd.Categorical.from_codes(
-                log.topic.astype(np.int8), codes.TOPIC_NAMES[: codes.N_TOPICS]
-            ),
+            "topic": pd.Categorical.from_codes(category[log.topic], names),
             "sender": log.sender + 1,
             "target": np.where(robot_subject, log.target + 1, log.target),
             "x": log.x,
@@ -361,7 +367,8 @@ def _metrics(
     pairs, pairs_nest, walls, walls_nest = (int(v) for v in c.contact_tally)
     obstacle = int(rb["obstacle_events"].sum())
     nest_obstacle = int(rb["nest_area_obstacle_events"].sum())
-    published = {codes.TOPIC_NAMES[k]: int(c.published[k]) for k in range(codes.N_TOPICS)}
+    by_code = topic_names_by_code(get_algorithm(s.algorithm).load())
+    published = {name: int(c.published[k]) for k, name in enumerate(by_code) if name is not None}
     activity = {name: float(rb[f"{name}_s"].sum()) for name in codes.ACTIVITY_NAMES}
     budget = {name: float(rb[f"budget_{name}_s"].sum()) for name in codes.BUDGET_NAMES}
     return {

@@ -28,8 +28,9 @@ from matplotlib.patches import Rectangle, Wedge
 from matplotlib.ticker import FuncFormatter, MaxNLocator, MultipleLocator
 from matplotlib.transforms import Bbox, TransformedBbox
 
+from .algorithms.contract import ROLE_NAMES, layers_of
+from .algorithms.registry import get_algorithm
 from .arena import robot_nests, shape_of
-from .engine.codes import ROLE_NAMES
 from .errors import ConfigError, ForageError
 from .io import written_whole
 from .plots import draw_arena, draw_regions
@@ -153,9 +154,9 @@ class FrameRenderer:
         self.scenario = result.scenario
         self.trajectory = Trajectory.from_result(result)
         self.targets = TargetTimeline.from_result(result)
-        self.sectors = (
-            SectorTimeline.from_result(result) if self.scenario.algorithm == "mmdf" else None
-        )
+        module = get_algorithm(self.scenario.algorithm).load()
+        has_sectors = "sectors" in layers_of(module)
+        self.sectors = SectorTimeline.from_result(result) if has_sectors else None
         shape = shape_of(self.scenario)  # each robot's sectors have their apex at its nest
         self.sector_apex = [
             (shape.nests[k].x, shape.nests[k].y)
@@ -315,8 +316,10 @@ class FrameRenderer:
             ]
         else:
             handles += [
-                disc(style.pick(style.MODE_COLOURS, m), name)
-                for m, name in enumerate(self.mode_names)
+                disc(colour, name)
+                for m, (name, colour) in enumerate(
+                    zip(self.mode_names, style.mode_colours(self.mode_names), strict=True)
+                )
                 if (self.shown_modes == m).any()
             ]
         roles = np.unique(self.trajectory.role)
@@ -494,7 +497,8 @@ class FrameRenderer:
         if self.colour_key == "robot":
             fill = [self._robot_colour(r) for r in range(self.robot_count)]
         else:
-            fill = [style.pick(style.MODE_COLOURS, m) for m in self.shown_modes[sample]]
+            colours = style.mode_colours(self.mode_names)
+            fill = [colours[m] for m in self.shown_modes[sample]]
         self.robot_artist.set_offsets(np.column_stack([x, y]))
         self.robot_artist.set_facecolor(fill)
         self.robot_artist.set_edgecolor([style.ROLE_COLOURS[k] for k in tr.role[sample]])

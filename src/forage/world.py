@@ -152,6 +152,7 @@ def initial_world(
     robot_seeds, bus_seed, noise_seeds, failure_seed = seeds.spawn(4)
     n, m = scenario.robots.count, len(positions)
     params = make_params(scenario, m, bus_seed.generate_state(3, dtype=np.uint64))
+    params[0].topic_about[:] = algorithm.topic_about
     p = params[0]
     robots, flat_waypoints = st.allocate_robots(
         start_poses(scenario),

@@ -32,3 +32,22 @@ def test_it_runs_and_collects_with_its_own_parameters():
 
 def test_it_keeps_the_rules_of_the_world():
     check_algorithm("random-walk")
+
+
+def test_it_publishes_its_own_topic_and_follows_it():
+    result = forage.simulate(algorithm="random-walk", seed=1, duration=1800.0)
+    found = result.messages[result.messages["topic"] == "found"]
+    assert len(found) == result.metrics["messages"]["found"] == int(result.robots["pickups"].sum())
+    assert found["target"].isna().all() or (found["target"] == -1).all()  # a place, no target
+    deaf = forage.simulate(
+        forage.Scenario().replace(
+            {
+                "algorithm": "random-walk",
+                "seed": 1,
+                "duration": 1800.0,
+                "random-walk.recruit_radius": 0.0,
+            }
+        )
+    )
+    assert deaf.metrics["messages"]["found"] == int(deaf.robots["pickups"].sum())
+    assert not deaf.trajectory[["x", "y"]].equals(result.trajectory[["x", "y"]])  # finds recruit

@@ -11,6 +11,13 @@ An algorithm is one module (or package) that owns everything of its own. Its att
                     its unit, range and meaning; its ``check(scenario)`` may refuse values
                     that depend on other sections (``forage.limits.check_search_passes``)
 ``USES_BUS``        whether it publishes messages (if not, its runs get no message log)
+``TOPICS``          optional: its own message topics, a tuple of :class:`Topic` (the engine's
+                    are the paper's: detected, claimed, unclaimed, picked_up, dropped_off); the
+                    i-th is published with code :func:`topic_codes` ``[i]``
+``LAYERS``          optional: what the replay and video draw of it beyond every algorithm's
+                    robots, targets and messages, a set of :data:`LAYER_NAMES` (``"sectors"``:
+                    the sectors its claims lock, from ``sector_half_angle(scenario)`` in rad)
+``COLOUR``          optional: its colour in figures that compare algorithms (``#rrggbb``)
 ``MODE_NAMES``      the names of its state-machine states (``robots.mode`` indexes them)
 ``MODE_ACTIVITY``   (len(MODE_NAMES),) int8: what each mode counts as (``engine.codes.ACT_*``)
 ``PARAMS``          the NumPy record type of its compiled parameters, or None
@@ -47,7 +54,14 @@ from typing import Any, NoReturn, Protocol
 
 import numpy as np
 
-from ..engine.codes import AVOID_NAMES, N_ACTIVITIES
+from ..engine.codes import (
+    AVOID_NAMES,
+    FIRST_ALGORITHM_TOPIC,
+    MAX_TOPICS,
+    N_ACTIVITIES,
+    TOPIC_ABOUT_NAMES,
+    TOPIC_NAMES,
+)
 from ..engine.state import NO_RECORD, algorithm_tag, records
 from ..errors import ConfigError
 from ..params import Section, param
@@ -66,7 +80,64 @@ DECIDE_ARGUMENTS: tuple[tuple[str, str], ...] = (
     ("completed", "the timed action that ended this step (engine.codes PICKING, ...) or NO_ACTION"),
 )
 START_ARGUMENTS = ("p", "ap", "robots", "waypoints", "memory", "shared")
+#: What the replay and the video can draw of an algorithm beyond what every run has.
+LAYER_NAMES = ("sectors",)
+#: Roles (``robots.role``, the trajectory's ``role``): every algorithm's robots start as foragers;
+#: one that splits the work names the share each robot has taken.
+ROLE_FORAGER = 0  # searches and collects (DDSA, CPFA)
+ROLE_SEARCHER = 1  # searches a region of its own (MMDF)
+ROLE_COLLECTOR = 2  # collects what searchers reported (MMDF)
+ROLE_NAMES = ("forager", "searcher", "collector")
 FINISHED_ARGUMENTS = ("rob",)
+
+
+@dataclass(frozen=True)
+class Topic:
+    """A message topic of an algorithm's own, as its module's ``TOPICS`` declares it.
+
+    Attributes:
+        name: its name in the messages table, the metrics and the campaign tables (``messages_NAME``);
+            unlike the engine's topics (engine.codes.TOPIC_NAMES).
+        about: what a message's ``target`` field names, and so how the bus indexes it: ``"target"``
+            (a target's index: the message joins that target's chain, walked by whoever reads the
+            target's messages; the target tables ignore it), ``"robot"`` (a robot's index, 1-based
+            in the messages table) or ``"place"`` (none: its x and y are the subject); the last
+            two are in the log only, read from it in publication order.
+        meaning: one line for the docs.
+    """
+
+    name: str
+    about: str
+    meaning: str = ""
+
+    @property
+    def about_code(self) -> int:
+        """The engine's code of ``about`` (engine.codes.TOPIC_ABOUT_*)."""
+        return TOPIC_ABOUT_NAMES.index(self.about)
+
+
+def topic_codes(topics: tuple[Topic, ...]) -> tuple[int, ...]:
+    """The codes an algorithm publishes its ``topics`` with, in order."""
+    return tuple(FIRST_ALGORITHM_TOPIC + i for i in range(len(topics)))
+
+
+def topic_names_by_code(module: ModuleType) -> list[str | None]:
+    """(MAX_TOPICS,) the name of every topic code in runs of ``module`` (None: no topic)."""
+    names: list[str | None] = [None] * MAX_TOPICS
+    names[: len(TOPIC_NAMES)] = TOPIC_NAMES
+    for code, topic in zip(topic_codes(topics_of(module)), topics_of(module), strict=True):
+        names[code] = topic.name
+    return names
+
+
+def topics_of(module: ModuleType) -> tuple[Topic, ...]:
+    """The algorithm's own topics (none if it declares none)."""
+    return tuple(getattr(module, "TOPICS", ()))
+
+
+def layers_of(module: ModuleType) -> frozenset[str]:
+    """What the replay and the video draw of the algorithm beyond every run's layers."""
+    return frozenset(getattr(module, "LAYERS", ()))
 
 
 def obstacle_response_param(default: str, source: str) -> Any:
@@ -181,6 +252,8 @@ class Parts:
         memory: (N,) its MEMORY (or placeholder records).
         shared: its shared state (empty if it shares nothing).
         uses_bus: whether it publishes messages.
+        topic_about: (MAX_TOPICS,) int8, what each topic code's target field names
+            (engine.codes.TOPIC_ABOUT_*; -1 for codes that are no topic of the algorithm's own).
     """
 
     tag: np.ndarray
@@ -188,6 +261,7 @@ class Parts:
     memory: np.recarray
     shared: tuple
     uses_bus: bool
+    topic_about: np.ndarray
 
 
 def parts_of(module: ModuleType, scenario: Any, plan: Plan) -> Parts:
@@ -196,12 +270,16 @@ def parts_of(module: ModuleType, scenario: Any, plan: Plan) -> Parts:
     params = module.parameters(scenario) if module.PARAMS is not None else records(1, NO_RECORD)
     memory = module.memory(scenario, plan) if module.MEMORY is not None else records(n, NO_RECORD)
     shared = module.shared(scenario, plan) if hasattr(module, "shared") else ()
+    topic_about = np.full(MAX_TOPICS, -1, dtype=np.int8)
+    for code, topic in zip(topic_codes(topics_of(module)), topics_of(module), strict=True):
+        topic_about[code] = topic.about_code
     return Parts(
         tag=np.zeros(0, dtype=algorithm_tag(module.__name__)),
         params=params,
         memory=memory,
         shared=shared,
         uses_bus=module.USES_BUS,
+        topic_about=topic_about,
     )
 
 
@@ -212,6 +290,27 @@ def _arguments(function: Any) -> tuple[str, ...] | None:
         return tuple(inspect.signature(target).parameters)
     except (TypeError, ValueError):
         return None
+
+
+def _check_topics(module: ModuleType, fail: Any) -> None:
+    """Fail unless the module's ``TOPICS`` are :class:`Topic` values with new, distinct names and
+    known subjects, few enough for the bus, and the module uses the bus if it has any."""
+    topics = getattr(module, "TOPICS", ())
+    if not (isinstance(topics, tuple) and all(isinstance(t, Topic) for t in topics)):
+        fail("TOPICS must be a tuple of forage.algorithms.contract.Topic")
+    most = MAX_TOPICS - FIRST_ALGORITHM_TOPIC
+    if len(topics) > most:
+        fail(f"TOPICS has {len(topics)} topics; the bus takes at most {most} of an algorithm's own")
+    names = [t.name for t in topics]
+    for topic in topics:
+        if topic.name in TOPIC_NAMES or names.count(topic.name) > 1:
+            fail(f"topic {topic.name!r} is the engine's or declared twice")
+        if topic.about not in TOPIC_ABOUT_NAMES:
+            fail(
+                f"topic {topic.name!r} is about {topic.about!r}: one of {', '.join(TOPIC_ABOUT_NAMES)}"
+            )
+    if topics and not module.USES_BUS:
+        fail("TOPICS are declared, so USES_BUS must be True")
 
 
 def check_module(name: str, module: ModuleType) -> None:
@@ -249,6 +348,15 @@ def check_module(name: str, module: ModuleType) -> None:
             fail(f"{record} must be a NumPy record type (with fields), or None")
         if dtype is not None and not callable(getattr(module, builder, None)):
             fail(f"{record} is set, so {builder}(...) must build its records")
+    _check_topics(module, fail)
+    unknown = layers_of(module) - set(LAYER_NAMES)
+    if unknown:
+        fail(f"LAYERS names {', '.join(sorted(unknown))}; the layers are {', '.join(LAYER_NAMES)}")
+    if "sectors" in layers_of(module) and not callable(getattr(module, "sector_half_angle", None)):
+        fail("LAYERS has sectors, so sector_half_angle(scenario) must give their half-angle (rad)")
+    colour = getattr(module, "COLOUR", "#000000")
+    if not (isinstance(colour, str) and len(colour) == 7 and colour.startswith("#")):
+        fail(f"COLOUR must be a colour as #rrggbb, got {colour!r}")
     if not callable(getattr(module, "plan", None)):
         fail("plan(scenario) is missing")
     if hasattr(module, "shared") and not callable(module.shared):

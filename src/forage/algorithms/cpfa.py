@@ -41,9 +41,7 @@ from ..engine.codes import (
     DROP_ON_SIGHT,
     DROPOFF_NAMES,
     DROPPING,
-    PHEROMONE,
     PICKING,
-    ROLE_FORAGER,
 )
 from ..engine.geometry import wrap_angle
 from ..engine.jit import jit
@@ -53,7 +51,7 @@ from ..engine.sensors import sees_home
 from ..engine.state import records
 from ..params import Section, param
 from . import behaviours
-from .contract import Plan, obstacle_response_param
+from .contract import ROLE_FORAGER, Plan, Topic, obstacle_response_param, topic_codes
 
 if TYPE_CHECKING:
     from ..scenario import Scenario
@@ -64,6 +62,10 @@ SUMMARY = (
     "fidelity and pheromone recruitment over the bus"
 )
 USES_BUS = True
+# Its own message topic: where a robot found resources (Pheromone.cpp's waypoint), a place.
+TOPICS = (Topic("pheromone", "place", "a pheromone laid at (x, y), where resources were found"),)
+(PHEROMONE,) = topic_codes(TOPICS)
+COLOUR = "#009e73"  # Okabe-Ito bluish green, in figures that compare algorithms
 LOOK_AHEAD = 1.0  # m: a walk's goal lies this far along its heading, so the robot drives on
 
 

@@ -41,7 +41,6 @@ from ..engine.codes import (
     DROPPING,
     PICKING,
     PIVOT,
-    ROLE_FORAGER,
 )
 from ..engine.geometry import inside_square
 from ..engine.jit import jit
@@ -52,7 +51,7 @@ from ..limits import check_search_passes
 from ..params import Section, param
 from ..territory import Router, clip_path, memo, plan_key, territories
 from . import behaviours
-from .contract import Plan, obstacle_response_param
+from .contract import ROLE_FORAGER, Plan, obstacle_response_param
 
 NAME = "ddsa"
 SUMMARY = (
@@ -60,6 +59,7 @@ SUMMARY = (
     "collect on sight, return to the pick-up point"
 )
 USES_BUS = False
+COLOUR = "#d55e00"  # Okabe-Ito vermilion, in figures that compare algorithms
 
 
 @dataclass(frozen=True)

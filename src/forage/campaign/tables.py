@@ -1,8 +1,10 @@
 """The campaign's tables: one row per run, one row per target per run, and the summary.
 
 Run rows have a fixed schema (:data:`RUN_METRICS`), the same for finished and failed runs, so tables
-from different campaigns stack. The summary gives, per group of runs (a grid point and algorithm),
-the mean and Student-t confidence interval of each metric of :data:`SUMMARY_METRICS`.
+from different campaigns stack; after the engine's message topics come those the campaign's
+algorithms declare (``messages_NAME``, 0 for an algorithm without that topic). The summary gives,
+per group of runs (a grid point and algorithm), the mean and Student-t confidence interval of each
+metric of :data:`SUMMARY_METRICS`.
 """
 
 from __future__ import annotations
@@ -16,10 +18,9 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
-from ..engine.codes import BUDGET_NAMES, N_TOPICS, TOPIC_NAMES
+from ..engine.codes import BUDGET_NAMES, TOPIC_NAMES
 from ..results import CHECKPOINTS_S, Result
 
-TOPICS = TOPIC_NAMES[:N_TOPICS]
 CHECKPOINT_METRICS = tuple(f"percent_collected_{t}s" for t in CHECKPOINTS_S)
 # Columns of every run row after its labels, with their pandas dtypes (nullable: a failed run has
 # no values; a checkpoint past the run's duration has none either).
@@ -35,7 +36,7 @@ RUN_METRICS: dict[str, str] = {
     "contacts_nest_area": "Int64",
     "obstacle_events_total": "Int64",
     "obstacle_events_nest_area": "Int64",
-    **{f"messages_{topic}": "Int64" for topic in TOPICS},
+    **{f"messages_{topic}": "Int64" for topic in TOPIC_NAMES},
     "messages_total": "Int64",
     "distance_m": "float64",
     "search_time_mean_s": "float64",
@@ -85,7 +86,7 @@ def metrics_row(result: Result) -> dict[str, Any]:
         "contacts_nest_area": contacts["nest_area"],
         "obstacle_events_total": obstacles["total"],
         "obstacle_events_nest_area": obstacles["nest_area"],
-        **{f"messages_{topic}": m["messages"][topic] for topic in TOPICS},
+        **{f"messages_{topic}": count for topic, count in m["messages"].items()},
         "messages_total": m["messages_total"],
         "distance_m": m["distance_m"],
         # Time each robot spent searching (for MMDF: when its search ended), mean and latest.
@@ -112,16 +113,45 @@ def _label(value: Any) -> Any:
 
 
 def runs_frame(rows: Sequence[Mapping[str, Any]], label_columns: Sequence[str]) -> pd.DataFrame:
-    """The runs table: labels, then :data:`RUN_COLUMNS`, then :data:`RUN_METRICS`, in row order."""
-    columns = [*label_columns, *RUN_COLUMNS, *RUN_METRICS]
+    """The runs table: labels, then :data:`RUN_COLUMNS`, then :data:`RUN_METRICS` with the
+    algorithms' own message topics after the engine's, in row order."""
+    metrics = _with_algorithm_topics(rows)
+    columns = [*label_columns, *RUN_COLUMNS, *metrics]
+    topics = [name for name in metrics if name not in RUN_METRICS]
     frame = pd.DataFrame(
-        [{name: _label(row.get(name)) for name in columns} for row in rows], columns=columns
+        [
+            {
+                name: _label(
+                    row.get(name, 0 if name in topics and row.get("status") == "ok" else None)
+                )
+                for name in columns
+            }
+            for row in rows
+        ],
+        columns=columns,
     )
-    for name, dtype in RUN_METRICS.items():
+    for name, dtype in metrics.items():
         frame[name] = frame[name].astype(dtype)
     frame["seed"] = frame["seed"].astype("int64")
     frame["error"] = frame["error"].astype("string")
     return frame
+
+
+def _with_algorithm_topics(rows: Sequence[Mapping[str, Any]]) -> dict[str, str]:
+    """:data:`RUN_METRICS` with a ``messages_NAME`` column for every topic of an algorithm's own
+    that a row has, in order of first appearance, after the engine's topics."""
+    own = dict.fromkeys(
+        name
+        for row in rows
+        for name in row
+        if name.startswith("messages_") and name not in RUN_METRICS
+    )
+    out: dict[str, str] = {}
+    for name, dtype in RUN_METRICS.items():
+        if name == "messages_total":
+            out.update(dict.fromkeys(own, "Int64"))
+        out[name] = dtype
+    return out
 
 
 @dataclass(frozen=True)

@@ -13,10 +13,12 @@ messages about t that have reached r (its own included; what a robot sees itself
 collector's private MARK_LOST note is a message only its sender can read). Tables are evaluated on
 demand, so a broadcast costs O(1) instead of O(N) and memory grows with messages, not with N x M.
 
-The log keeps three chains: messages per target (for tables), *sector* messages per sender (claimed,
-unclaimed, picked_up, dropped_off: for sector locks such as MMDF's), and located reports (detected,
-claimed) per polar cell around the nest (``report_heads``, ``report_rings``: for nearest-target
-searches; a reader may unlink the reports of targets no table can show as DETECTED again).
+The log keeps three chains: messages per target (for tables), *claim* messages per sender (claimed,
+unclaimed, picked_up, dropped_off: what a robot has taken on, for locks such as MMDF's sectors), and
+located reports (detected, claimed) per polar cell around the nest (``report_heads``,
+``report_rings``: for nearest-target searches; a reader may unlink the reports of targets no table
+can show as DETECTED again). An algorithm's own topics (algorithms.contract.Topic) join the chain of
+the target they are about, or none (about a robot or a place: read from the log).
 """
 
 from __future__ import annotations
@@ -27,17 +29,16 @@ from .codes import (
     CLAIMED,
     DETECTED,
     DROPPED_OFF,
+    FIRST_ALGORITHM_TOPIC,
     MARK_LOST,
-    PHEROMONE,
     PICKED_UP,
-    SEARCHED,
     T_CARRIED,
     T_CLAIMED,
     T_DELIVERED,
     T_DETECTED,
     T_LOST,
     T_UNKNOWN,
-    TAKEOVER,
+    TOPIC_ABOUT_TARGET,
     UNCLAIMED,
 )
 from .jit import jit
@@ -67,9 +68,8 @@ def publish(p, c, messages, targets, robots, reports, topic, sender, target, x, 
     msg.y = y
     msg.step = step
     msg.next_same_target = -1
-    # About a robot's region (``target`` is that robot) or a place: in no target's chain.
-    if topic == SEARCHED or topic == TAKEOVER or topic == PHEROMONE:
-        c.published[topic] += 1
+    if topic >= FIRST_ALGORITHM_TOPIC and p.topic_about[topic] != TOPIC_ABOUT_TARGET:
+        c.published[topic] += 1  # about a robot or a place: in no target's chain
         return m
     tgt = targets[target]
     if tgt.last_msg == -1:
@@ -78,8 +78,8 @@ def publish(p, c, messages, targets, robots, reports, topic, sender, target, x, 
         messages[tgt.last_msg].next_same_target = m
     tgt.last_msg = m
     if topic == CLAIMED or topic == UNCLAIMED or topic == PICKED_UP or topic == DROPPED_OFF:
-        msg.prev_same_sender = robots[sender].last_sector_msg
-        robots[sender].last_sector_msg = m
+        msg.prev_same_sender = robots[sender].last_claim_msg
+        robots[sender].last_claim_msg = m
     if topic == DETECTED or topic == CLAIMED:
         heads, rings = reports
         cell = report_cell(p, rings, x, y)

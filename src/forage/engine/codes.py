@@ -41,32 +41,27 @@ HOME_DRIVE = 0  # driving to the nest centre (searching about it if home tags st
 HOME_EDGE = 1  # DROP_AT_EDGE: home tags seen, heading for the nearest point just inside the edge
 HOME_DRIVE_IN = 2  # DROP_PASS_OVER: home tags seen, driving in slowly until they are passed over
 
-# Message topics of the bus: the paper's ROS topics; two that the failure takeover adds ("searched",
-# a searcher finished its region; "takeover", a robot searches a dead one's region), whose target
-# field is a robot; and CPFA's "pheromone", a place (its x, y) where resources were found.
-# MARK_LOST is private: it records, in the sender's own target table, that it gave up a target; it
-# is never sent to others nor counted.
+# Message topics of the bus. The engine's own are the paper's ROS topics, the messages every
+# robot's target table is folded from (bus.target_view); MARK_LOST is private: it records, in the
+# sender's own target table, that it gave up a target, and is never sent to others nor counted.
+# An algorithm declares its own topics (its ``TOPICS``, algorithms.contract.Topic): the i-th has
+# code FIRST_ALGORITHM_TOPIC + i in its runs, and says what its ``target`` field names (TOPIC_ABOUT_*)
+# and so how the bus indexes it.
 DETECTED = 0
 CLAIMED = 1
 UNCLAIMED = 2
 PICKED_UP = 3
 DROPPED_OFF = 4
-SEARCHED = 5
-TAKEOVER = 6
-PHEROMONE = 7
-MARK_LOST = 8
-N_TOPICS = 8
-TOPIC_NAMES = (
-    "detected",
-    "claimed",
-    "unclaimed",
-    "picked_up",
-    "dropped_off",
-    "searched",
-    "takeover",
-    "pheromone",
-    "mark_lost",
-)
+MARK_LOST = 5
+N_TOPICS = 5  # the engine's topics that are sent and counted
+TOPIC_NAMES = ("detected", "claimed", "unclaimed", "picked_up", "dropped_off")
+FIRST_ALGORITHM_TOPIC = 6
+MAX_TOPICS = 16  # codes 0 .. MAX_TOPICS - 1: at most ten topics of an algorithm's own
+# What an algorithm topic's ``target`` field names, and so how the bus indexes the message:
+TOPIC_ABOUT_TARGET = 0  # a target: in that target's chain (read by walking a target's messages)
+TOPIC_ABOUT_ROBOT = 1  # a robot (its index; 1-based in the messages table): in the log only
+TOPIC_ABOUT_PLACE = 2  # a place, its x and y (no target: -1): in the log only
+TOPIC_ABOUT_NAMES = ("target", "robot", "place")
 
 # A target as one robot believes it to be (its own target table; paper Fig. 1).
 T_UNKNOWN = 0
@@ -94,12 +89,6 @@ EVENT_NAMES = (
     "marked_lost",
     "dropped",
 )
-
-# Roles (for display and the search/collect time split).
-ROLE_FORAGER = 0  # DDSA: searches and collects
-ROLE_SEARCHER = 1  # MMDF
-ROLE_COLLECTOR = 2  # MMDF
-ROLE_NAMES = ("forager", "searcher", "collector")
 
 # What a robot is spending its time on (per-robot time accounting).
 ACT_SEARCHING = 0

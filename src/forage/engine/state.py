@@ -106,6 +106,9 @@ PARAMS = np.dtype(
         ("heartbeat_steps", i8),
         ("heartbeat_timeout_steps", i8),
         ("heartbeat_key", u8),
+        # What each topic code's target field names (codes.TOPIC_ABOUT_*; -1: no topic of the
+        # algorithm's own): how the bus indexes the algorithm's topics (bus.publish).
+        ("topic_about", i1, (codes.MAX_TOPICS,)),
         # The nests (forage.arena): x, y (m) of the centre and half the side (m); nest 0 is the
         # one at nest_half above in the paper's world.
         ("n_nests", i8),
@@ -161,7 +164,7 @@ ROBOT = np.dtype(
         ("cruise", f8),  # m/s, speed of DRIVE: the cruise speed unless a handling routine slows it
         ("mode", i1),
         ("role", i1),
-        ("activity", i1),  # algorithm state, ROLE_*, ACT_*
+        ("activity", i1),  # what its time counts as (codes.ACT_*)
         ("wp_next", i8),
         ("wp_end", i8),  # waypoint stack: rows wp_next .. wp_end-1 of the waypoints
         ("wp_begin", i8),
@@ -188,7 +191,7 @@ ROBOT = np.dtype(
         ("touching", i8, (MAX_TOUCHING,)),
         ("wall_touch", i8),  # walls touched at the end of the last step (bits: see count_contacts)
         ("touching_now", i8, (MAX_TOUCHING,)),  # scratch: contacts being counted
-        ("last_sector_msg", i8),  # latest claimed/unclaimed/picked_up/dropped_off message sent
+        ("last_claim_msg", i8),  # latest claimed/unclaimed/picked_up/dropped_off message sent
         ("rng", u8, (4,)),  # behaviour random stream (xoshiro256**)
         ("noise_rng", u8, (4,)),  # error-model random stream (drawn from only when a model is on)
         ("distance", f8),  # m driven
@@ -253,7 +256,7 @@ MESSAGE = np.dtype(
         ("x", f8),
         ("y", f8),  # the target position it carries
         ("next_same_target", i8),  # next message about the same target
-        ("prev_same_sender", i8),  # previous sector message of the same sender
+        ("prev_same_sender", i8),  # previous claim message of the same sender
         ("report_next", i8),  # next report in the same polar cell
     ],
     align=True,
@@ -290,7 +293,7 @@ COUNTERS = np.dtype(
         ("ghosts", i8),  # false detections made (rows n_real .. n_real + ghosts - 1 of the targets)
         ("deaths", i8),
         ("takeovers", i8),
-        ("published", i8, (codes.N_TOPICS,)),
+        ("published", i8, (codes.MAX_TOPICS,)),  # messages sent, per topic code
         # robot pairs, of which in the nest area; walls, of which in the nest area
         ("contact_tally", i8, (4,)),
     ],
@@ -470,7 +473,7 @@ def allocate_robots(
         n,
         ROBOT,
         approach_target=-1,
-        last_sector_msg=-1,
+        last_claim_msg=-1,
         alive=True,
         trip_start=-1.0,
         leg_rejoin=-1.0,

@@ -196,7 +196,14 @@ class WorldBatch:
         scenario's algorithm, at step 0 (not started)."""
         run = assemble(self.scenario.replace({"seed": int(seed)}))
         w = run.world
-        inner = Parts(w.algorithm, w.algorithm_params, w.memory, w.shared, len(w.messages) > 0)
+        inner = Parts(
+            w.algorithm,
+            w.algorithm_params,
+            w.memory,
+            w.shared,
+            len(w.messages) > 0,
+            w.params[0].topic_about.copy(),
+        )
         parts = controlled.parts(self.options, inner, self.scenario.robots.count)
         return w._replace(
             algorithm=parts.tag,

@@ -203,6 +203,7 @@ def parts(options: Params, inner: Parts, n_robots: int) -> Parts:
         memory=records(n_robots, MEMORY),
         shared=shared,
         uses_bus=inner.uses_bus,
+        topic_about=inner.topic_about,
     )
 
 

@@ -21,11 +21,15 @@ component                      unit   meaning
 ``nest_cos_bearing``,          1      direction of the nest centre relative to its heading
 ``nest_sin_bearing``                  estimate
 ``nest_in_view``               0/1    home tags in its camera's view
-``received_{topic}``           count  only with ``messages``: messages of each topic (engine.codes
-                                      TOPIC_NAMES) that reached it during the step (at most 255)
+``received_{topic}``           count  only with ``messages``: messages of each of the engine's topics
+                                      (engine.codes TOPIC_NAMES) that reached it during the step,
+                                      at most 255
+``received_other``             count  only with ``messages``: messages of the algorithm's own
+                                      topics (algorithms.contract.Topic) that reached it
 ``report_seen``,               0/1,   only with ``messages``: the latest report of resources it
-``report_ahead``,              m      received (a detected target, a pheromone), relative to its
-``report_left``                       pose estimate (within the arena's diagonal)
+``report_ahead``,              m      received (a detected target, or a place an algorithm's topic
+``report_left``                       names, such as CPFA's pheromone), relative to its pose
+                                      estimate (within the arena's diagonal)
 =============================  =====  ===============================================================
 
 The camera slots apply ``noise.detection_probability`` (drawn from the robot's own error-model
@@ -39,7 +43,15 @@ import math
 import numpy as np
 
 from ..engine.bus import visible
-from ..engine.codes import DETECTED, N_TOPICS, NO_ACTION, PHEROMONE, TOPIC_NAMES
+from ..engine.codes import (
+    DETECTED,
+    FIRST_ALGORITHM_TOPIC,
+    MARK_LOST,
+    N_TOPICS,
+    NO_ACTION,
+    TOPIC_ABOUT_PLACE,
+    TOPIC_NAMES,
+)
 from ..engine.geometry import clamp, to_robot_frame
 from ..engine.jit import jit
 from ..engine.rng import uniform
@@ -50,7 +62,8 @@ PER_TARGET = 3
 SONAR = 3
 CARGO = 2
 NEST = 4
-MESSAGES = N_TOPICS + 3
+COUNTS = N_TOPICS + 1  # the engine's topics, then the algorithm's own together
+MESSAGES = COUNTS + 3
 MAX_COUNT = 255.0  # message counts saturate here
 
 
@@ -62,7 +75,7 @@ def observation_names(camera_targets: int, messages: bool) -> list[str]:
     names += ["sonar_left", "sonar_centre", "sonar_right", "cargo", "busy"]
     names += ["nest_distance", "nest_cos_bearing", "nest_sin_bearing", "nest_in_view"]
     if messages:
-        names += [f"received_{topic}" for topic in TOPIC_NAMES[:N_TOPICS]]
+        names += [f"received_{topic}" for topic in TOPIC_NAMES] + ["received_other"]
         names += ["report_seen", "report_ahead", "report_left"]
     return names
 
@@ -82,8 +95,8 @@ def observation_bounds(scenario, camera_targets: int, messages: bool):
     low += [0.0, -1.0, -1.0, 0.0]
     high += [math.sqrt(2.0) * half, 1.0, 1.0, 1.0]
     if messages:
-        low += [0.0] * N_TOPICS + [0.0, -diagonal, -diagonal]
-        high += [MAX_COUNT] * N_TOPICS + [1.0, diagonal, diagonal]
+        low += [0.0] * COUNTS + [0.0, -diagonal, -diagonal]
+        high += [MAX_COUNT] * COUNTS + [1.0, diagonal, diagonal]
     return np.asarray(low, dtype=np.float32), np.asarray(high, dtype=np.float32)
 
 
@@ -111,14 +124,16 @@ def _camera_slots(p, w, rob, out, at, k):
 @jit
 def _messages(p, c, w, rob, r, out, at, step):
     """The summary of the messages that reached robot ``r`` at ``step`` (the bus's window)."""
-    for topic in range(N_TOPICS + 3):
-        out[at + topic] = 0.0
+    for k in range(MESSAGES):
+        out[at + k] = 0.0
     for m in range(c.window_lo, c.window_hi):
         msg = w.messages[m]
-        if msg.sender == r or msg.topic >= N_TOPICS or not visible(p, w.messages, m, r, step):
+        if msg.sender == r or msg.topic == MARK_LOST or not visible(p, w.messages, m, r, step):
             continue
-        out[at + msg.topic] = min(out[at + msg.topic] + 1.0, MAX_COUNT)
-        if msg.topic == DETECTED or msg.topic == PHEROMONE:
+        own = msg.topic >= FIRST_ALGORITHM_TOPIC
+        count = at + (N_TOPICS if own else msg.topic)
+        out[count] = min(out[count] + 1.0, MAX_COUNT)
+        if msg.topic == DETECTED or (own and p.topic_about[msg.topic] == TOPIC_ABOUT_PLACE):
             half = p.arena_half
             ahead, left = to_robot_frame(
                 clamp(rob.est_x, -half, half),
@@ -127,9 +142,9 @@ def _messages(p, c, w, rob, r, out, at, step):
                 clamp(msg.x, -half, half),
                 clamp(msg.y, -half, half),
             )
-            out[at + N_TOPICS] = 1.0
-            out[at + N_TOPICS + 1] = ahead
-            out[at + N_TOPICS + 2] = left
+            out[at + COUNTS] = 1.0
+            out[at + COUNTS + 1] = ahead
+            out[at + COUNTS + 2] = left
 
 
 @jit

@@ -25,6 +25,8 @@ from typing import Any
 
 import numpy as np
 
+from ..algorithms.contract import ROLE_NAMES, layers_of, topics_of
+from ..algorithms.registry import get_algorithm
 from ..arena import robot_nests, shape_of
 from ..engine import codes
 from ..errors import ResultError
@@ -46,8 +48,6 @@ ANGLE_UNITS_PER_TURN = 65536
 _MARKERS = ("<!--FORAGE:TITLE-->", "/*FORAGE:STYLE*/", "/*FORAGE:SCRIPT*/", "/*FORAGE:DATA*/")
 _MARKER_PATTERN = re.compile("|".join(re.escape(marker) for marker in _MARKERS))
 SCRIPTS = ("svg.js", "replay.js")  # inlined in this order
-# Messages whose subject (the messages table's "target") is a robot, as results.py tabulates them.
-ROBOT_SUBJECT_TOPICS = tuple(codes.TOPIC_NAMES[topic] for topic in (codes.SEARCHED, codes.TAKEOVER))
 
 
 def _arena_meta(scenario: Scenario, plan: Any) -> dict[str, Any]:
@@ -124,9 +124,28 @@ def _smallest_unsigned(samples: np.ndarray, count: int) -> np.ndarray:
     return np.where(samples < 0, np.iinfo(dtype).max, samples).astype(dtype)
 
 
+def _vocabulary(module: Any, mode_names: tuple[str, ...], topic_names: list[str]) -> dict[str, Any]:
+    """The names a run's codes stand for (modes as shown, with their colours; roles, target
+    states, events, topics, encounters, the time budget), for the page's ``meta``."""
+    return {
+        "modeNames": list(mode_names),
+        "modeColours": style.mode_colours(mode_names),
+        "roleNames": list(ROLE_NAMES),
+        "stateNames": list(TARGET_STATE_NAMES),
+        "eventNames": list(codes.EVENT_NAMES),
+        "topicNames": topic_names,
+        # messages whose subject (the messages table's "target") is a robot, as results.py has it
+        "robotSubjectTopics": [t.name for t in topics_of(module) if t.about == "robot"],
+        "encounterKinds": list(ENCOUNTER_KINDS),
+        "sideStepping": SIDE_STEPPING,
+        "budgetNames": list(codes.BUDGET_NAMES),
+    }
+
+
 def _run_payload(result: Result, label: str) -> dict[str, Any]:
     """One run's ``meta`` (JSON values) and packed ``arrays``."""
     scenario = result.scenario
+    module = get_algorithm(scenario.algorithm).load()
     trajectory = Trajectory.from_result(result)
     targets = TargetTimeline.from_result(result)
     sectors = SectorTimeline.from_result(result)
@@ -182,7 +201,6 @@ def _run_payload(result: Result, label: str) -> dict[str, Any]:
         arrays["estX"] = robot_major_deltas(quantize_positions(trajectory.est_x, scale))
         arrays["estY"] = robot_major_deltas(quantize_positions(trajectory.est_y, scale))
     regions = result.plan.regions
-    camera = scenario.camera
     layout_name = result.metrics.get("layout", scenario.targets.distribution)
     meta = {
         "label": label,
@@ -204,31 +222,23 @@ def _run_payload(result: Result, label: str) -> dict[str, Any]:
         "robotSpeed": scenario.robots.speed,
         "gripperOffset": scenario.handling.gripper_offset,
         "camera": {
-            "near": camera.near,
-            "far": camera.far,
-            "nearHalfWidth": camera.near_half_width,
-            "farHalfWidth": camera.far_half_width,
+            "near": scenario.camera.near,
+            "far": scenario.camera.far,
+            "nearHalfWidth": scenario.camera.near_half_width,
+            "farHalfWidth": scenario.camera.far_half_width,
         },
         "heatCells": grid.cells,
         "heatCell": grid.cell,
-        "hasSectors": scenario.algorithm == "mmdf",
+        "hasSectors": "sectors" in layers_of(module),
         "hasBelief": believed,
         "sectorHalfAngle": sectors.half_angle,
         "regions": None if regions is None else [list(region) for region in regions],
         **_arena_meta(scenario, result.plan),
         "positionScale": scale,
         "angleScale": 2 * math.pi / ANGLE_UNITS_PER_TURN,
-        "modeNames": list(shown_mode_names),
-        "roleNames": list(codes.ROLE_NAMES),
-        "stateNames": list(TARGET_STATE_NAMES),
-        "eventNames": list(codes.EVENT_NAMES),
-        "topicNames": topic_names,
-        "robotSubjectTopics": [t for t in ROBOT_SUBJECT_TOPICS if t in topic_names],
-        "encounterKinds": list(ENCOUNTER_KINDS),
-        "sideStepping": SIDE_STEPPING,
+        **_vocabulary(module, shown_mode_names, topic_names),
         "defaultColourKey": style.default_colour_key(scenario.robots.count),
         "distanceByRobot": result.robots["distance_m"].round(2).tolist(),
-        "budgetNames": list(codes.BUDGET_NAMES),
         "budgetByRobot": _budget_by_robot(result),
     }
     return {"meta": meta, "arrays": {name: pack(values) for name, values in arrays.items()}}

@@ -1006,7 +1006,7 @@
   }
 
   function colourGroup(run, r) {
-    if (state.colourKey === "mode") return [style.modeColours, run.code(run.mode, r)];
+    if (state.colourKey === "mode") return [run.meta.modeColours, run.code(run.mode, r)];
     if (state.colourKey === "role") return [style.roleColours, run.code(run.role, r)];
     if (state.colourKey === "activity") {
       const kind = run.code(run.budget, r);
@@ -1464,7 +1464,7 @@
         const count = run.modeCounts[k * modes + m];
         if (!count) continue;
         const h = (count / run.N) * height;
-        c.fillStyle = style.modeColours[m % style.modeColours.length];
+        c.fillStyle = run.meta.modeColours[m];
         c.fillRect(px, y - h, 1, h);
         y -= h;
       }
@@ -1578,11 +1578,11 @@
       const k = run.sampleIndex(((px + 0.5) / robotStrip.width) * run.endTime);
       const m = run.mode[r * run.K + k];
       used.add(m);
-      c.fillStyle = style.modeColours[m % style.modeColours.length];
+      c.fillStyle = run.meta.modeColours[m];
       c.fillRect(px, 0, 1, robotStrip.height);
     }
     $("robot-strip-legend").innerHTML = [...used].sort((a, b) => a - b)
-      .map((m) => legendRow("", style.modeColours[m % style.modeColours.length], run.meta.modeNames[m])).join("");
+      .map((m) => legendRow("", run.meta.modeColours[m], run.meta.modeNames[m])).join("");
   }
 
   function drawRobotStripPlayhead(run) {
@@ -1725,7 +1725,7 @@
       const which = runs.length > 1 ? `, ${run.meta.algorithm.toUpperCase()}` : "";
       groups.push({
         title: state.colourKey === "mode" ? `robots (fill: mode${which}; and the timeline's strips)` : `modes (the timeline's strips${which})`,
-        items: run.meta.modeNames.map((name, m) => ({ shape: state.colourKey === "mode" ? "disc" : "square", colour: style.modeColours[m % style.modeColours.length], label: name })),
+        items: run.meta.modeNames.map((name, m) => ({ shape: state.colourKey === "mode" ? "disc" : "square", colour: run.meta.modeColours[m], label: name })),
       });
     }
     if (state.colourKey !== "role") {

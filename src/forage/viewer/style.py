@@ -38,27 +38,55 @@ ROBOT_COLOURS = (
     "#5b8fd9",
     "#b0b0b0",
 )
-# State-machine modes then timed actions, indexed by the shown-mode code (robot bodies when coloured
-# by mode): Tableau 10 and two more.
-MODE_COLOURS = (
-    "#4e79a7",
-    "#f28e2b",
-    "#e15759",
-    "#76b7b2",
-    "#59a14f",
-    "#edc948",
-    "#b07aa1",
-    "#ff9da7",
-    "#9c755f",
-    "#bab0ac",
-    "#1abc9c",
-    "#d4a6c8",
-)
+# Modes by name, the same colour for the same name in every algorithm (robot bodies when coloured
+# by mode, the timeline's strips): a mode's colour says what it does. Searching is blue, fetching
+# warm, carrying home red, standing about purple and grey, the timed actions green and magenta;
+# no two modes of one shipped algorithm share a colour. Names not listed get SPARE_MODE_COLOURS.
+MODE_COLOURS = {
+    "search": "#4e79a7",
+    "walk": "#a0cbe8",
+    "depart": "#86bcb6",
+    "search_target": "#76b7b2",
+    "survey": "#499894",
+    "need_target": "#edc948",
+    "go_to_target": "#ffbe7d",
+    "approach": "#f28e2b",
+    "go_to_home": "#e15759",
+    "return": "#e15759",
+    "go_to_nest": "#9c755f",
+    "go_back": "#59a14f",
+    "wait": "#b07aa1",
+    "park": "#ff9da7",
+    "finish": "#d4a6c8",
+    "idle": "#bab0ac",
+    "stopped": "#79706e",
+    "picking_up": "#8cd17d",
+    "dropping_off": "#d37295",
+    "backing_away": "#fabfd2",
+}
+SPARE_MODE_COLOURS = ("#1abc9c", "#f1ce63", "#b6992d", "#9d7660", "#d7b5a6", "#c7c7c7")
+
+
+def mode_colours(names: tuple[str, ...] | list[str]) -> list[str]:
+    """The colour of each mode name: its own (:data:`MODE_COLOURS`), or for a name not listed the
+    first spare colour no other of ``names`` has (cycling when the spares run out)."""
+    taken = {MODE_COLOURS[name] for name in names if name in MODE_COLOURS}
+    spares = [c for c in SPARE_MODE_COLOURS if c not in taken] or list(SPARE_MODE_COLOURS)
+    out, spare = [], 0
+    for name in names:
+        if name in MODE_COLOURS:
+            out.append(MODE_COLOURS[name])
+        else:
+            out.append(spares[spare % len(spares)])
+            spare += 1
+    return out
+
+
 # The time budget's activities, indexed like engine.codes.BUDGET_NAMES (travelling, avoiding,
 # held, picking up, dropping off, waiting): robot bodies when coloured by activity, and the
 # panel's budget bars. Held is the alarm red; waiting a quiet grey.
 BUDGET_COLOURS = ("#4e79a7", "#f28e2b", "#ff4d4d", "#59a14f", "#b07aa1", "#8d98a8")
-# Roles, indexed like engine.codes.ROLE_NAMES (forager, searcher, collector): the ring of a robot,
+# Roles, indexed like algorithms.contract.ROLE_NAMES (forager, searcher, collector): the ring of a robot,
 # drawn outside a dark band (HEADING) so that it shows on any fill.
 ROLE_COLOURS = ("#e5e7eb", "#7dd3fc", "#fca5a5")
 # Runs shown side by side: their curves in the delivery chart and the swatch of their pane.
@@ -147,7 +175,6 @@ def style_dict() -> dict[str, Any]:
         "heading": HEADING,
         "targetStateColours": list(TARGET_STATE_COLOURS),
         "robotColours": list(ROBOT_COLOURS),
-        "modeColours": list(MODE_COLOURS),
         "roleColours": list(ROLE_COLOURS),
         "budgetColours": list(BUDGET_COLOURS),
         "runColours": list(RUN_COLOURS),

@@ -7,12 +7,12 @@ angles radians, robots 0-based here (1-based in the result tables).
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 
 import numpy as np
 
-from ..algorithms.mmdf.state import Params as MMDFParams
+from ..algorithms.contract import layers_of
+from ..algorithms.registry import get_algorithm
 from ..arena import robot_nests, shape_of
 from ..engine import codes
 from ..errors import ResultError
@@ -208,7 +208,8 @@ class TargetTimeline:
 
 @dataclass(frozen=True)
 class SectorTimeline:
-    """MMDF's claimed sectors: per robot, from its messages, when its sector opens (centred on the
+    """The sectors claims lock (an algorithm whose ``LAYERS`` has ``"sectors"``, such as MMDF;
+    none for any other): per robot, from its messages, when its sector opens (centred on the
     bearing from its nest's centre of the message's position) and when it closes.
 
     Attributes:
@@ -225,6 +226,12 @@ class SectorTimeline:
 
     @classmethod
     def from_result(cls, result: Result) -> SectorTimeline:
+        module = get_algorithm(result.scenario.algorithm).load()
+        if "sectors" not in layers_of(module):
+            nothing = np.zeros(0)
+            return cls(
+                result.scenario.robots.count, 0.0, nothing, nothing.astype(np.int64), nothing
+            )
         messages = result.messages.sort_values("time", kind="stable")
         topics = messages["topic"].astype(str)
         relevant = topics.isin(SECTOR_OPENING_TOPICS + SECTOR_CLOSING_TOPICS).to_numpy()
@@ -238,7 +245,7 @@ class SectorTimeline:
         bearings = np.arctan2(y - apex[:, 1], x - apex[:, 0])
         return cls(
             robot_count=result.scenario.robots.count,
-            half_angle=math.radians(result.scenario.section(MMDFParams).sector_angle_deg) / 2,
+            half_angle=module.sector_half_angle(result.scenario),
             times=messages["time"].to_numpy(dtype=np.float64),
             robots=messages["sender"].to_numpy(dtype=np.int64) - 1,
             bearings=np.where(opening, bearings, np.nan),

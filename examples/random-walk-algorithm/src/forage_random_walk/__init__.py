@@ -5,6 +5,10 @@ Each robot drives straight, and every ``turn_interval`` turns by a uniform angle
 ``max_turn_deg`` either way; a target in view it approaches and picks up (forage's pick-up
 behaviour); carrying, it goes home and drops the target off with the Swarmathon base code's
 drop-off; then it walks on. It keeps no memory of its own: ``MEMORY = None``.
+
+It also shows an algorithm's own message topic: at each pick-up a robot publishes ``found``, a
+place (where it picked the target up); a walking robot that hears of a find within
+``recruit_radius`` heads there instead of turning at random (a pheromone of one message).
 """
 
 from __future__ import annotations
@@ -16,7 +20,8 @@ from typing import ClassVar
 import numpy as np
 
 from forage.algorithms import behaviours
-from forage.algorithms.contract import Plan
+from forage.algorithms.contract import ROLE_FORAGER, Plan, Topic, topic_codes
+from forage.engine.bus import publish, visible
 from forage.engine.codes import (
     ACT_COLLECTING,
     ACT_SEARCHING,
@@ -25,7 +30,6 @@ from forage.engine.codes import (
     DROP_PASS_OVER,
     DROPPING,
     PICKING,
-    ROLE_FORAGER,
 )
 from forage.engine.geometry import wrap_angle
 from forage.engine.jit import jit
@@ -36,7 +40,9 @@ from forage.params import Section, param
 
 NAME = "random-walk"
 SUMMARY = "Random walk (an example written outside forage): turn at random, collect on sight"
-USES_BUS = False
+USES_BUS = True
+TOPICS = (Topic("found", "place", "a target was picked up at (x, y)"),)
+(FOUND,) = topic_codes(TOPICS)
 
 
 @dataclass(frozen=True)
@@ -46,9 +52,15 @@ class Params(Section):
     name: ClassVar[str] = NAME
     turn_interval: float = param(2.0, "s", "time between turns of the walk", gt=0)
     max_turn_deg: float = param(90.0, "deg", "largest turn either way", ge=0, le=180)
+    recruit_radius: float = param(
+        5.0, "m", "a walker heads to a find it hears of within this distance (0: never)", ge=0
+    )
 
 
-PARAMS = np.dtype([("turn_steps", np.int64), ("max_turn", np.float64)], align=True)
+PARAMS = np.dtype(
+    [("turn_steps", np.int64), ("max_turn", np.float64), ("recruit_radius", np.float64)],
+    align=True,
+)
 MEMORY = None  # nothing to remember: the next turn comes every turn_steps steps
 
 WALK = 0
@@ -72,6 +84,7 @@ def parameters(scenario):
         PARAMS,
         turn_steps=max(1, scenario.duration_steps(s.turn_interval)),
         max_turn=math.radians(s.max_turn_deg),
+        recruit_radius=s.recruit_radius,
     )
 
 
@@ -88,6 +101,26 @@ def _walk_on(p, ap, rob):
 
 
 @jit
+def _heard_find(p, ap, c, messages, rob, r, step):
+    """Head for the nearest find within ``recruit_radius`` that reached robot ``r`` this step (the
+    bus's window); False if none did."""
+    best = ap.recruit_radius * ap.recruit_radius
+    found = -1
+    for m in range(c.window_lo, c.window_hi):
+        msg = messages[m]
+        if msg.topic != FOUND or msg.sender == r or not visible(p, messages, m, r, step):
+            continue
+        d2 = (msg.x - rob.est_x) ** 2 + (msg.y - rob.est_y) ** 2
+        if d2 <= best:
+            best = d2
+            found = m
+    if found == -1:
+        return False
+    behaviours.set_goal(p, rob, messages[found].x, messages[found].y, DRIVE)
+    return True
+
+
+@jit
 def start(p, ap, robots, waypoints, memory, shared):
     for r in range(robots.shape[0]):
         robots[r].role = ROLE_FORAGER
@@ -101,6 +134,20 @@ def decide(p, ap, c, view, r, step, n_seen, completed):
     events, seen, near, n_near = view.events, view.seen, view.near, view.n_near
     rob = robots[r]
     if completed == PICKING:
+        publish(
+            p,
+            c,
+            view.messages,
+            targets,
+            robots,
+            view.reports,
+            FOUND,
+            r,
+            -1,
+            rob.est_x,
+            rob.est_y,
+            step,
+        )
         rob.mode = RETURN
         behaviours.head_home(p, rob)
     elif completed == DROPPING:
@@ -131,6 +178,8 @@ def decide(p, ap, c, view, r, step, n_seen, completed):
         return
     if rob.mode == RETURN:
         behaviours.bring_home(p, rob, DROP_PASS_OVER)
+    elif rob.mode == WALK and _heard_find(p, ap, c, view.messages, rob, r, step):
+        return
     elif rob.mode == WALK and (step % ap.turn_steps == 0 or behaviours.goal_reached(p, rob)):
         _walk_on(p, ap, rob)
 

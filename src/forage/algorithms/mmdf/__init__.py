@@ -42,10 +42,13 @@ contract's entry points and the decision that ties them together.
 
 from __future__ import annotations
 
+import math
+
 from ...engine.bus import known
-from ...engine.codes import DETECTED, DRIVE, ROLE_COLLECTOR, ROLE_SEARCHER
+from ...engine.codes import DETECTED, DRIVE
 from ...engine.jit import inlined, jit
 from .. import behaviours
+from ..contract import ROLE_COLLECTOR, ROLE_SEARCHER
 from .camera import camera_swath, inner_corner_inset
 from .collector import believed_position, broadcast, collect_step, end_action
 from .planning import (
@@ -71,6 +74,7 @@ from .state import (
     PARK,
     SEARCH,
     SEARCH_TARGET,
+    TOPICS,
     WAIT,
     Board,
     Params,
@@ -85,12 +89,22 @@ SUMMARY = (
     "then collectors claim targets in locked sectors"
 )
 USES_BUS = True
+LAYERS = frozenset({"sectors"})  # the replay and the video draw the sectors claims lock
+COLOUR = "#0072b2"  # Okabe-Ito blue, in figures that compare algorithms
+
+
+def sector_half_angle(scenario) -> float:
+    """Half the angle (rad) of the sector a claim locks (``mmdf.sector_angle_deg``)."""
+    return math.radians(scenario.section(Params).sector_angle_deg) / 2
+
 
 __all__ = [
     "APPROACH",
+    "COLOUR",
     "GO_TO_HOME",
     "GO_TO_TARGET",
     "IDLE",
+    "LAYERS",
     "MEMORY",
     "MODE_ACTIVITY",
     "MODE_NAMES",
@@ -101,6 +115,7 @@ __all__ = [
     "SEARCH",
     "SEARCH_TARGET",
     "SUMMARY",
+    "TOPICS",
     "USES_BUS",
     "WAIT",
     "Params",
@@ -114,6 +129,7 @@ __all__ = [
     "pass_half_widths",
     "plan",
     "search_spacing",
+    "sector_half_angle",
     "shared",
     "spiral_through",
     "start",

@@ -5,12 +5,13 @@ finishes a region says so (``searched``), and the first ``takeover`` of a region
 from __future__ import annotations
 
 from ...engine.bus import visible
-from ...engine.codes import DRIVE, ROLE_COLLECTOR, ROLE_SEARCHER, SEARCHED, TAKEOVER
+from ...engine.codes import DRIVE
 from ...engine.jit import inlined, jit
 from .. import behaviours
+from ..contract import ROLE_COLLECTOR, ROLE_SEARCHER
 from .collector import broadcast
 from .heartbeats import presumed_dead
-from .state import DECIDED, IDLE, NEED_TARGET, PARK, SEARCH, WAIT
+from .state import DECIDED, IDLE, NEED_TARGET, PARK, SEARCH, SEARCHED, TAKEOVER, WAIT
 
 
 @jit

@@ -136,7 +136,7 @@ def route_sectors(p, board, robots, j, r, step, locked, n):
     messages, seen = board.messages, board.route_seen
     n_seen = 0
     home = robots[j].nest
-    m = robots[j].last_sector_msg
+    m = robots[j].last_claim_msg
     while m != -1 and n_seen < seen.shape[0]:
         msg = messages[m]
         if visible(p, messages, m, r, step):
@@ -269,7 +269,7 @@ def sector_view(p, messages, robots, j, r, step):
 
     A sector is locked from j's claim (or pick-up) until its drop-off (or release) reaches r.
     """
-    m = robots[j].last_sector_msg
+    m = robots[j].last_claim_msg
     while m != -1:
         msg = messages[m]
         if visible(p, messages, m, r, step):

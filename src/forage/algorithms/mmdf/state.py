@@ -18,9 +18,9 @@ from ...engine.codes import (
     DROPOFF_NAMES,
 )
 from ...engine.state import records
-from ...limits import check_search_passes
+from ...limits import check_heartbeats, check_search_passes
 from ...params import Section, param
-from ..contract import Plan, obstacle_response_param
+from ..contract import Plan, Topic, obstacle_response_param, topic_codes
 from .camera import camera_swath
 
 if TYPE_CHECKING:
@@ -76,6 +76,8 @@ class Params(Section):
 
     def check(self, scenario: Scenario) -> None:
         check_search_passes("mmdf.search_spacing", search_spacing(scenario), scenario.arena.size)
+        if scenario.failures.takeover:  # the takeover listens to the heartbeats
+            check_heartbeats(scenario)
 
 
 def search_spacing(scenario: Scenario) -> float:
@@ -165,6 +167,12 @@ WAIT = 6  # every remaining target lies in a claimed sector: wait outside the ne
 PARK = 7  # nothing left: drive to the parking place
 IDLE = 8  # parked; wakes up when new targets are reported
 DECIDED = -1  # not a mode: what a step of decide returns once the robot's decision is made
+# Its own message topics (the failure takeover's), each about a robot's region.
+TOPICS = (
+    Topic("searched", "robot", "a searcher finished the region of the robot named"),
+    Topic("takeover", "robot", "the sender searches the region of the dead robot named"),
+)
+SEARCHED, TAKEOVER = topic_codes(TOPICS)
 MODE_NAMES = (
     "search",
     "need_target",
