@@ -266,7 +266,8 @@ def test_resume_runs_only_what_is_missing_and_never_mixes(tmp_path):
     assert (first.tables.executed, first.tables.already_stored) == (8, 0)
     again = run_campaign(small_spec(), tmp_path, workers=1, progress=False)
     assert (again.tables.executed, again.tables.already_stored) == (0, 8)
-    pd.testing.assert_frame_equal(again.runs, first.runs)
+    pd.testing.assert_frame_equal(again.runs, first.runs)  # tables of runs just made = as read back
+    pd.testing.assert_frame_equal(again.tables.targets, first.tables.targets)
     # A changed campaign on the same store: shared runs are reused, the rest run, nothing mixes.
     changed = run_campaign(
         small_spec({"robots.count": [3, 4]}), tmp_path, workers=1, progress=False

@@ -196,7 +196,7 @@ def test_warm_up_compiles_side_by_side_and_loads_the_helpers_work(tmp_path):
             capture_output=True,
             text=True,
             check=True,
-            timeout=600,
+            timeout=1800,  # a hang guard: two cold compiles on a busy machine can take 10 min
         )
         return tuple(int(word) for word in done.stdout.split())
 

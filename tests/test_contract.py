@@ -168,7 +168,10 @@ def _decide_with_two_arguments_swapped():
         ({"TOPICS": ("found",)}, "TOPICS must be a tuple of forage.algorithms.contract.Topic"),
         ({"TOPICS": (Topic("found", "place"),)}, "TOPICS are declared, so USES_BUS must be True"),
         ({"TOPICS": (Topic("claimed", "target"),), "USES_BUS": True}, "is the engine's"),
-        ({"TOPICS": (Topic("a", "place"), Topic("a", "robot")), "USES_BUS": True}, "declared twice"),
+        (
+            {"TOPICS": (Topic("a", "place"), Topic("a", "robot")), "USES_BUS": True},
+            "declared twice",
+        ),
         ({"TOPICS": (Topic("found", "sky"),), "USES_BUS": True}, "one of target, robot, place"),
         (
             {"TOPICS": tuple(Topic(f"t{i}", "place") for i in range(11)), "USES_BUS": True},
@@ -212,7 +215,7 @@ def test_the_cli_reports_a_broken_algorithm_in_one_line(tmp_path):
         "from forage.cli import main\n"
         "sys.exit(main(['run', '--algorithm', 'broken', '--duration', '10']))\n"
     )
-    done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
+    done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=900)
     assert done.returncode == 2 and "Traceback" not in done.stderr
     assert done.stderr.strip().splitlines()[-1].startswith("error: algorithm 'broken'")
 

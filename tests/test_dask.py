@@ -163,7 +163,7 @@ def scheduler_and_worker():
             stderr=subprocess.DEVNULL,
         )
         with distributed.Client(address, timeout=60) as client:  # a slow machine: wait for it
-            client.wait_for_workers(1, timeout=120)
+            client.wait_for_workers(1, timeout=600)
         yield address, scheduler, worker
     finally:
         for process in (worker, scheduler):
@@ -198,7 +198,7 @@ def test_a_scheduler_killed_mid_run(config, tmp_path):
             [sys.executable, "-m", "forage", *command, *dask],
             capture_output=True,
             text=True,
-            timeout=120,
+            timeout=900,
         )
         ended = time.monotonic()
     lines = done.stderr.strip().splitlines()

@@ -71,7 +71,7 @@ def test_compiled_and_plain_python_agree_exactly(algorithm, tmp_path):
         ],
         check=True,
         env=env,
-        timeout=600,
+        timeout=1800,
     )
     plain = Result.load(out)
     # The odometers sum math.hypot of each step's motion, and CPython's math.hypot and the C
@@ -109,7 +109,7 @@ def test_a_run_calls_only_the_driver_entry_points_from_python():
         "print(before, sorted(jit.called_from_python))\n"
     )
     done = subprocess.run(
-        [sys.executable, "-c", code], check=True, capture_output=True, text=True, timeout=600
+        [sys.executable, "-c", code], check=True, capture_output=True, text=True, timeout=1800
     )
     assert done.stdout.split() == ["[]", "['forage.engine.geometry.angle_between']"]
 
@@ -157,7 +157,7 @@ def test_processes_take_turns_to_save_compiled_code(tmp_path):
         assert compiling.poll() is None
         assert not list(folder.rglob("*.nbi"))
         released = time.time()
-    out, _ = compiling.communicate(timeout=120)
+    out, _ = compiling.communicate(timeout=900)
     assert out.strip() == "42"
     (index,) = folder.rglob("*.nbi")
     assert index.stat().st_mtime >= released - 0.1

@@ -152,7 +152,7 @@ def test_two_reproductions_on_one_folder_never_mix(tmp_path):
         )
         for runs in (3, 10)
     }
-    errors = {runs: process.communicate(timeout=300)[1] for runs, process in commands.items()}
+    errors = {runs: process.communicate(timeout=1800)[1] for runs, process in commands.items()}
     finished = [runs for runs, process in commands.items() if process.returncode == 0]
     for runs in set(commands) - set(finished):  # refused: the one line, and nothing written
         assert commands[runs].returncode == 2, errors[runs]

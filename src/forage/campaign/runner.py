@@ -139,11 +139,12 @@ def run_scenarios(
                     show_note(bar, COMPILE_NOTE)
                 for record in active.map_unordered(execute_run, todo):
                     opened.write(record)
+                    kept[record.run_id] = record  # as stored: its tables are what a resume reads
                     if compiling:
                         compiling = False
                         restart_estimate(bar)
                     bar.update(1)
-        records = [kept.get(run.run_id) or opened.read(run.run_id) for run in planned]
+        records = [kept[run.run_id] for run in planned]
     planned_ids = {run.run_id for run in planned}
     return RunTables(
         runs=runs_frame(

@@ -26,13 +26,13 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import TYPE_CHECKING, ClassVar, NamedTuple
+from typing import TYPE_CHECKING, ClassVar
 
 import numpy as np
 
-from ..engine.arena import nearest_nest
-from ..engine.bus import publish, visible
-from ..engine.codes import (
+from ...engine.arena import nearest_nest
+from ...engine.bus import publish, visible
+from ...engine.codes import (
     ACT_COLLECTING,
     ACT_SEARCHING,
     AVOID_NAMES,
@@ -43,18 +43,19 @@ from ..engine.codes import (
     DROPPING,
     PICKING,
 )
-from ..engine.geometry import wrap_angle
-from ..engine.jit import jit
-from ..engine.rng import normal_pair, uniform
-from ..engine.rules import release_cargo
-from ..engine.sensors import sees_home
-from ..engine.state import records
-from ..params import Section, param
-from . import behaviours
-from .contract import ROLE_FORAGER, Plan, Topic, obstacle_response_param, topic_codes
+from ...engine.geometry import wrap_angle
+from ...engine.jit import jit
+from ...engine.rng import normal_pair, uniform
+from ...engine.rules import release_cargo
+from ...engine.sensors import sees_home
+from ...engine.state import records
+from ...params import Section, param
+from .. import behaviours
+from ..contract import ROLE_FORAGER, Plan, Topic, obstacle_response_param, topic_codes
+from .state import TALLY, Shared
 
 if TYPE_CHECKING:
-    from ..scenario import Scenario
+    from ...scenario import Scenario
 
 NAME = "cpfa"
 SUMMARY = (
@@ -149,18 +150,6 @@ MEMORY = np.dtype(
     ],
     align=True,
 )
-
-TALLY = np.dtype([("pheromones", np.int64), ("first_active", np.int64)], align=True)
-
-
-class Shared(NamedTuple):
-    """What CPFA's robots share: the index of pheromone messages, and survey scratch."""
-
-    pheromones: np.ndarray  # (P,) int64: bus indices of pheromone messages, in publication order
-    tally: np.recarray  # (1,) TALLY: how many, and the first that may still be active
-    surveyed: np.ndarray  # (N, S) int64: the targets each surveying robot has seen so far
-    n_surveyed: np.ndarray  # (N,) int64
-
 
 # State-machine states (robots.mode).
 DEPART = 0  # travel to a place: random edge point, site of its last find, or a pheromone
