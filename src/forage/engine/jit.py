@@ -233,7 +233,7 @@ def batch_entry(func: F) -> F:
 
 
 #: Names of the compiled functions that Python code has called through :func:`jit`'s fallback
-#: (tests do; a simulation must not, see tests/test_determinism.py).
+#: (tests do; a simulation must not, see tests/engine/test_determinism.py).
 called_from_python: set[str] = set()
 
 
@@ -262,7 +262,7 @@ def jit(func: F) -> F:
     # A Python call reaches Numba's C dispatcher, which looks up its table of wrapped entry points
     # and otherwise calls ``_compile_for_args`` for one and calls that: keeping the table empty
     # sends every Python call to the twin. (Both are private Numba methods, stable for years;
-    # tests/test_determinism.py fails if they change.) Compiled callers use ``overloads`` instead.
+    # tests/engine/test_determinism.py fails if they change.) Compiled callers use ``overloads`` instead.
     dispatcher._insert = lambda *args, **kwargs: None
     dispatcher._compile_for_args = wrapped_twin
     return dispatcher  # type: ignore[return-value]

@@ -270,7 +270,7 @@ def _inner_view(view):
     """``view`` as the scripted robots' own algorithm sees it: its memory and shared state (kept
     in this algorithm's shared state) in place of this algorithm's."""
     inner = view.shared
-    # Fields 8 and 9 of a View are memory and shared (tests/test_env.py checks it); Numba slices a
+    # Fields 8 and 9 of a View are memory and shared (tests/env/test_learning_interfaces.py checks it); Numba slices a
     # tuple of mixed types by literal bounds only, and concatenates tuples (not a starred display).
     return View(*(view[:8] + (inner.memory, inner.shared) + view[10:]))  # noqa: RUF005
 

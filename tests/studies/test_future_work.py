@@ -1,6 +1,6 @@
-"""The paper's future work (issue 16): several nests, loads above one with planned routes, arenas
+"""The paper's future work: several nests, loads above one with planned routes, arenas
 of any shape with obstacles. Each rule by a small scenario that would come out differently
-without it; the coverage of MMDF's regions by the independent reference of coverage_tools."""
+without it; the coverage of MMDF's regions by the independent reference of support/coverage.py."""
 
 from __future__ import annotations
 
@@ -14,8 +14,6 @@ import shapely
 from shapely import unary_union
 from shapely.ops import polylabel
 
-from conftest import placed_world, world_of
-from coverage_tools import swept
 from forage import Scenario, simulate
 from forage.algorithms import ddsa, mmdf
 from forage.algorithms.contract import shape_geometry
@@ -27,8 +25,10 @@ from forage.engine import codes, loop, rules
 from forage.errors import ConfigError
 from forage.layouts import Region, build_layout
 from forage.territory import territories
+from support.coverage import swept
+from support.worlds import placed_world, world_of
 
-SCENARIOS = Path(__file__).resolve().parents[1] / "src" / "forage" / "scenarios"
+SCENARIOS = Path(__file__).resolve().parents[2] / "src" / "forage" / "scenarios"
 TWO_NESTS = [[-3.75, 0.0], [3.75, 0.0]]
 FOUR_NESTS = [[-3.75, -3.75], [3.75, -3.75], [-3.75, 3.75], [3.75, 3.75]]
 L_SHAPE = [[-7.5, -7.5], [7.5, -7.5], [7.5, 0.0], [0.0, 0.0], [0.0, 7.5], [-7.5, 7.5]]
@@ -506,7 +506,7 @@ def _only_layers(replay, *shown) -> None:
 
 def test_the_replay_draws_the_nests_the_boundary_and_the_obstacles(open_page, l_run):
     from forage.viewer import style
-    from replay_support import pixels_near, rgb
+    from support.replay import pixels_near, rgb
 
     replay = open_page(l_run[1])
     _only_layers(replay)
@@ -534,7 +534,7 @@ def test_the_replay_draws_the_nests_the_boundary_and_the_obstacles(open_page, l_
 
 def test_the_replay_tints_each_robots_region_shape_in_its_colour(open_page, l_run):
     from forage.viewer import style
-    from replay_support import rgb
+    from support.replay import rgb
 
     result, page = l_run
     replay = open_page(page)
@@ -584,7 +584,7 @@ def test_claimed_sectors_open_about_their_claimers_nest(l_run):
 def test_video_frames_draw_the_obstacles_and_nothing_outside_the_boundary(l_run):
     from forage.video import FrameRenderer
     from forage.viewer import style
-    from replay_support import rgb
+    from support.replay import rgb
 
     result, _ = l_run
     renderer = FrameRenderer(result, width=640, speed=30)

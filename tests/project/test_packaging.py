@@ -11,7 +11,7 @@ from pathlib import Path
 
 import pytest
 
-REPO = Path(__file__).resolve().parents[1]
+REPO = Path(__file__).resolve().parents[2]
 PACKAGE = REPO / "src" / "forage"
 
 
@@ -21,7 +21,7 @@ def _pyproject() -> dict:
 
 def test_nothing_reaches_outside_the_repository():
     """No source, test or README line needs a folder beside the checkout (such as ../shared)."""
-    files = [*PACKAGE.rglob("*.py"), *(REPO / "tests").glob("*.py"), REPO / "README.md"]
+    files = [*PACKAGE.rglob("*.py"), *(REPO / "tests").rglob("*.py"), REPO / "README.md"]
     files += [*(REPO / "docs").glob("*.md"), *(REPO / "benchmarks").glob("*.py"), REPO / ".ci/run"]
     outside = ("../shared", "shared/data")
     offending = [

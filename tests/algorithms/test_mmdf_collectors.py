@@ -8,12 +8,12 @@ import math
 import numpy as np
 import pytest
 
-from conftest import placed_world, publish
 from forage import Scenario, simulate
 from forage.algorithms import contract, mmdf
 from forage.algorithms.mmdf import sectors
 from forage.engine import bus, codes, loop
 from forage.engine.state import grown
+from support.worlds import placed_world, publish
 
 ROOM = 5000
 

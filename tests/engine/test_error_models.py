@@ -1,4 +1,4 @@
-"""Error and failure models (issue 6): each has the effect it models, and none bends the rules."""
+"""Error and failure models: each has the effect it models, and none bends the rules."""
 
 from __future__ import annotations
 
@@ -8,10 +8,10 @@ import numpy as np
 import pytest
 from scipy import stats
 
-from conftest import placed_world, publish
 from forage import Scenario, simulate
 from forage.conformance import check_algorithm, default_check_scenario
 from forage.engine import bus, codes, loop
+from support.worlds import placed_world, publish
 
 SHORT = {"arena.size": 8.0, "targets.count": 60, "duration": 600.0}
 

@@ -17,7 +17,6 @@ from gymnasium.utils.env_checker import check_env
 from pettingzoo.test import parallel_api_test
 
 import forage
-from conftest import publish
 from forage.algorithms.contract import parts_of
 from forage.assembly import assemble
 from forage.engine import codes, loop
@@ -31,8 +30,9 @@ from forage.env import (
     controlled,
 )
 from forage.errors import ConfigError
+from support.worlds import publish
 
-EXAMPLE = Path(__file__).resolve().parents[1] / "examples" / "learn-to-forage" / "train.py"
+EXAMPLE = Path(__file__).resolve().parents[2] / "examples" / "learn-to-forage" / "train.py"
 
 
 def small(**overrides) -> forage.Scenario:

@@ -6,11 +6,11 @@ import numpy as np
 import pytest
 from scipy import stats
 
-from conftest import publish, world_of
 from forage import Scenario
 from forage.algorithms.mmdf.sectors import sector_view
 from forage.engine import bus, codes
 from forage.engine.state import empty_messages
+from support.worlds import publish, world_of
 
 
 def _bus_world(**overrides):

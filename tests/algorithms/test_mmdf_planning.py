@@ -8,12 +8,12 @@ import math
 import numpy as np
 import pytest
 
-from coverage_tools import grid_points, swept, turning_points
 from forage import Scenario
 from forage.algorithms import mmdf
 from forage.arena import start_poses
 from forage.layouts import Region
 from forage.scenario import CameraParams
+from support.coverage import grid_points, swept, turning_points
 
 SWARMATHON_CAMERA = CameraParams(near=0.25, far=0.88, near_half_width=0.11, far_half_width=0.38)
 CALIBRATED_CAMERA = CameraParams(near=0.25, far=0.9075, near_half_width=0.2, far_half_width=0.4154)

@@ -1,5 +1,5 @@
 """The HTML replay (``forage view``) of one run, driven in a real headless Chromium through
-Playwright (see replay_support.py): the page, the file and the command."""
+Playwright (see support/replay.py): the page, the file and the command."""
 
 from __future__ import annotations
 
@@ -16,7 +16,7 @@ import forage
 from forage.cli import main
 from forage.viewer import replay_html, style, write_replay
 from forage.viewer.timeline import TARGET_STATE_NAMES, SectorTimeline, TargetTimeline, Trajectory
-from replay_support import pixels_near, recorded_pose
+from support.replay import pixels_near, recorded_pose
 
 
 @pytest.fixture(scope="session")

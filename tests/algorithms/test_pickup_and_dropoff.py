@@ -1,4 +1,4 @@
-"""Picking up and dropping off (SPEC section 1, with the Swarmathon code's routines of issue 11):
+"""Picking up and dropping off (SPEC section 1, and the Swarmathon base code's routines):
 the slow final approach and the grasp, MMDF's drop at the nest edge from the first sight of home
 tags, DDSA's drive-in, pass-over and reverse, the cube landing inside the nest, the nest as an
 obstacle to robots not carrying; and the conformance checks on every registered algorithm."""
@@ -10,7 +10,6 @@ import math
 import numpy as np
 import pytest
 
-from conftest import placed_world
 from forage import Scenario, simulate
 from forage.algorithms import behaviours, contract, ddsa, mmdf
 from forage.algorithms.registry import algorithm_names
@@ -19,6 +18,7 @@ from forage.engine import codes, loop, rules, sensors
 from forage.engine.state import grown
 from forage.layouts import Layout
 from forage.world import make_params
+from support.worlds import placed_world
 
 
 def _params(scenario=None):

@@ -7,9 +7,9 @@ import math
 import numpy as np
 import pytest
 
-from conftest import drive_to, placed_world, step_through, world_of
 from forage import Scenario
 from forage.engine import loop, physics
+from support.worlds import drive_to, placed_world, step_through, world_of
 
 
 def _pairwise_min(world):

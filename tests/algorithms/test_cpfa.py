@@ -9,11 +9,11 @@ import numpy as np
 import pytest
 from scipy import stats
 
-from conftest import placed_world
 from forage import Scenario, simulate
 from forage.algorithms import cpfa
 from forage.engine import bus, codes, loop
 from forage.engine.state import grown
+from support.worlds import placed_world
 
 
 def cpfa_world(poses, targets=(), **overrides):

@@ -1,6 +1,6 @@
-"""Outputs a researcher publishes and shares (issue 23): figures a journal accepts, result folders
+"""Outputs a researcher publishes and shares: figures a journal accepts, result folders
 that open anywhere, and a replay whose inspection is in sight. The replay's checks run in headless
-Chromium (replay_support.py)."""
+Chromium (support/replay.py)."""
 
 from __future__ import annotations
 

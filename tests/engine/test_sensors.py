@@ -7,9 +7,9 @@ import math
 import numpy as np
 import pytest
 
-from conftest import placed_world
 from forage.algorithms import behaviours
 from forage.engine import sensors
+from support.worlds import placed_world
 
 
 def _in_footprint(pose, points):

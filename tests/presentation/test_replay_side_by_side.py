@@ -18,7 +18,7 @@ from forage.viewer import write_replay
 from forage.viewer.page import MAX_RUNS, position_scale
 from forage.viewer.sources import pick_runs, replay_stored, stored_runs
 from forage.viewer.timeline import Trajectory
-from replay_support import pixels_near
+from support.replay import pixels_near
 
 
 @pytest.fixture(scope="session")

@@ -1,4 +1,4 @@
-"""Regression tests of the replay's defects found in use (issue 14), each in headless Chromium."""
+"""Regression tests of the replay's defects found in use, each in headless Chromium."""
 
 from __future__ import annotations
 
@@ -13,7 +13,7 @@ from PIL import Image
 import forage
 from forage.viewer import style, write_replay
 from forage.viewer.timeline import ACTION_NAMES, Trajectory
-from replay_support import rgb
+from support.replay import rgb
 
 
 @pytest.fixture(scope="session")

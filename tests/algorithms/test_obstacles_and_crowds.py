@@ -9,12 +9,12 @@ import math
 import numpy as np
 import pytest
 
-from conftest import drive_to, placed_world, step_through, world_of
 from forage import Scenario, simulate
 from forage.algorithms import behaviours
 from forage.arena import start_poses
 from forage.engine import codes, loop, sensors
 from forage.errors import ConfigError
+from support.worlds import drive_to, placed_world, step_through, world_of
 
 
 # ----------------------------------------------------------------------------------------- contacts

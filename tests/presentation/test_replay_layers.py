@@ -23,7 +23,7 @@ from forage.viewer.layers import (
     first_seen,
 )
 from forage.viewer.timeline import Trajectory
-from replay_support import pixels_near, rgb
+from support.replay import pixels_near, rgb
 
 SCENE_OFF = ("targets", "robots", "trails", "labels", "plan", "grid", "regions", "sectors")
 

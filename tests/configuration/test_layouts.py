@@ -6,7 +6,6 @@ import numpy as np
 import pytest
 
 import forage
-from conftest import MAPS
 from forage import LayoutError, Scenario
 from forage.layouts import (
     Region,
@@ -18,6 +17,7 @@ from forage.layouts import (
     read_layout,
     read_world,
 )
+from support.worlds import MAPS
 
 
 def _layout(**overrides):

@@ -5,12 +5,12 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from coverage_tools import grid_points, swept
 from forage import Scenario, simulate
 from forage.algorithms import ddsa
 from forage.engine import sensors
 from forage.layouts import Region
 from forage.world import make_params
+from support.coverage import grid_points, swept
 
 
 @pytest.mark.parametrize("n_robots", [1, 2, 3, 6, 10])

@@ -1,4 +1,4 @@
-"""The algorithm contract (issue 13): registration through the entry-point group, the check that
+"""The algorithm contract: registration through the entry-point group, the check that
 rejects malformed algorithms, one compiled loop per algorithm by explicit identity, dependencies
 one way, and the example package written outside forage."""
 
@@ -21,7 +21,7 @@ from forage.assembly import assemble
 from forage.conformance import check_algorithm
 from forage.errors import ConfigError
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 EXAMPLE = ROOT / "examples" / "random-walk-algorithm" / "src"
 FORAGE = [sys.executable, "-m", "forage"]
 
@@ -29,8 +29,8 @@ FORAGE = [sys.executable, "-m", "forage"]
 @pytest.fixture
 def twins():
     """The two test algorithms registered in this process, then forgotten."""
-    registry.register("twin-left", "twins.left")
-    registry.register("twin-right", "twins.right")
+    registry.register("twin-left", "support.twins.left")
+    registry.register("twin-right", "support.twins.right")
     yield
     registry.unregister("twin-left")
     registry.unregister("twin-right")
@@ -122,7 +122,7 @@ def test_a_broken_plugin_breaks_only_the_scenarios_that_name_it(tmp_path):
 # ------------------------------------------------------------------------------- contract check
 def _module(**changes):
     """A copy of the twin-left module with some attributes changed (None: deleted)."""
-    import twins.left as template
+    import support.twins.left as template
 
     module = types.ModuleType("broken")
     module.__dict__.update({k: v for k, v in vars(template).items() if not k.startswith("__")})
@@ -194,7 +194,7 @@ def test_the_contract_check_rejects_each_kind_of_malformed_algorithm(changes, me
 
 def test_registration_checks_names_modules_and_the_contract():
     with pytest.raises(ConfigError, match="use lower-case letters"):
-        registry.register("Bad Name", "twins.left")
+        registry.register("Bad Name", "support.twins.left")
     with pytest.raises(ConfigError, match="cannot import no_such_module"):
         registry.register("ghost", "no_such_module")
     assert "ghost" not in registry.algorithm_names()

@@ -13,6 +13,7 @@ from pathlib import Path
 
 import pandas as pd
 import pytest
+from test_outputs import run_cli
 
 import forage.campaign.runner
 import forage.paper
@@ -20,7 +21,6 @@ import forage.simulation
 from forage import Result, ResultError
 from forage.io import KIND_FILE, atomic_write, claim_folder, folder_kind, output_set
 from forage.limits import MAX_RUNS
-from test_outputs import run_cli
 
 SMALL = """
 [campaign]

@@ -8,9 +8,9 @@ import sys
 
 import pytest
 
-from conftest import MAPS
 from forage import Result, Scenario
 from forage.cli import build_parser, main
+from support.worlds import MAPS
 
 FORAGE = [sys.executable, "-m", "forage"]
 
