@@ -116,6 +116,16 @@ def territories(shape: Any, counts: np.ndarray) -> list[Territory]:
     return _TERRITORIES[key]
 
 
+def robot_territories(shape: Any, n_robots: int) -> list[tuple[Territory, np.ndarray]]:
+    """Each nest's territory (:func:`territories`) and its robots, (m,) int64 indices in order
+    (robot i belongs to nest i mod K, ``forage.arena.robot_nests``), in nest order."""
+    from .arena import robot_nests
+
+    nests = robot_nests(n_robots, len(shape.nests))
+    parts = territories(shape, np.bincount(nests, minlength=len(shape.nests)))
+    return [(part, np.flatnonzero(nests == k)) for k, part in enumerate(parts)]
+
+
 def _solve_territories(shape: Any, counts: np.ndarray) -> list[Territory]:
     from shapely.geometry import Polygon
 

@@ -28,7 +28,7 @@ from typing import TYPE_CHECKING, ClassVar
 
 import numpy as np
 
-from ..arena import robot_nests, shape_of
+from ..arena import shape_of
 from ..engine.codes import (
     ACT_COLLECTING,
     ACT_IDLE,
@@ -49,7 +49,7 @@ from ..engine.sensors import sees_home
 from ..engine.state import records
 from ..limits import check_search_passes
 from ..params import Section, param
-from ..territory import Router, clip_path, memo, plan_key, territories
+from ..territory import Router, clip_path, memo, plan_key, robot_territories
 from . import behaviours
 from .contract import ROLE_FORAGER, Plan, obstacle_response_param
 
@@ -190,16 +190,13 @@ def general_plan(scenario: Scenario) -> Plan:
 def _general_plan(scenario: Scenario) -> Plan:
     shape = shape_of(scenario)
     n = scenario.robots.count
-    nests = robot_nests(n, len(shape.nests))
-    counts = np.bincount(nests, minlength=len(shape.nests))
     gap = scenario.section(Params).gap
     margin = scenario.targets.wall_margin
     band = shape.free().buffer(-margin)
     router = Router(shape.free(), scenario.robots.radius)
     waypoints: list[np.ndarray] = [np.zeros((0, 2))] * n
     skipped = [0.0] * n
-    for k, part in enumerate(territories(shape, counts)):
-        members = np.flatnonzero(nests == k)
+    for k, (part, members) in enumerate(robot_territories(shape, n)):
         area = part.free.intersection(band)
         if area.is_empty:
             continue

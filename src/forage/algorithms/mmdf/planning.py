@@ -11,15 +11,15 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from ...arena import robot_nests, shape_of, start_poses, target_area
+from ...arena import shape_of, start_poses, target_area
 from ...territory import (
     Router,
     coverage_path,
     depth_bands,
     memo,
     plan_key,
+    robot_territories,
     sharp_target_area,
-    territories,
 )
 from ..contract import Plan, shape_rings
 from .camera import inner_corner_inset
@@ -142,9 +142,6 @@ def general_plan(scenario: Scenario) -> Plan:
 def _general_plan(scenario: Scenario) -> Plan:
     shape = shape_of(scenario)
     n = scenario.robots.count
-    nests = robot_nests(n, len(shape.nests))
-    counts = np.bincount(nests, minlength=len(shape.nests))
-    parts = territories(shape, counts)
     spacing = search_spacing(scenario)
     first = min(spacing / 2, inner_corner_inset(scenario.camera))
     searchable = target_area(scenario)
@@ -153,8 +150,7 @@ def _general_plan(scenario: Scenario) -> Plan:
     starts = start_poses(scenario)[:, :2]
     waypoints: list[np.ndarray] = [np.zeros((0, 2))] * n
     shapes: list[list] = [[]] * n
-    for k, part in enumerate(parts):
-        members = np.flatnonzero(nests == k)
+    for part, members in robot_territories(shape, n):
         if len(members) == 0:
             continue
         bands, _ = depth_bands(part.hull, part.free, len(members))
