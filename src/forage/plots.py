@@ -14,7 +14,6 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
-import pandas as pd
 from matplotlib import rc_context
 from matplotlib.artist import Artist
 from matplotlib.axes import Axes
@@ -33,7 +32,6 @@ from .scenario import Scenario
 from .viewer import style
 from .viewer.timeline import TARGET_STATE_NAMES, TargetTimeline, Trajectory
 
-PAPER_TRAJECTORY_WINDOW_S = 400.0  # the paper's Figures 5 and 6 show the first 400 s
 FIGURE_SIZE_IN = (6.4, 6.4)
 FIGURE_FORMATS = style.FIGURE_FORMATS
 DPI_RANGE = style.FIGURE_DPI_RANGE
@@ -47,18 +45,6 @@ REGION_STYLE: dict[str, Any] = {
 # Fonts embedded as TrueType (Type 42), not matplotlib's default Type 3 (bitmaps-like procedures
 # that IEEE PDF eXpress and several publishers reject); PostScript alike. SVG text stays paths.
 FONT_EMBEDDING: dict[Any, Any] = {"pdf.fonttype": 42, "ps.fonttype": 42}
-# The paper's Figures 5-8 (paper_figures): 5 and 6 by algorithm, 7 and 8 by target distribution.
-PAPER_FIGURES = (
-    (5, "mmdf", "trajectories"),
-    (6, "ddsa", "trajectories"),
-    (7, "clustered", "collection_times"),
-    (8, "uniform", "collection_times"),
-)
-
-
-def paper_figure_names(fmt: str) -> list[str]:
-    """The file names of the paper's Figures 5-8 in format ``fmt`` (one of FIGURE_FORMATS)."""
-    return [f"figure{number}_{subject}_{kind}.{fmt}" for number, subject, kind in PAPER_FIGURES]
 
 
 def check_figure_options(fmt: str, dpi: int) -> None:
@@ -499,174 +485,5 @@ def save_run_figures(
     ]
 
 
-# --------------------------------------------------------------------------- the paper's figures
 # Okabe-Ito blue, vermillion and bluish green: told apart by every kind of colour vision.
 ALGORITHM_COLOURS = {"mmdf": "#0072b2", "ddsa": "#d55e00", "cpfa": "#009e73"}
-
-
-def plot_collection_times(curves: dict, distribution: str, ax: Axes | None = None) -> Axes:
-    """The paper's Figures 7 (clustered) and 8 (uniform): the mean time at which the k-th target was
-    delivered against k, both algorithms, with 95% confidence bands.
-
-    Args:
-        curves: (distribution, algorithm) -> DataFrame with columns k, mean_s, half_width_s and
-            runs_reaching (see ``forage.paper.collection_times``).
-        distribution: "uniform" or "clustered".
-        ax: where to draw (default: a new 6.4 x 4.5 inch figure).
-    """
-    ax = _new_axes((6.4, 4.5)) if ax is None else ax
-    most = 0
-    highest = 0.0  # minutes
-    for algorithm in ("mmdf", "ddsa"):
-        curve = curves[(distribution, algorithm)]
-        if curve.empty:
-            continue
-        runs = int(curve["runs_reaching"].max())
-        full = curve[curve["runs_reaching"] == runs]  # k reached by every run: a like-for-like mean
-        # Beyond, the mean is over the runs that got that far (the faster ones): drawn dotted, and
-        # only while at least a fifth of the runs remain.
-        partial = curve[
-            (curve["runs_reaching"] < runs) & (curve["runs_reaching"] >= max(2, runs / 5))
-        ]
-        colour = ALGORITHM_COLOURS[algorithm]
-        minutes = full["mean_s"] / 60
-        band = full["half_width_s"].fillna(0) / 60
-        tops = [(minutes + band).max(), partial["mean_s"].max() / 60 if len(partial) else 0.0]
-        highest = max(highest, *(float(top) for top in tops))
-        most = max(most, int(pd.concat([full["k"], partial["k"]]).max()))  # the last k drawn
-        ax.plot(
-            full["k"],
-            minutes,
-            color=colour,
-            linewidth=1.6,
-            label=f"{algorithm.upper()} (mean of {runs} runs)",
-        )
-        ax.fill_between(
-            full["k"],
-            minutes - band,
-            minutes + band,
-            color=colour,
-            alpha=0.25,
-            linewidth=0,
-            label=f"{algorithm.upper()} 95% confidence band",
-        )
-        if not partial.empty:
-            ax.plot(
-                partial["k"],
-                partial["mean_s"] / 60,
-                color=colour,
-                linewidth=1.0,
-                linestyle=":",
-                label=f"{algorithm.upper()}, k not reached by every run",
-            )
-    ax.set_xlim(0, max(most, 1))
-    ax.set_ylim(0, max(1.0, highest) * 1.05)  # the data (at most the hour), not a fixed 60 min
-    ax.set_xlabel("number of targets collected, k")
-    ax.set_ylabel("time to collect k targets (min)")
-    ax.grid(color="#e5e5e5", linewidth=0.6)
-    ax.legend(loc="upper left", fontsize=8, frameon=False)
-    label = "Figure 7: clustered" if distribution == "clustered" else "Figure 8: uniform"
-    ax.set_title(
-        f"{label} distribution: time to complete collections vs number of targets", fontsize=10
-    )
-    return ax
-
-
-def paper_figures(
-    folder: str | Path,
-    base: Scenario,
-    curves: dict,
-    seed: int,
-    dpi: int = 150,
-    fmt: str = "png",
-) -> list[Path]:
-    """Write the paper's Figures 5-8 into ``folder`` as ``fmt`` files (png, pdf, svg): 5 and 6 are
-    MMDF's and DDSA's trajectories over the first 400 s on one shared (uniform) layout, re-run with
-    ``seed`` (kept whole in the files' metadata); 7 and 8 the collection times of ``curves``.
-    Returns the paths."""
-    from .simulation import simulate
-
-    check_figure_options(fmt, dpi)
-    folder = Path(folder)
-    written = []
-    for (number, subject, _kind), name in zip(PAPER_FIGURES, paper_figure_names(fmt), strict=True):
-        if number in (5, 6):  # subject: the algorithm
-            scenario = base.replace(
-                {
-                    "algorithm": subject,
-                    "seed": seed,
-                    "targets.distribution": "uniform",
-                    "duration": PAPER_TRAJECTORY_WINDOW_S,
-                }
-            )
-            ax = plot_trajectories(simulate(scenario), until=PAPER_TRAJECTORY_WINDOW_S)
-            ax.set_title(
-                f"Figure {number}: search trajectories of {subject.upper()}, first "
-                f"{PAPER_TRAJECTORY_WINDOW_S:.0f} s\n(one uniform layout{seed_words(seed)}, shared "
-                "by Figures 5 and 6)",
-                fontsize=10,
-            )
-            description = run_description(scenario)
-        else:  # subject: the target distribution
-            ax = plot_collection_times(curves, subject)
-            description = f"forage reproduction, Figure {number}"
-        written.append(save_figure(ax.figure, folder / name, dpi, description))
-    return written
-
-
-VARIANT_STYLES = {
-    "MMDF": {"color": ALGORITHM_COLOURS["mmdf"], "linestyle": "-"},
-    "DDSA": {"color": ALGORITHM_COLOURS["ddsa"], "linestyle": "-"},
-    "MMDF + takeover": {"color": ALGORITHM_COLOURS["mmdf"], "linestyle": "--"},
-    "CPFA": {"color": ALGORITHM_COLOURS["cpfa"], "linestyle": "-"},
-}
-
-
-def plot_robustness(summary, axes_spec) -> Figure:
-    """Percent collected by the end of the run against each error level (one panel per error model), one line
-    per algorithm with its 95% confidence band. ``summary`` is ``robustness.summarize_robustness``'s
-    table, ``axes_spec`` the ``robustness.AXES``."""
-    columns = 3
-    rows = -(-len(axes_spec) // columns)
-    figure = Figure(figsize=(4.2 * columns, 3.6 * rows), layout="constrained")
-    panels = figure.subplots(rows, columns, squeeze=False).ravel()
-    for panel, axis in zip(panels, axes_spec, strict=False):
-        data = summary[summary["axis"] == axis.key]
-        for variant, group in data.groupby("variant", sort=False):
-            group = group.sort_values("level")
-            style = VARIANT_STYLES.get(variant, {"color": "#555555", "linestyle": ":"})
-            band = group["half_width"].fillna(0)
-            panel.plot(
-                group["level"],
-                group["mean"],
-                marker="o",
-                markersize=3.5,
-                linewidth=1.5,
-                label=variant,
-                **style,
-            )
-            panel.fill_between(
-                group["level"],
-                group["mean"] - band,
-                group["mean"] + band,
-                color=style["color"],
-                alpha=0.18,
-                linewidth=0,
-            )
-        panel.set_xlabel(axis.title)
-        panel.set_ylabel("collected by the end (%)")
-        low = float((data["mean"] - data["half_width"].fillna(0)).min()) if len(data) else 0.0
-        high = float((data["mean"] + data["half_width"].fillna(0)).max()) if len(data) else 100.0
-        margin = max(2.0, 0.08 * (high - low))
-        panel.set_ylim(max(0.0, low - margin), min(100.0, high + margin))  # follows the data
-        panel.grid(color="#e5e5e5", linewidth=0.6)
-        panel.legend(fontsize=8, frameon=False, loc="lower left")
-    for panel in panels[len(axes_spec) :]:
-        panel.set_visible(False)
-    runs = int(summary["runs"].max()) if len(summary) else 0
-    figure.suptitle(
-        f"Robustness: percent of the targets collected by the end of the run as error grows "
-        f"(mean of {runs} runs, 95% bands)",
-        fontsize=11,
-    )
-    return figure

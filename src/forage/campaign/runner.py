@@ -286,6 +286,15 @@ def write_tables(
     summary: pd.DataFrame,
 ) -> None:
     """Write the :data:`OUTPUT_FILES` of a campaign into ``folder``: all of them or none."""
+    with output_set():  # complete or absent
+        for name, write in campaign_tables(spec, runs, tables, summary).items():
+            atomic_write(folder / name, write)
+
+
+def campaign_tables(
+    spec: CampaignSpec, runs: Sequence[RunSpec], tables: RunTables, summary: pd.DataFrame
+) -> dict[str, Callable[[BinaryIO], object]]:
+    """The :data:`OUTPUT_FILES` of a campaign: file name -> what writes its bytes to a stream."""
     description = {
         "name": spec.name,
         "seed": spec.seed,
@@ -296,13 +305,10 @@ def write_tables(
         "base": spec.base.to_dict(),
         "run_ids": [run.run_id for run in runs],
     }
-    writers: dict[str, Callable[[BinaryIO], object]] = {
+    return {
         "campaign.json": lambda s: s.write(json.dumps(description, indent=2).encode()),
         "runs.parquet": lambda s: tables.runs.to_parquet(s, index=False),
         "targets.parquet": lambda s: tables.targets.to_parquet(s, index=False),
         "summary.parquet": lambda s: summary.to_parquet(s, index=False),
         "summary.csv": lambda s: s.write(summary.to_csv(index=False).encode()),
     }
-    with output_set():  # complete or absent
-        for name, write in writers.items():
-            atomic_write(folder / name, write)

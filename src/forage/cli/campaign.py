@@ -7,7 +7,12 @@ import sys
 from pathlib import Path
 from typing import TYPE_CHECKING
 
-from .options import add_execution_options, add_force_option, prepare_execution
+from .options import (
+    add_execution_options,
+    add_force_option,
+    add_repair_option,
+    prepare_execution,
+)
 
 if TYPE_CHECKING:
     from ..campaign.runner import CampaignResult
@@ -34,11 +39,7 @@ def register(commands: argparse._SubParsersAction) -> None:
     campaign.add_argument(
         "--retry-failed", action="store_true", help="run again the runs stored as failed"
     )
-    campaign.add_argument(
-        "--repair",
-        action="store_true",
-        help="run again the stored runs whose files are damaged (checksum mismatch)",
-    )
+    add_repair_option(campaign)
     add_force_option(campaign)
     campaign.add_argument("--quiet", action="store_true", help="no progress bar and no notes")
     campaign.set_defaults(handler=cmd_campaign)

@@ -7,12 +7,16 @@ import contextlib
 import json
 import logging
 import sys
+import time
 import tomllib
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from ..errors import ConfigError
 from ..scenario import ALIASES, Scenario, set_dotted
+
+if TYPE_CHECKING:
+    from ..studies.base import StudyOptions, StudyResult
 
 # flag -> dotted parameter (the flags every scenario-building command accepts)
 SCENARIO_FLAGS = {
@@ -88,6 +92,15 @@ def add_execution_options(parser: argparse.ArgumentParser) -> None:
     )
     parser.add_argument(
         "--scheduler", metavar="ADDRESS", help="an existing Dask scheduler (with --executor dask)"
+    )
+
+
+def add_repair_option(parser: argparse.ArgumentParser) -> None:
+    """--repair of a command that reads a run store."""
+    parser.add_argument(
+        "--repair",
+        action="store_true",
+        help="run again the stored runs whose files are damaged (checksum mismatch)",
     )
 
 
@@ -189,3 +202,68 @@ def add_figure_options(parser: argparse.ArgumentParser) -> None:
         metavar="N",
         help="dots per inch of the figures (default 150)",
     )
+
+
+def _replicate_count(text: str) -> int:
+    """--runs, --replicates: a whole number >= 2 (argparse names the option in its error)."""
+    from ..studies.base import MIN_REPLICATES
+
+    try:
+        value = int(text)
+    except ValueError:
+        value = 0
+    if value < MIN_REPLICATES:
+        raise argparse.ArgumentTypeError(
+            f"must be a whole number >= {MIN_REPLICATES} (a confidence interval needs two runs), "
+            f"got {text!r}"
+        )
+    return value
+
+
+def add_study_options(
+    parser: argparse.ArgumentParser, *, replicates: str, replicates_help: str, out_help: str
+) -> None:
+    """The options every study command takes, one for each field of
+    ``forage.studies.base.StudyOptions`` (read them with :func:`study_options`): the runs per
+    point (flag ``replicates``: ``--runs`` or ``--replicates``), --out, where the runs execute,
+    the figures' format and dpi, --repair, --force and --quiet."""
+    parser.add_argument(
+        replicates, dest="replicates", type=_replicate_count, metavar="N", help=replicates_help
+    )
+    parser.add_argument("--out", metavar="DIR", help=out_help)
+    add_execution_options(parser)
+    add_figure_options(parser)
+    add_repair_option(parser)
+    add_force_option(parser)
+    parser.add_argument("--quiet", action="store_true", help="no progress bar")
+
+
+def study_options(args: argparse.Namespace) -> StudyOptions:
+    """The study options of a command's arguments (:func:`add_study_options`), the executor's
+    checked first (:func:`prepare_execution`); notes of what the study does go to stderr when it
+    is a terminal and not --quiet."""
+    from ..studies.base import StudyOptions
+
+    prepare_execution(args)
+    notes = not args.quiet and sys.stderr.isatty()
+    return StudyOptions(
+        out=args.out,
+        replicates=args.replicates,
+        executor=args.executor,
+        workers=args.workers,
+        scheduler=args.scheduler,
+        progress=not args.quiet,
+        repair=args.repair,
+        force=args.force,
+        fmt=args.format,
+        dpi=args.dpi,
+        on_status=(lambda text: print(text, file=sys.stderr)) if notes else None,
+    )
+
+
+def written_line(done: StudyResult, started: float) -> str:
+    """The last line of a study command: how many runs, which files, where, how long it took
+    (``started``: ``time.perf_counter()`` when the command began)."""
+    files = ", ".join(Path(f).name for f in done.files)
+    elapsed = time.perf_counter() - started
+    return f"{len(done.runs)} runs; wrote {files} to {done.folder} in {elapsed:.1f} s"

@@ -7,14 +7,12 @@ import argparse
 import sys
 import time
 from pathlib import Path
+from typing import TYPE_CHECKING
 
-from .options import (
-    add_execution_options,
-    add_figure_options,
-    add_force_option,
-    prepare_execution,
-    set_overrides,
-)
+from .options import add_study_options, set_overrides, study_options, written_line
+
+if TYPE_CHECKING:
+    from ..scenario import Scenario
 
 
 def register(commands: argparse._SubParsersAction) -> None:
@@ -26,7 +24,7 @@ def register(commands: argparse._SubParsersAction) -> None:
         "beside the paper's, and write table1.csv, table1.md and Figures 5-8 (PNG, PDF or SVG). Finished "
         "runs are kept in OUT/store: running again resumes.",
     )
-    _add_study_options(reproduce, runs=25, runs_of="distribution", out="reproduction")
+    _add_options(reproduce, runs=25, runs_of="distribution", out="reproduction")
     reproduce.add_argument(
         "--also",
         action="append",
@@ -67,19 +65,17 @@ def register(commands: argparse._SubParsersAction) -> None:
         "robustness.csv, robustness.md and robustness.png (percent collected at 60 min vs error level). "
         "Finished runs are kept in OUT/store: running again resumes.",
     )
-    _add_study_options(robustness, runs=10, runs_of="level", out="robustness")
+    _add_options(robustness, runs=10, runs_of="level", out="robustness")
     robustness.set_defaults(handler=cmd_robustness)
 
 
-def _add_study_options(
-    parser: argparse.ArgumentParser, *, runs: int, runs_of: str, out: str
-) -> None:
-    """The options of a resumable study: runs, output folder, base scenario, where runs execute."""
-    parser.add_argument(
-        "--runs", type=int, default=runs, metavar="N", help=f"runs per {runs_of} (default {runs})"
-    )
-    parser.add_argument(
-        "--out", default=out, metavar="DIR", help=f"output folder (default ./{out})"
+def _add_options(parser: argparse.ArgumentParser, *, runs: int, runs_of: str, out: str) -> None:
+    """A study's options (``add_study_options``) and its base scenario: --config and --set."""
+    add_study_options(
+        parser,
+        replicates="--runs",
+        replicates_help=f"runs per {runs_of} (default {runs})",
+        out_help=f"output folder (default ./{out})",
     )
     parser.add_argument(
         "--config", metavar="FILE.toml", help="the base scenario (default: the calibrated platform)"
@@ -91,86 +87,38 @@ def _add_study_options(
         metavar="KEY=VALUE",
         help="change a parameter of the base scenario (a what-if), by dotted name",
     )
-    add_execution_options(parser)
-    add_figure_options(parser)
-    parser.add_argument(
-        "--repair",
-        action="store_true",
-        help="run again the stored runs whose files are damaged (checksum mismatch)",
-    )
-    add_force_option(parser)
-    parser.add_argument("--quiet", action="store_true", help="no progress bar")
+
+
+def _base(args: argparse.Namespace) -> Scenario:
+    """The base scenario of --config (the calibrated platform without it) and --set."""
+    from ..scenario import Scenario
+    from ..studies.paper import paper_scenario
+
+    base = Scenario.load(args.config) if args.config else paper_scenario()
+    return base.replace(set_overrides(args.set))
 
 
 def cmd_robustness(args: argparse.Namespace) -> int:
-    from ..errors import ConfigError
-    from ..robustness import robustness, robustness_markdown
-    from ..scenario import Scenario
+    from ..studies.robustness import robustness
 
-    if args.runs < 2:
-        raise ConfigError(f"--runs must be >= 2, got {args.runs}")
-    prepare_execution(args)
-    base = Scenario.load(args.config) if args.config else None
-    if args.set:
-        from ..paper import paper_scenario
-
-        base = (base or paper_scenario()).replace(set_overrides(args.set))
     started = time.perf_counter()
-    done = robustness(
-        args.out,
-        args.runs,
-        base=base,
-        executor=args.executor,
-        workers=args.workers,
-        scheduler=args.scheduler,
-        progress=not args.quiet,
-        figure_format=args.format,
-        dpi=args.dpi,
-        repair=args.repair,
-        force=args.force,
-    )
-    print(robustness_markdown(done.summary))
-    print(_written(done, args.out, started))
+    done = robustness(study_options(args), base=_base(args))
+    print(done.tables["robustness.md"])
+    print(written_line(done, started))
     return 0
 
 
 def cmd_reproduce(args: argparse.Namespace) -> int:
-    from ..algorithms.registry import get_algorithm
-    from ..errors import ConfigError
-    from ..paper import (
-        paper_scenario,
-        reproduce,
-        search_phase_text,
-        table_one_text,
-    )
-    from ..scenario import Scenario
+    import pandas as pd
 
-    if args.runs < 2:
-        raise ConfigError(f"--runs must be >= 2, got {args.runs}")
+    from ..algorithms.registry import get_algorithm
+    from ..studies.paper import reproduce, search_phase_text, table_one_text
+
     also = [get_algorithm(name).name for name in args.also]  # an unknown name: error, now
-    prepare_execution(args)
-    base = (Scenario.load(args.config) if args.config else paper_scenario()).replace(
-        set_overrides(args.set)
-    )
     started = time.perf_counter()
-    quiet = args.quiet or not sys.stderr.isatty()
-    done = reproduce(
-        args.out,
-        args.runs,
-        base=base,
-        executor=args.executor,
-        workers=args.workers,
-        scheduler=args.scheduler,
-        progress=not args.quiet,
-        on_status=None if quiet else (lambda text: print(text, file=sys.stderr)),
-        figure_format=args.format,
-        dpi=args.dpi,
-        repair=args.repair,
-        force=args.force,
-        also=also,
-    )
-    print(table_one_text(done.table))
-    paper = done.table[done.table["paper_mean"].notna()]
+    done = reproduce(study_options(args), base=_base(args), also=also)
+    print(table_one_text(done.summary))
+    paper = done.summary[done.summary["paper_mean"].notna()]
     outside = paper[~paper["within_intervals"].astype(bool)]
     print(
         f"\nLargest difference from the paper: {paper['difference'].abs().max():.1f} points; "
@@ -183,22 +131,17 @@ def cmd_reproduce(args: argparse.Namespace) -> int:
             else ""
         )
     )
-    if not done.search.empty:
-        print("\n" + search_phase_text(done.search))
-    print(_written(done, args.out, started))
+    search = done.tables["search_phase.csv"]
+    if isinstance(search, pd.DataFrame) and not search.empty:
+        print("\n" + search_phase_text(search))
+    print(written_line(done, started))
     return 0
-
-
-def _written(done, out: str, started: float) -> str:
-    """The last line of a study: how many runs, which files, where, how long it took."""
-    files = ", ".join(Path(f).name for f in done.files)
-    return f"{len(done.runs)} runs; wrote {files} to {out} in {time.perf_counter() - started:.1f} s"
 
 
 def cmd_calibrate(args: argparse.Namespace) -> int:
     from ..io import check_writable
-    from ..paper import calibrate
     from ..scenario import Scenario
+    from ..studies.paper import calibrate
 
     base = Scenario.load(args.config) if args.config else Scenario()
     check_writable(Path(args.out).parent)  # before the hours of computing, not after

@@ -3,10 +3,13 @@
 from __future__ import annotations
 
 import argparse
+import time
+from typing import Any
 
-from .options import add_execution_options, add_figure_options, add_force_option
+from .options import add_study_options, study_options, written_line
 
-# forage.studies.STUDIES and the swarm-size study (forage.scaling); not imported: a quick start
+# forage.studies.future.STUDIES and the swarm-size study (forage.studies.swarm); not imported:
+# a quick start
 STUDY_NAMES = ("nests", "capacity", "arenas", "swarm")
 
 
@@ -23,62 +26,43 @@ def register(commands: argparse._SubParsersAction) -> None:
         "size; docs/scaling.md).",
     )
     study.add_argument("name", choices=STUDY_NAMES, help="the study")
-    study.add_argument("--out", metavar="DIR", help="output folder (default ./future/NAME)")
-    study.add_argument(
-        "--replicates",
-        type=int,
-        metavar="N",
-        help="paired runs per point (default: the campaign's, 10; swarm: 10 down to 2 at "
-        "the largest sizes)",
-    )
     study.add_argument(
         "--sizes",
         metavar="N,N,...",
         help="swarm only: the swarm sizes to run (default 3,6,12,...,768)",
     )
-    add_execution_options(study)
-    add_figure_options(study)
-    add_force_option(study)
-    study.add_argument("--quiet", action="store_true", help="no progress bar")
+    add_study_options(
+        study,
+        replicates="--replicates",
+        replicates_help="paired runs per point (default: the campaign's, 10; swarm: 10 down to 2 "
+        "at the largest sizes)",
+        out_help="output folder (default ./future/NAME)",
+    )
     study.set_defaults(handler=cmd_study)
 
 
 def cmd_study(args: argparse.Namespace) -> int:
-    from pathlib import Path
-
     from ..errors import ConfigError
-    from ..studies import run_study
+    from ..studies import future
+    from ..studies.base import Study, run_study
+    from ..studies.swarm import SwarmStudy
 
-    if args.workers is not None and args.workers < 1:
-        raise ConfigError(f"--workers must be >= 1, got {args.workers}")
     if args.sizes is not None and args.name != "swarm":
         raise ConfigError("--sizes is for the swarm study only")
-    out = Path(args.out) if args.out else Path("future") / args.name
-    options = {
-        "replicates": args.replicates,
-        "executor": args.executor,
-        "workers": args.workers,
-        "scheduler": args.scheduler,
-        "progress": not args.quiet,
-        "fmt": args.format,
-        "dpi": args.dpi,
-        "force": args.force,
-    }
-    if args.name == "swarm":
-        from ..scaling import run_swarm_study
-
-        written = run_swarm_study(out, sizes=_sizes(args.sizes), **options)
-    else:
-        written = run_study(args.name, out, **options)
-    print(written["table"].read_text())
-    print("written: " + ", ".join(str(path) for path in written.values()))
+    started = time.perf_counter()
+    which: Study[Any] = (
+        SwarmStudy(_sizes(args.sizes)) if args.name == "swarm" else future.study(args.name)
+    )
+    done = run_study(which, study_options(args))
+    print(done.tables[f"{args.name}.md"])
+    print(written_line(done, started))
     return 0
 
 
 def _sizes(text: str | None) -> tuple[int, ...]:
     """``--sizes 3,6,12`` as a tuple (the study's default for None)."""
     from ..errors import ConfigError
-    from ..scaling import SIZES
+    from ..studies.swarm import SIZES
 
     if text is None:
         return SIZES

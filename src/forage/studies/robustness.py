@@ -10,21 +10,23 @@ the run (60 min in the paper's scenario) against each error level, with 95% conf
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass
-from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
-import numpy as np
 import pandas as pd
 
-from .campaign import RunSpec, RunStore, mean_ci, run_scenarios, run_seed
-from .errors import ConfigError
-from .io import atomic_write, claim_folder, output_set, remove_outputs, write_text
-from .limits import check_run_count
-from .scenario import Scenario
+from ..campaign import RunSpec, mean_ci, run_seed
+from ..limits import check_run_count
+from ..scenario import Scenario
+from .base import Drawing, Outputs, Plan, Study, StudyOptions, StudyResult, mean_pm, run_study
+
+if TYPE_CHECKING:
+    from matplotlib.figure import Figure
+
+    from ..campaign import RunTables
 
 ROBUSTNESS_SEED = 6
-OUTPUT_TABLES = ("robustness.csv", "robustness.md")  # written by robustness(), beside the figure
 
 
 @dataclass(frozen=True)
@@ -80,15 +82,6 @@ VARIANTS: tuple[Variant, ...] = (("MMDF", "mmdf", {}), ("DDSA", "ddsa", {}), ("C
 TAKEOVER_VARIANT: Variant = ("MMDF + takeover", "mmdf", {"failures.takeover": True})
 
 
-@dataclass
-class Robustness:
-    """The experiment's summary (one row per axis, level and variant), its run table and files."""
-
-    summary: pd.DataFrame
-    runs: pd.DataFrame
-    files: list[Path]
-
-
 def _variants(axis: ErrorAxis) -> tuple:
     return (*VARIANTS, TAKEOVER_VARIANT) if axis.key == "failures" else VARIANTS
 
@@ -99,8 +92,6 @@ def robustness_runs(
     """The distinct runs to do, and a plan table (axis, level, variant, replicate, run_id) that
     maps every point of every curve to its run (the error-free level is one run per replicate and
     variant, shared by every axis)."""
-    if runs < 2:
-        raise ConfigError(f"--runs must be >= 2 (a confidence interval needs two runs), got {runs}")
     points = sum(len(axis.levels) * len(_variants(axis)) for axis in AXES)
     check_run_count(runs * points, f"--runs {runs} x {points} error levels and variants")
     seeds = [
@@ -156,60 +147,56 @@ def summarize_robustness(plan: pd.DataFrame, runs: pd.DataFrame) -> pd.DataFrame
     return pd.DataFrame(rows)
 
 
-def robustness(
-    out: str | Path = "robustness",
-    runs: int = 10,
-    *,
-    base: Scenario | None = None,
-    executor: str = "local",
-    workers: int | None = None,
-    scheduler: str | None = None,
-    progress: bool = True,
-    figure_format: str = "png",
-    dpi: int = 150,
-    repair: bool = False,
-    force: bool = False,
-) -> Robustness:
-    """Run the experiment into ``out`` (resumable), write ``robustness.csv``, ``robustness.md`` and
-    the figure ``robustness.<figure_format>`` (png, pdf or svg) atomically, under the store's lock,
-    and return the summary. ``repair`` runs again the stored runs whose files are damaged;
-    ``force`` empties a folder of another kind (:func:`forage.io.claim_folder`) first."""
-    from .paper import paper_scenario
-    from .plots import FIGURE_FORMATS, check_figure_options, plot_robustness, save_figure
+@dataclass(frozen=True)
+class RobustnessPlan(Plan):
+    """The distinct runs, and the table that maps every point of every curve to its run."""
 
-    check_figure_options(figure_format, dpi)
+    points: pd.DataFrame  # axis, level, variant, replicate, run_id (robustness_runs)
+    replicates: int
 
-    base = (base if base is not None else paper_scenario()).replace(
-        {"targets.distribution": "uniform"}
-    )
-    specs, plan = robustness_runs(base, runs)
-    out = claim_folder(out, "robustness", force=force)
-    with RunStore(out / "store").open() as store:
-        tables = run_scenarios(
-            specs,
-            store,
-            executor=executor,
-            workers=workers,
-            scheduler=scheduler,
-            progress=progress,
-            repair=repair,
-            description="robustness runs",
+
+@dataclass(frozen=True)
+class Robustness(Study[RobustnessPlan]):
+    """The experiment as a study (``forage robustness``): every error model of :data:`AXES` at
+    each of its levels, on ``base`` (the calibrated platform if None) with uniform targets, 10
+    runs per level unless the options say otherwise."""
+
+    base: Scenario | None = None
+    replicates: int = 10
+
+    kind = "robustness"
+    default_out = "robustness"
+
+    def plan(self, replicates: int | None) -> RobustnessPlan:
+        from .paper import paper_scenario
+
+        base = (self.base if self.base is not None else paper_scenario()).replace(
+            {"targets.distribution": "uniform"}
         )
-        summary = summarize_robustness(plan, tables.runs)
-        earlier = [f"robustness.{fmt}" for fmt in FIGURE_FORMATS]
-        remove_outputs(out, (*OUTPUT_TABLES, *earlier))  # an earlier run's
-        with output_set():  # complete or absent
-            files = [
-                atomic_write(out / "robustness.csv", lambda s: summary.to_csv(s, index=False)),
-                write_text(out / "robustness.md", robustness_markdown(summary)),
-                save_figure(
-                    plot_robustness(summary, AXES),
-                    out / f"robustness.{figure_format}",
-                    dpi,
-                    f"forage robustness study, {runs} runs per level",
-                ),
-            ]
-    return Robustness(summary, tables.runs, files)
+        runs = replicates if replicates is not None else self.replicates
+        specs, points = robustness_runs(base, runs)
+        return RobustnessPlan(specs, points, runs)
+
+    def outputs(self, plan: RobustnessPlan, tables: RunTables) -> Outputs:
+        """``robustness.csv`` and ``robustness.md`` (:func:`summarize_robustness`) and the figure
+        ``robustness``."""
+        summary = summarize_robustness(plan.points, tables.runs)
+        return Outputs(
+            summary,
+            {"robustness.csv": summary, "robustness.md": robustness_markdown(summary)},
+            {
+                "robustness": Drawing(
+                    lambda: plot_robustness(summary, AXES),
+                    f"forage robustness study, {plan.replicates} runs per level",
+                )
+            },
+        )
+
+
+def robustness(options: StudyOptions | None = None, *, base: Scenario | None = None) -> StudyResult:
+    """Run the experiment (:class:`Robustness`) with ``options``: resumable, its summary (one row
+    per axis, level and variant) the result's ``summary``."""
+    return run_study(Robustness(base), options)
 
 
 def robustness_markdown(summary: pd.DataFrame) -> str:
@@ -228,11 +215,72 @@ def robustness_markdown(summary: pd.DataFrame) -> str:
             cells = []
             for variant in variants:
                 row = rows[(rows["level"] == level) & (rows["variant"] == variant)].iloc[0]
-                cells.append(
-                    f"{row['mean']:.1f} ± {row['half_width']:.1f}"
-                    if np.isfinite(row["half_width"])
-                    else f"{row['mean']:.1f}"
-                )
+                cells.append(mean_pm(row["mean"], row["half_width"]))
             lines.append(f"| {level:g} | " + " | ".join(cells) + " |")
         parts.append("\n".join(lines))
     return "\n\n".join(parts) + "\n"
+
+
+# ------------------------------------------------------------------------------------ the figure
+# Each variant's line: its algorithm (coloured as forage.plots.ALGORITHM_COLOURS) and line style.
+VARIANT_LINES = {
+    "MMDF": ("mmdf", "-"),
+    "DDSA": ("ddsa", "-"),
+    "MMDF + takeover": ("mmdf", "--"),
+    "CPFA": ("cpfa", "-"),
+}
+
+
+def plot_robustness(summary: pd.DataFrame, axes_spec: Sequence[ErrorAxis]) -> Figure:
+    """Percent collected by the end of the run against each error level (one panel per error
+    model), one line per variant with its 95% confidence band. ``summary`` is :func:`summarize_robustness`'s
+    table, ``axes_spec`` the :data:`AXES`."""
+    from matplotlib.figure import Figure
+
+    from ..plots import ALGORITHM_COLOURS
+
+    columns = 3
+    rows = -(-len(axes_spec) // columns)
+    figure = Figure(figsize=(4.2 * columns, 3.6 * rows), layout="constrained")
+    panels = figure.subplots(rows, columns, squeeze=False).ravel()
+    for panel, axis in zip(panels, axes_spec, strict=False):
+        data = summary[summary["axis"] == axis.key]
+        for variant, group in data.groupby("variant", sort=False):
+            group = group.sort_values("level")
+            algorithm, line = VARIANT_LINES.get(str(variant), ("", ":"))
+            style = {"color": ALGORITHM_COLOURS.get(algorithm, "#555555"), "linestyle": line}
+            band = group["half_width"].fillna(0)
+            panel.plot(
+                group["level"],
+                group["mean"],
+                marker="o",
+                markersize=3.5,
+                linewidth=1.5,
+                label=variant,
+                **style,
+            )
+            panel.fill_between(
+                group["level"],
+                group["mean"] - band,
+                group["mean"] + band,
+                color=style["color"],
+                alpha=0.18,
+                linewidth=0,
+            )
+        panel.set_xlabel(axis.title)
+        panel.set_ylabel("collected by the end (%)")
+        low = float((data["mean"] - data["half_width"].fillna(0)).min()) if len(data) else 0.0
+        high = float((data["mean"] + data["half_width"].fillna(0)).max()) if len(data) else 100.0
+        margin = max(2.0, 0.08 * (high - low))
+        panel.set_ylim(max(0.0, low - margin), min(100.0, high + margin))  # follows the data
+        panel.grid(color="#e5e5e5", linewidth=0.6)
+        panel.legend(fontsize=8, frameon=False, loc="lower left")
+    for panel in panels[len(axes_spec) :]:
+        panel.set_visible(False)
+    runs = int(summary["runs"].max()) if len(summary) else 0
+    figure.suptitle(
+        f"Robustness: percent of the targets collected by the end of the run as error grows "
+        f"(mean of {runs} runs, 95% bands)",
+        fontsize=11,
+    )
+    return figure

@@ -16,19 +16,23 @@ import math
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 import pandas as pd
 
-from .campaign import RunSpec, RunStore, mean_ci, run_scenarios, run_seed
-from .errors import ConfigError
-from .io import atomic_write, claim_folder, output_set, remove_outputs, write_text
-from .limits import check_run_count
-from .scenario import Scenario
+from ..campaign import RunSpec, mean_ci, run_seed
+from ..errors import ConfigError
+from ..limits import check_run_count
+from ..scenario import Scenario
+from .base import DISTRIBUTIONS, Drawing, Outputs, Plan, Study, StudyOptions, StudyResult, run_study
+
+if TYPE_CHECKING:
+    from matplotlib.axes import Axes
+
+    from ..campaign import RunTables
 
 MINUTES = (15, 30, 45, 60)
-DISTRIBUTIONS = ("uniform", "clustered")
 ALGORITHMS = ("mmdf", "ddsa")  # the paper's; others only on request (reproduce's ``also``)
 PAPER_SEED = 2018  # the campaign seed the per-run seeds derive from (the paper's year)
 
@@ -55,9 +59,7 @@ PLATFORM_RANGES: dict[str, tuple[float, float]] = {
     "camera.far_half_width": (0.3, 0.5),
 }
 
-PLATFORM_FILE = Path(__file__).resolve().parent / "scenarios" / "paper_platform.toml"
-# The tables reproduce() writes (beside the figures).
-REPRODUCTION_TABLES = ("table1.csv", "table1.md", "search_phase.csv", "runs.parquet")
+PLATFORM_FILE = Path(__file__).resolve().parent.parent / "scenarios" / "paper_platform.toml"
 
 
 def paper_scenario() -> Scenario:
@@ -70,8 +72,6 @@ def paper_runs(
 ) -> list[RunSpec]:
     """The paired runs of the protocol: for each distribution and replicate, one seed (one layout)
     shared by every algorithm. Trajectories are not recorded (the figures re-run what they draw)."""
-    if runs < 2:
-        raise ConfigError(f"--runs must be >= 2 (a confidence interval needs two runs), got {runs}")
     check_run_count(
         len(DISTRIBUTIONS) * len(algorithms) * runs,
         f"--runs {runs} x {len(DISTRIBUTIONS)} distributions x {len(algorithms)} algorithms",
@@ -256,101 +256,200 @@ def collection_times(
     return pd.DataFrame(rows)
 
 
-# --------------------------------------------------------------------------------- the whole job
-@dataclass
-class Reproduction:
-    """What ``reproduce`` produced: Table I, the run tables and the files written."""
+# ------------------------------------------------------------------------------ figures 5 to 8
+PAPER_TRAJECTORY_WINDOW_S = 400.0  # the paper's Figures 5 and 6 show the first 400 s
+# The paper's Figures 5-8: 5 and 6 by algorithm, 7 and 8 by target distribution.
+PAPER_FIGURES = (
+    (5, "mmdf", "trajectories"),
+    (6, "ddsa", "trajectories"),
+    (7, "clustered", "collection_times"),
+    (8, "uniform", "collection_times"),
+)
 
-    table: pd.DataFrame
-    search: pd.DataFrame  # MMDF's search phase (:func:`search_phase`)
-    runs: pd.DataFrame
-    targets: pd.DataFrame
-    files: list[Path]
+
+def plot_collection_times(curves: dict, distribution: str, ax: Axes | None = None) -> Axes:
+    """The paper's Figures 7 (clustered) and 8 (uniform): the mean time at which the k-th target was
+    delivered against k, both algorithms, with 95% confidence bands.
+
+    Args:
+        curves: (distribution, algorithm) -> DataFrame with columns k, mean_s, half_width_s and
+            runs_reaching (see :func:`collection_times`).
+        distribution: "uniform" or "clustered".
+        ax: where to draw (default: a new 6.4 x 4.5 inch figure).
+    """
+    from matplotlib.figure import Figure
+
+    ax = Figure(figsize=(6.4, 4.5), layout="constrained").add_subplot() if ax is None else ax
+    most = 0
+    highest = 0.0  # minutes
+    for algorithm in ALGORITHMS:
+        curve = curves[(distribution, algorithm)]
+        if curve.empty:
+            continue
+        last, top = _collection_curve(ax, curve, algorithm)
+        most, highest = max(most, last), max(highest, top)
+    ax.set_xlim(0, max(most, 1))
+    ax.set_ylim(0, max(1.0, highest) * 1.05)  # the data (at most the hour), not a fixed 60 min
+    ax.set_xlabel("number of targets collected, k")
+    ax.set_ylabel("time to collect k targets (min)")
+    ax.grid(color="#e5e5e5", linewidth=0.6)
+    ax.legend(loc="upper left", fontsize=8, frameon=False)
+    label = "Figure 7: clustered" if distribution == "clustered" else "Figure 8: uniform"
+    ax.set_title(
+        f"{label} distribution: time to complete collections vs number of targets", fontsize=10
+    )
+    return ax
 
 
-def reproduce(
-    out: str | Path = "reproduction",
-    runs: int = 25,
-    *,
-    base: Scenario | None = None,
-    executor: str = "local",
-    workers: int | None = None,
-    scheduler: str | None = None,
-    progress: bool = True,
-    figures: bool = True,
-    on_status: Callable[[str], None] | None = None,
-    figure_format: str = "png",
-    dpi: int = 150,
-    repair: bool = False,
-    force: bool = False,
-    also: Sequence[str] = (),
-) -> Reproduction:
-    """Run the paper's protocol into ``out`` (resumable: its ``store/`` keeps every finished run),
-    write Table I (``table1.csv``, ``table1.md``), MMDF's search phase (``search_phase.csv``), the
-    runs (``runs.parquet``) and Figures 5-8 (``figure_format``: png, pdf or svg, at ``dpi``), and
-    return them. ``repair`` runs again the stored runs whose files are damaged; ``force`` empties
-    a folder of another kind (:func:`forage.io.claim_folder`) first instead of refusing it.
+def _collection_curve(ax: Axes, curve: pd.DataFrame, algorithm: str) -> tuple[int, float]:
+    """One algorithm's collection times on ``ax``; returns the last k drawn and the highest point
+    drawn (minutes)."""
+    from ..plots import ALGORITHM_COLOURS
+
+    runs = int(curve["runs_reaching"].max())
+    full = curve[curve["runs_reaching"] == runs]  # k reached by every run: a like-for-like mean
+    # Beyond, the mean is over the runs that got that far (the faster ones): drawn dotted, and
+    # only while at least a fifth of the runs remain.
+    partial = curve[(curve["runs_reaching"] < runs) & (curve["runs_reaching"] >= max(2, runs / 5))]
+    colour = ALGORITHM_COLOURS[algorithm]
+    minutes = full["mean_s"] / 60
+    band = full["half_width_s"].fillna(0) / 60
+    tops = [(minutes + band).max(), partial["mean_s"].max() / 60 if len(partial) else 0.0]
+    name = algorithm.upper()
+    ax.plot(full["k"], minutes, color=colour, linewidth=1.6, label=f"{name} (mean of {runs} runs)")
+    ax.fill_between(
+        full["k"],
+        minutes - band,
+        minutes + band,
+        color=colour,
+        alpha=0.25,
+        linewidth=0,
+        label=f"{name} 95% confidence band",
+    )
+    if not partial.empty:
+        ax.plot(
+            partial["k"],
+            partial["mean_s"] / 60,
+            color=colour,
+            linewidth=1.0,
+            linestyle=":",
+            label=f"{name}, k not reached by every run",
+        )
+    last = int(pd.concat([full["k"], partial["k"]]).max())
+    return last, max(float(top) for top in tops)
+
+
+def paper_figures(base: Scenario, curves: dict, seed: int) -> dict[str, Drawing]:
+    """The paper's Figures 5-8, by file stem (``figure5_mmdf_trajectories``, ...): 5 and 6 are
+    MMDF's and DDSA's trajectories over the first 400 s on one shared (uniform) layout, re-run with
+    ``seed`` (kept whole in the files' metadata); 7 and 8 the collection times of ``curves``."""
+    from ..plots import run_description
+
+    drawings = {}
+    for number, subject, kind in PAPER_FIGURES:
+        if number in (5, 6):  # subject: the algorithm
+            scenario = base.replace(
+                {
+                    "algorithm": subject,
+                    "seed": seed,
+                    "targets.distribution": "uniform",
+                    "duration": PAPER_TRAJECTORY_WINDOW_S,
+                }
+            )
+            drawing = Drawing(_trajectories(scenario, number), run_description(scenario))
+        else:  # subject: the target distribution
+            drawing = Drawing(
+                _collection_figure(curves, subject), f"forage reproduction, Figure {number}"
+            )
+        drawings[f"figure{number}_{subject}_{kind}"] = drawing
+    return drawings
+
+
+def _collection_figure(curves: dict, distribution: str) -> Callable[[], Any]:
+    """Figure 7 or 8: the collection times of ``distribution``."""
+    return lambda: plot_collection_times(curves, distribution).figure
+
+
+def _trajectories(scenario: Scenario, number: int) -> Callable[[], Any]:
+    """Figure 5 or 6: ``scenario`` run again and its first 400 s drawn."""
+
+    def draw() -> Any:
+        from ..plots import plot_trajectories, seed_words
+        from ..simulation import simulate
+
+        ax = plot_trajectories(simulate(scenario), until=PAPER_TRAJECTORY_WINDOW_S)
+        ax.set_title(
+            f"Figure {number}: search trajectories of {scenario.algorithm.upper()}, first "
+            f"{PAPER_TRAJECTORY_WINDOW_S:.0f} s\n(one uniform layout{seed_words(scenario.seed)}, "
+            "shared by Figures 5 and 6)",
+            fontsize=10,
+        )
+        return ax.figure
+
+    return draw
+
+
+# ----------------------------------------------------------------------------- the reproduction
+@dataclass(frozen=True)
+class Reproduction(Study[Plan]):
+    """The paper's protocol as a study (``forage reproduce``): :func:`paper_runs` on ``base`` (the
+    calibrated platform if None), 25 runs per distribution unless the options say otherwise.
 
     ``also`` names algorithms the paper did not run (such as ``"cpfa"``): they run on the same
     layouts and follow the paper's rows in Table I, without paper values. None by default: the
-    first command does the paper's job alone, compiling only its two engines (docs/reproduction.md).
+    first command does the paper's job alone, compiling only its two engines
+    (docs/reproduction.md)."""
 
-    The store's lock is held until every output is written, each atomically, after the outputs of
-    an earlier reproduction are removed: a folder never mixes two reproductions' files."""
-    from .plots import FIGURE_FORMATS, check_figure_options, paper_figure_names, paper_figures
+    base: Scenario | None = None
+    also: Sequence[str] = ()
+    replicates: int = 25
 
-    if figures:
-        check_figure_options(figure_format, dpi)
+    kind = "reproduction"
+    default_out = "reproduction"
 
-    base = base if base is not None else paper_scenario()
-    planned = paper_runs(base, runs, algorithms=_algorithms_with(also))
-    out = claim_folder(out, "reproduction", force=force)
-    with RunStore(out / "store").open() as store:
-        tables = run_scenarios(
-            planned,
-            store,
-            executor=executor,
-            workers=workers,
-            scheduler=scheduler,
-            progress=progress,
-            repair=repair,
-            description="paper runs",
-        )
+    def scenario(self) -> Scenario:
+        return self.base if self.base is not None else paper_scenario()
+
+    def plan(self, replicates: int | None) -> Plan:
+        runs = replicates if replicates is not None else self.replicates
+        return Plan(paper_runs(self.scenario(), runs, algorithms=_algorithms_with(self.also)))
+
+    def outputs(self, plan: Plan, tables: RunTables) -> Outputs:
+        """Table I (``table1.csv``, ``table1.md``), MMDF's search phase (``search_phase.csv``),
+        the runs (``runs.parquet``) and Figures 5-8."""
         table = table_one(tables.runs)
-        search = search_phase(tables.runs, tables.targets)
-        earlier = [name for fmt in FIGURE_FORMATS for name in paper_figure_names(fmt)]
-        remove_outputs(out, (*REPRODUCTION_TABLES, *earlier))  # an earlier reproduction's
-        with output_set():  # complete or absent
-            files = [
-                atomic_write(out / "table1.csv", lambda s: table.to_csv(s, index=False)),
-                write_text(out / "table1.md", table_one_markdown(table)),
-                atomic_write(out / "search_phase.csv", lambda s: search.to_csv(s, index=False)),
-                atomic_write(
-                    out / "runs.parquet", lambda s: tables.runs.to_parquet(s, index=False)
-                ),
-            ]
-            if figures:
-                if on_status:
-                    on_status("drawing figures")
-                curves = {
-                    (d, a): collection_times(tables.targets, tables.runs, d, a)
-                    for d in DISTRIBUTIONS
-                    for a in ALGORITHMS
-                }
-                files += paper_figures(
-                    out,
-                    base,
-                    curves,
-                    seed=run_seed(PAPER_SEED, {"targets.distribution": "uniform"}, 0, None),
-                    dpi=dpi,
-                    fmt=figure_format,
-                )
-    return Reproduction(table, search, tables.runs, tables.targets, files)
+        curves = {
+            (d, a): collection_times(tables.targets, tables.runs, d, a)
+            for d in DISTRIBUTIONS
+            for a in ALGORITHMS
+        }
+        seed = run_seed(PAPER_SEED, {"targets.distribution": "uniform"}, 0, None)
+        return Outputs(
+            table,
+            {
+                "table1.csv": table,
+                "table1.md": table_one_markdown(table),
+                "search_phase.csv": search_phase(tables.runs, tables.targets),
+                "runs.parquet": tables.runs,
+            },
+            paper_figures(self.scenario(), curves, seed),
+        )
+
+
+def reproduce(
+    options: StudyOptions | None = None,
+    *,
+    base: Scenario | None = None,
+    also: Sequence[str] = (),
+) -> StudyResult:
+    """Run the paper's protocol (:class:`Reproduction`) with ``options``: resumable (its
+    ``store/`` keeps every finished run), Table I the result's ``summary``."""
+    return run_study(Reproduction(base, tuple(also)), options)
 
 
 def _algorithms_with(also: Sequence[str]) -> tuple[str, ...]:
     """The paper's algorithms, then those of ``also`` (registered names, each once)."""
-    from .algorithms.registry import get_algorithm
+    from ..algorithms.registry import get_algorithm
 
     extra = [get_algorithm(name).name for name in also]
     return ALGORITHMS + tuple(dict.fromkeys(a for a in extra if a not in ALGORITHMS))
@@ -378,7 +477,7 @@ class Calibration:
 
 def _ddsa_cells(base: Scenario, platform: dict[str, float], runs: int) -> np.ndarray:
     """DDSA's Table I cells (2 distributions x 4 minutes) on ``platform``, the same seeds always."""
-    from .simulation import simulate
+    from ..simulation import simulate
 
     scenario = base.replace(platform)
     cells = np.zeros((len(DISTRIBUTIONS), len(MINUTES)))

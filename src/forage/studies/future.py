@@ -17,18 +17,29 @@ from __future__ import annotations
 import json
 from collections.abc import Callable
 from dataclasses import dataclass, replace
-from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 import pandas as pd
 
-from .campaign import CampaignSpec, mean_ci, run_campaign
-from .errors import ConfigError
-from .io import output_set, write_text
+from ..campaign import CampaignSpec
+from ..errors import ConfigError
+from .base import (
+    ALGORITHMS,
+    DISTRIBUTIONS,
+    Drawing,
+    Outputs,
+    Plan,
+    Study,
+    cell,
+    ci_curve,
+    markdown,
+)
 
-ALGORITHMS = ("mmdf", "ddsa", "cpfa")
-DISTRIBUTIONS = ("uniform", "clustered")
+if TYPE_CHECKING:
+    from matplotlib.figure import Figure
+
+    from ..campaign import RunTables
 
 
 def _nests(row: pd.Series) -> str:
@@ -49,38 +60,91 @@ def _arena(row: pd.Series) -> str:
 
 
 @dataclass(frozen=True)
-class Study:
-    """A study: its shipped campaign, how a run's grid point reads (its level), and the extra
-    metrics its table shows (column name -> runs-table metric)."""
+class CampaignPlan(Plan):
+    """The runs of a study's campaign, and the campaign (its replicates as asked)."""
+
+    spec: CampaignSpec
+
+
+@dataclass(frozen=True)
+class FutureStudy(Study[CampaignPlan]):
+    """A study of the future work (``forage study NAME``): its shipped campaign, run into its
+    folder as a campaign store (with the campaign's tables), how a run's grid point reads (its
+    level), and the extra metrics its table shows (column name -> runs-table metric). The folder
+    holds ``NAME.md`` (:func:`study_table`) and the figure ``NAME`` (:func:`plot_study`), and with
+    ``plans`` the figure ``arenas_plans`` (:func:`plot_arenas`)."""
 
     name: str
     campaign: str
     title: str
     level: Callable[[pd.Series], str]
     extra: tuple[tuple[str, str], ...] = ()
+    plans: bool = False
+
+    store = ""  # the folder is the campaign's store
+
+    @property
+    def kind(self) -> str:
+        return f"study {self.name}"
+
+    @property
+    def default_out(self) -> str:
+        return f"future/{self.name}"
+
+    def plan(self, replicates: int | None) -> CampaignPlan:
+        spec = CampaignSpec.load(self.campaign)
+        if replicates is not None:
+            spec = replace(spec, replicates=replicates)
+        return CampaignPlan(spec.runs(), spec)
+
+    def outputs(self, plan: CampaignPlan, tables: RunTables) -> Outputs:
+        from ..campaign import summarize
+        from ..campaign.runner import campaign_tables
+
+        spec = plan.spec
+        summary = summarize(tables.runs, by=["point", *spec.grid_parameters, "algorithm"])
+        table = study_table(tables.runs, self)
+        runs_per_cell = int(table["runs"].max()) if len(table) else 0
+        text = (
+            f"{self.title}. Mean ± 95% confidence interval over {runs_per_cell} paired runs per "
+            f"row (Student t).\n\n{markdown(table)}\n"
+        )
+        figures = {
+            self.name: Drawing(lambda: plot_study(tables.runs, self), f"forage study {self.name}")
+        }
+        if self.plans:
+            figures["arenas_plans"] = Drawing(
+                lambda: plot_arenas(spec), f"forage study {self.name}: plans"
+            )
+        return Outputs(
+            table,
+            {**campaign_tables(spec, plan.runs, tables, summary), f"{self.name}.md": text},
+            figures,
+        )
 
 
 STUDIES = {
-    "nests": Study(
+    "nests": FutureStudy(
         "nests",
         "future_nests",
         "Several nests: 8 robots in the 23.1 m arena, 256 targets",
         _nests,
         (("contacts", "contacts_total"),),
     ),
-    "capacity": Study(
+    "capacity": FutureStudy(
         "capacity",
         "future_capacity",
         "Carrying more than one target: the paper's scenario (3 robots, 15 m, 256 targets)",
         _capacity,
         (("trip length (m)", "trip_length_mean_m"), ("targets per trip", "trip_targets_mean")),
     ),
-    "arenas": Study(
+    "arenas": FutureStudy(
         "arenas",
         "future_arenas",
         "Arenas of other shapes, with obstacles: 256 targets",
         _arena,
         (("obstacle events", "obstacle_events_total"), ("spiral skipped (m)", "plan_skipped_m")),
+        plans=True,
     ),
 }
 CHECKPOINTS = (
@@ -90,28 +154,25 @@ CHECKPOINTS = (
 )
 
 
-def study(name: str) -> Study:
+def study(name: str) -> FutureStudy:
+    """The study of that name (:data:`STUDIES`); ConfigError for another name."""
     if name not in STUDIES:
         raise ConfigError(f"unknown study {name!r} (known: {', '.join(STUDIES)})")
     return STUDIES[name]
 
 
-def _cell(values: pd.Series, digits: int = 1) -> str:
-    ci = mean_ci(values.to_numpy(dtype=float, na_value=np.nan))
-    if ci.n == 0:
-        return "-"
-    if ci.n == 1 or not np.isfinite(ci.half_width):
-        return f"{ci.mean:.{digits}f}"
-    return f"{ci.mean:.{digits}f} ± {ci.half_width:.{digits}f}"
+def _levelled(runs: pd.DataFrame, which: FutureStudy) -> tuple[pd.DataFrame, list[str]]:
+    """The finished runs with their ``level`` column, and the levels in the order they come."""
+    ok = runs[runs["status"] == "ok"].copy()
+    ok["level"] = ok.apply(which.level, axis=1)
+    return ok, list(dict.fromkeys(ok["level"]))
 
 
-def study_table(runs: pd.DataFrame, which: Study) -> pd.DataFrame:
+def study_table(runs: pd.DataFrame, which: FutureStudy) -> pd.DataFrame:
     """One row per distribution, level and algorithm: percent collected at 15, 30 and 60 min and
     the study's extra metrics, each the mean ± the half-width of its 95% confidence interval
     (Student t), and how many runs delivered every target (with their mean time)."""
-    ok = runs[runs["status"] == "ok"].copy()
-    ok["level"] = ok.apply(which.level, axis=1)
-    levels = list(dict.fromkeys(ok["level"]))
+    ok, levels = _levelled(runs, which)
     rows = []
     for distribution in DISTRIBUTIONS:
         for level in levels:
@@ -130,94 +191,25 @@ def study_table(runs: pd.DataFrame, which: Study) -> pd.DataFrame:
                     "runs": len(group),
                 }
                 for label, metric in CHECKPOINTS:
-                    row[f"% by {label}"] = _cell(group[metric])
+                    row[f"% by {label}"] = cell(group[metric])
                 done = group["time_to_deliver_all_s"].dropna()
                 row["all delivered: runs, min"] = (
-                    f"{len(done)}, {_cell(done / 60)}" if len(done) else "0"
+                    f"{len(done)}, {cell(done / 60)}" if len(done) else "0"
                 )
                 for label, metric in which.extra:
-                    row[label] = _cell(group[metric])
+                    row[label] = cell(group[metric])
                 rows.append(row)
     return pd.DataFrame(rows)
 
 
-def markdown(table: pd.DataFrame) -> str:
-    """``table`` as a Markdown table."""
-    head = "| " + " | ".join(table.columns) + " |"
-    rule = "| " + " | ".join("---" for _ in table.columns) + " |"
-    body = ["| " + " | ".join(str(v) for v in row) + " |" for row in table.itertuples(index=False)]
-    return "\n".join([head, rule, *body])
-
-
-def run_study(
-    name: str,
-    out: str | Path,
-    *,
-    replicates: int | None = None,
-    executor: str = "local",
-    workers: int | None = None,
-    scheduler: str | None = None,
-    progress: bool = True,
-    fmt: str = "png",
-    dpi: int = 150,
-    force: bool = False,
-) -> dict[str, Path]:
-    """Run study ``name`` into ``out`` (its campaign's store and tables), then write
-    ``NAME.md`` (its table) and its figures; returns the paths written. A folder of another kind
-    (:func:`forage.io.claim_folder`) is refused, or with ``force`` emptied first."""
-    from .plots import check_figure_options, save_figure
-
-    check_figure_options(fmt, dpi)
-    which = study(name)
-    spec = CampaignSpec.load(which.campaign)
-    if replicates is not None:
-        if replicates < 2:
-            raise ConfigError(
-                f"--replicates must be >= 2 (for confidence intervals), got {replicates}"
-            )
-        spec = replace(spec, replicates=replicates)
-    folder = Path(out)
-    result = run_campaign(
-        spec,
-        folder,
-        executor=executor,
-        workers=workers,
-        scheduler=scheduler,
-        progress=progress,
-        force=force,
-        kind=f"study {name}",
-    )
-    table = study_table(result.runs, which)
-    written = {"table": folder / f"{name}.md"}
-    runs_per_cell = int(table["runs"].max()) if len(table) else 0
-    with output_set():  # the table and its figures: all or none
-        write_text(  # atomically: never a torn table
-            written["table"],
-            f"{which.title}. Mean ± 95% confidence interval over {runs_per_cell} paired runs per "
-            f"row (Student t).\n\n{markdown(table)}\n",
-        )
-        figure = plot_study(result.runs, which)
-        written["figure"] = save_figure(
-            figure, folder / f"{name}.{fmt}", dpi, f"forage study {name}"
-        )
-        if name == "arenas":
-            arenas = plot_arenas(spec)
-            written["arenas"] = save_figure(
-                arenas, folder / f"arenas_plans.{fmt}", dpi, "forage study arenas: plans"
-            )
-    return written
-
-
-def plot_study(runs: pd.DataFrame, which: Study):
+def plot_study(runs: pd.DataFrame, which: FutureStudy) -> Figure:
     """Percent collected by 30 and 60 min against the study's levels, one line per algorithm with
     its 95% confidence interval, a panel per distribution and checkpoint."""
     from matplotlib.figure import Figure
 
-    from .plots import ALGORITHM_COLOURS
+    from ..plots import ALGORITHM_COLOURS
 
-    ok = runs[runs["status"] == "ok"].copy()
-    ok["level"] = ok.apply(which.level, axis=1)
-    levels = list(dict.fromkeys(ok["level"]))
+    ok, levels = _levelled(runs, which)
     figure = Figure(figsize=(9.6, 6.4), layout="constrained")
     panels = figure.subplots(2, 2, sharex=True, squeeze=False)
     x = np.arange(len(levels))
@@ -225,16 +217,10 @@ def plot_study(runs: pd.DataFrame, which: Study):
         for row, (label, metric) in enumerate(CHECKPOINTS[1:]):
             ax = panels[row, col]
             for k, algorithm in enumerate(ALGORITHMS):
-                means, halves = [], []
-                for level in levels:
-                    group = ok[
-                        (ok["targets.distribution"] == distribution)
-                        & (ok["level"] == level)
-                        & (ok["algorithm"] == algorithm)
-                    ]
-                    ci = mean_ci(group[metric].to_numpy(dtype=float, na_value=np.nan))
-                    means.append(ci.mean)
-                    halves.append(ci.half_width if np.isfinite(ci.half_width) else 0.0)
+                mine = ok[
+                    (ok["targets.distribution"] == distribution) & (ok["algorithm"] == algorithm)
+                ]
+                means, halves = ci_curve(mine, "level", levels, metric)
                 ax.errorbar(
                     x + (k - 1) * 0.12,
                     means,
@@ -260,16 +246,16 @@ def plot_study(runs: pd.DataFrame, which: Study):
     return figure
 
 
-def plot_arenas(spec: CampaignSpec):
+def plot_arenas(spec: CampaignSpec) -> Figure:
     """The arenas of a campaign side by side (one grid point each, the first distribution): walls,
     obstacles and nest, MMDF's regions and search paths, and DDSA's spiral where it could not
     search left out."""
     from matplotlib.collections import LineCollection
     from matplotlib.figure import Figure
 
-    from .algorithms import ddsa, mmdf
-    from .plots import draw_arena, draw_regions
-    from .viewer import style
+    from ..algorithms import ddsa, mmdf
+    from ..plots import draw_arena, draw_regions
+    from ..viewer import style
 
     points = [
         scenario

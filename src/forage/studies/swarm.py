@@ -18,20 +18,23 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 import pandas as pd
 
-from .campaign import RunSpec, mean_ci, run_scenarios, run_seed
-from .engine.codes import BUDGET_NAMES
-from .errors import ConfigError
-from .io import atomic_write, claim_folder, output_set, write_text
-from .scenario import Scenario
+from ..campaign import RunSpec, run_seed
+from ..engine.codes import BUDGET_NAMES
+from ..errors import ConfigError
+from ..scenario import Scenario
+from .base import ALGORITHMS, Drawing, Outputs, Plan, Study, cell, ci_curve, markdown
+
+if TYPE_CHECKING:
+    from matplotlib.figure import Figure
+
+    from ..campaign import RunTables
 
 SIZES = (3, 6, 12, 24, 48, 96, 192, 384, 768)
-ALGORITHMS = ("mmdf", "ddsa", "cpfa")
 # Paired replicates per swarm size: a 95% interval everywhere (two runs give one, wide), fewer
 # where a run costs most (a 768-robot hour is about 250 times a 3-robot one).
 REPLICATES = {3: 10, 6: 10, 12: 10, 24: 10, 48: 8, 96: 6, 192: 4, 384: 2, 768: 2}
@@ -98,15 +101,6 @@ def swarm_runs(
     return runs
 
 
-def _cell(values: np.ndarray, digits: int) -> str:
-    ci = mean_ci(values)
-    if ci.n == 0:
-        return "-"
-    if ci.n == 1 or not np.isfinite(ci.half_width):
-        return f"{ci.mean:.{digits}f}"
-    return f"{ci.mean:.{digits}f} ± {ci.half_width:.{digits}f}"
-
-
 def rates(runs: pd.DataFrame) -> pd.DataFrame:
     """Per run: its size, algorithm, targets delivered per robot-hour, percent collected in the
     hour and its time budget's shares (fractions of the robots' time)."""
@@ -137,8 +131,8 @@ def swarm_table(runs: pd.DataFrame) -> pd.DataFrame:
             "robots": robots,
             "algorithm": str(algorithm).upper(),
             "runs": len(group),
-            "per robot-hour": _cell(group["per_robot_hour"].to_numpy(), 1),
-            "% in 1 h": _cell(group["percent"].to_numpy(), 1),
+            "per robot-hour": cell(group["per_robot_hour"]),
+            "% in 1 h": cell(group["percent"]),
         }
         for name in BUDGET_NAMES:
             row[f"{name.replace('_', ' ')} %"] = f"{100 * group[name].mean():.0f}"
@@ -150,30 +144,21 @@ def swarm_table(runs: pd.DataFrame) -> pd.DataFrame:
     ).reset_index(drop=True)
 
 
-def plot_rates(runs: pd.DataFrame, limit: NestLimit):
+def plot_rates(runs: pd.DataFrame, limit: NestLimit) -> Figure:
     """Delivered per robot-hour against swarm size, log axes: each algorithm's mean with its 95%
     interval, and the nest's limit (its most per hour, shared among the robots)."""
     from matplotlib.figure import Figure
 
-    from .plots import ALGORITHM_COLOURS
+    from ..plots import ALGORITHM_COLOURS
 
     per_run = rates(runs)
     figure = Figure(figsize=(7.2, 4.8), layout="constrained")
     ax = figure.subplots()
     sizes = np.array(sorted(per_run["robots"].unique()), dtype=float)
     for k, algorithm in enumerate(ALGORITHMS):
-        means, lows, highs = [], [], []
-        for robots in sizes:
-            ci = mean_ci(
-                per_run.loc[
-                    (per_run["robots"] == robots) & (per_run["algorithm"] == algorithm),
-                    "per_robot_hour",
-                ].to_numpy()
-            )
-            half = ci.half_width if np.isfinite(ci.half_width) else 0.0
-            means.append(ci.mean)
-            lows.append(max(ci.mean - half, 1e-3))
-            highs.append(ci.mean + half)
+        mine = per_run[per_run["algorithm"] == algorithm]
+        means, halves = ci_curve(mine, "robots", sizes, "per_robot_hour")
+        lows, highs = np.maximum(means - halves, 1e-3), means + halves
         shift = sizes * 1.04 ** (k - 1)  # side by side on the log axis
         colour = ALGORITHM_COLOURS[algorithm]
         ax.fill_between(shift, lows, highs, color=colour, alpha=0.18, linewidth=0)
@@ -205,7 +190,7 @@ def plot_rates(runs: pd.DataFrame, limit: NestLimit):
 BUDGET_COLOURS = ("#4e79a7", "#f28e2b", "#d62728", "#59a14f", "#b07aa1", "#bab0ac")
 
 
-def plot_budget(runs: pd.DataFrame):
+def plot_budget(runs: pd.DataFrame) -> Figure:
     """The time budget per swarm size: the mean share of the robots' time in each activity,
     stacked, one panel per algorithm."""
     from matplotlib.figure import Figure
@@ -234,76 +219,45 @@ def plot_budget(runs: pd.DataFrame):
     return figure
 
 
-def run_swarm_study(
-    out: str | Path,
-    *,
-    sizes: tuple[int, ...] = SIZES,
-    replicates: int | None = None,
-    executor: str = "local",
-    workers: int | None = None,
-    scheduler: str | None = None,
-    progress: bool = True,
-    fmt: str = "png",
-    dpi: int = 150,
-    force: bool = False,
-) -> dict[str, Path]:
-    """Run the swarm-size study into ``out`` (resuming what its store holds), then write its
-    table and figures, all or none; returns the paths written. ``replicates`` (>= 2) replaces
-    :data:`REPLICATES` for every size; ``sizes`` must be among :data:`SIZES`. A folder of another
-    kind (:func:`forage.io.claim_folder`) is refused, or with ``force`` emptied first."""
-    from .campaign import RunStore
-    from .plots import check_figure_options
+@dataclass(frozen=True)
+class SwarmStudy(Study[Plan]):
+    """The swarm-size study (``forage study swarm``): the ``sizes`` (among :data:`SIZES`), each
+    with :data:`REPLICATES` paired runs unless the options give one count (>= 2) for every size;
+    on the default platform. Its folder holds the runs store, ``runs.parquet``, ``swarm.md``
+    (:func:`swarm_table`) and the figures ``swarm`` (:func:`plot_rates`) and ``swarm_budget``
+    (:func:`plot_budget`)."""
 
-    check_figure_options(fmt, dpi)
-    unknown = sorted(set(sizes) - set(SIZES))
-    if unknown or not sizes:
-        raise ConfigError(
-            f"swarm sizes must be among {', '.join(map(str, SIZES))}, got {list(sizes)}"
-        )
-    if replicates is not None and replicates < 2:
-        raise ConfigError(f"--replicates must be >= 2 (for confidence intervals), got {replicates}")
-    counts = REPLICATES if replicates is None else dict.fromkeys(SIZES, replicates)
-    runs = swarm_runs(sizes=tuple(sizes), replicates=counts)  # the run limit is checked first
-    folder = claim_folder(Path(out), "study swarm", force=force)
-    with RunStore(folder / "store").open() as store:  # held until every output is written
-        tables = run_scenarios(
-            runs,
-            store,
-            executor=executor,
-            workers=workers,
-            scheduler=scheduler,
-            progress=progress,
-            description="swarm",
-        )
+    sizes: tuple[int, ...] = SIZES
+
+    kind = "study swarm"
+    default_out = "future/swarm"
+
+    def plan(self, replicates: int | None) -> Plan:
+        unknown = sorted(set(self.sizes) - set(SIZES))
+        if unknown or not self.sizes:
+            raise ConfigError(
+                f"swarm sizes must be among {', '.join(map(str, SIZES))}, got {list(self.sizes)}"
+            )
+        counts = REPLICATES if replicates is None else dict.fromkeys(SIZES, replicates)
+        return Plan(swarm_runs(sizes=tuple(self.sizes), replicates=counts))
+
+    def outputs(self, plan: Plan, tables: RunTables) -> Outputs:
+        runs = tables.runs
         limit = NestLimit.of(Scenario())
-        table = swarm_table(tables.runs)
-        with output_set():  # the tables and figures: all or none
-            written = _write_outputs(folder, tables.runs, table, limit, fmt, dpi)
-    return written
-
-
-def _write_outputs(
-    folder: Path, runs: pd.DataFrame, table: pd.DataFrame, limit: NestLimit, fmt: str, dpi: int
-) -> dict[str, Path]:
-    """The study's runs table, its Markdown table and its two figures, into ``folder``."""
-    from .plots import save_figure
-    from .studies import markdown
-
-    return {
-        "runs": atomic_write(folder / "runs.parquet", lambda s: runs.to_parquet(s, index=False)),
-        "table": write_text(
-            folder / "swarm.md",
+        table = swarm_table(runs)
+        text = (
             "Swarm size at the paper's density (15 m and 256 targets per 3 robots), one hour, "
             "uniform targets: targets delivered per robot-hour and percent collected (mean ± "
             "95% confidence interval over the paired runs, Student t), and the time budget's "
             f"mean shares. The nest's limit: {limit.per_hour:,.0f} deliveries per hour "
             f"({limit.places} drop-offs at once, {limit.dropoff_s:g} s each).\n\n"
-            f"{markdown(table)}\n",
-        ),
-        "figure": save_figure(
-            plot_rates(runs, limit), folder / f"swarm.{fmt}", dpi, "forage study swarm"
-        ),
-        "budget": save_figure(
-            plot_budget(runs), folder / f"swarm_budget.{fmt}", dpi, "forage study swarm"
-        ),
-    }
+            f"{markdown(table)}\n"
+        )
+        return Outputs(
+            table,
+            {"runs.parquet": runs, "swarm.md": text},
+            {
+                "swarm": Drawing(lambda: plot_rates(runs, limit), "forage study swarm"),
+                "swarm_budget": Drawing(lambda: plot_budget(runs), "forage study swarm"),
+            },
+        )
