@@ -15,8 +15,9 @@ import pandas as pd
 import pytest
 
 import forage.campaign.runner
-import forage.paper
 import forage.simulation
+import forage.studies.base
+import forage.studies.paper
 from forage import Result, ResultError
 from forage.io import KIND_FILE, atomic_write, claim_folder, folder_kind, output_set
 from forage.limits import MAX_RUNS
@@ -70,7 +71,7 @@ def test_a_reproduction_refuses_a_campaign_and_a_campaign_a_reproduction(
     store = tmp_path / "campaign"
     assert run_cli(["campaign", "--config", str(config), "--out", str(store), "--quiet"])[0] == 0
     runs = (store / "runs.parquet").read_bytes()
-    monkeypatch.setattr(forage.paper, "run_scenarios", _no_runs)
+    monkeypatch.setattr(forage.studies.base, "run_scenarios", _no_runs)
     monkeypatch.setattr(forage.campaign.runner, "run_scenarios", _no_runs)
     line = one_error(["reproduce", "--runs", "2", "--out", str(store)])
     assert "holds a campaign store (forage campaign), not a reproduction" in line
@@ -177,7 +178,7 @@ def test_a_finished_store_on_a_read_only_filesystem(mountable, config):
 def test_outputs_are_checked_before_anything_is_computed(tmp_path, monkeypatch):
     result = tmp_path / "result"
     assert run_cli(["run", "--duration", "20", "--out", str(result), "--quiet"])[0] == 0
-    monkeypatch.setattr(forage.paper, "calibrate", _no_runs)
+    monkeypatch.setattr(forage.studies.paper, "calibrate", _no_runs)
     monkeypatch.setattr(forage.simulation, "simulate", _no_runs)
     missing = tmp_path / "no" / "such"
     line = one_error(["calibrate", "--out", str(missing / "p.toml")])

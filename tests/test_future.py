@@ -640,7 +640,8 @@ def test_the_arenas_study_has_the_l_shape_and_both_obstacle_maps():
 def test_a_study_table_gives_the_mean_and_95_percent_interval():
     import pandas as pd
 
-    from forage.studies import STUDIES, markdown, study_table
+    from forage.studies.base import markdown
+    from forage.studies.future import STUDIES, study_table
 
     runs = pd.DataFrame(
         {

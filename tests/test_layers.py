@@ -158,7 +158,7 @@ LAYERS = (
     ("scenario", "validation"),
     ("simulation", "results", "conformance", "assembly", "world"),
     ("campaign", "env"),
-    ("paper", "robustness", "studies", "scaling", "plots", "video", "viewer"),
+    ("studies", "plots", "video", "viewer"),
     ("cli", "__main__"),
 )
 

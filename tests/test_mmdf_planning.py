@@ -201,7 +201,7 @@ def test_a_fine_grid_of_targets_is_all_detected_by_the_end_of_the_search_phase()
     before their searches end."""
     from forage import simulate
     from forage.layouts import Layout
-    from forage.paper import paper_scenario
+    from forage.studies.paper import paper_scenario
 
     scenario = paper_scenario().replace({"algorithm": "mmdf", "duration": 700.0})
     grid = grid_points(Region.of(scenario), spacing=0.1)

@@ -20,8 +20,8 @@ import forage.simulation
 from forage import ResultError
 from forage.cli import main
 from forage.io import write_bytes
-from forage.paper import ALGORITHMS, DISTRIBUTIONS, REPRODUCTION_TABLES
-from forage.plots import paper_figure_names
+from forage.studies.base import DISTRIBUTIONS
+from forage.studies.paper import ALGORITHMS
 
 CAMPAIGN = """
 [campaign]
@@ -32,6 +32,19 @@ replicates = 40
 duration = 300.0
 recording.rate = 0.0
 """
+
+
+# What `forage reproduce` writes beside its store (docs/reproduction.md).
+REPRODUCTION_FILES = (
+    "table1.csv",
+    "table1.md",
+    "search_phase.csv",
+    "runs.parquet",
+    "figure5_mmdf_trajectories.png",
+    "figure6_ddsa_trajectories.png",
+    "figure7_clustered_collection_times.png",
+    "figure8_uniform_collection_times.png",
+)
 
 
 def run_cli(argv: list[str]) -> tuple[int, list[str]]:
@@ -170,7 +183,7 @@ def test_two_reproductions_on_one_folder_never_mix(tmp_path):
     assert (out / ".forage-kind").read_text() == "reproduction\n"  # marked when first claimed
     written = {p.name: p.stat().st_mtime_ns for p in out.iterdir() if p.is_file()}
     del written[".forage-kind"]
-    assert sorted(written) == sorted([*REPRODUCTION_TABLES, *paper_figure_names("png")])
+    assert sorted(written) == sorted(REPRODUCTION_FILES)
     first = written["table1.csv"]  # all written after it, by the same reproduction
     assert all(when >= first for when in written.values())
     assert not list(out.rglob("*.tmp"))

@@ -8,7 +8,8 @@ import pytest
 
 import forage
 from forage import Scenario, simulate
-from forage.paper import (
+from forage.studies.base import StudyOptions
+from forage.studies.paper import (
     PLATFORM_RANGES,
     SEARCH_CHECK_S,
     calibrate,
@@ -46,9 +47,9 @@ def test_the_ranges_are_the_swarmathon_code_s():
 
 
 def test_the_search_phase_report_follows_the_runs(tmp_path):
-    done = reproduce(tmp_path, runs=2, progress=False, figures=False)
-    assert set(done.runs.algorithm) == set(done.table.algorithm) == {"mmdf", "ddsa"}
-    search = done.search.set_index("distribution")
+    done = reproduce(StudyOptions(tmp_path, 2, progress=False, figures=False))
+    assert set(done.runs.algorithm) == set(done.summary.algorithm) == {"mmdf", "ddsa"}
+    search = done.tables["search_phase.csv"].set_index("distribution")
     assert set(search.index) == {"uniform", "clustered"}
     assert (tmp_path / "search_phase.csv").is_file()
     for distribution, row in search.iterrows():
@@ -71,13 +72,14 @@ def test_the_search_phase_report_follows_the_runs(tmp_path):
 def test_algorithms_not_in_the_paper_run_only_on_request_after_its_rows(tmp_path):
     """`reproduce` runs the paper's two algorithms; ``also`` adds others on the same layouts (the
     store keeps the paper's runs), their rows after the paper's, without paper values."""
-    first = reproduce(tmp_path, runs=2, progress=False, figures=False)
-    both = reproduce(tmp_path, runs=2, progress=False, figures=False, also=["cpfa", "mmdf"])
+    options = StudyOptions(tmp_path, 2, progress=False, figures=False)
+    first = reproduce(options)
+    both = reproduce(options, also=["cpfa", "mmdf"])
     assert len(both.runs) == len(first.runs) + 4  # 2 distributions x 2 runs of CPFA
     cpfa = both.runs[both.runs.algorithm == "cpfa"].set_index(["distribution", "replicate"])
     mmdf = both.runs[both.runs.algorithm == "mmdf"].set_index(["distribution", "replicate"])
     assert (cpfa.seed == mmdf.seed.loc[cpfa.index]).all()  # the same layouts
-    table = both.table
+    table = both.summary
     assert list(dict.fromkeys(table.algorithm)) == ["mmdf", "ddsa", "cpfa"]
     assert table[table.algorithm == "cpfa"].paper_mean.isna().all()
     assert table[table.algorithm != "cpfa"].paper_mean.notna().all()

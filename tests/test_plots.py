@@ -16,7 +16,6 @@ import forage
 from forage.cli import main
 from forage.errors import ConfigError, ResultError
 from forage.plots import (
-    plot_collection_times,
     plot_delivery_curve,
     plot_trajectories,
     save_run_figures,
@@ -218,8 +217,8 @@ def test_figure_palette_is_okabe_ito_first():
 
 
 def test_paper_figures_in_svg(tmp_path):
-    from forage.paper import paper_scenario
-    from forage.plots import paper_figures
+    from forage.studies.base import write_figures
+    from forage.studies.paper import paper_figures, paper_scenario, plot_collection_times
 
     curves = {
         (d, a): pd.DataFrame(
@@ -234,7 +233,8 @@ def test_paper_figures_in_svg(tmp_path):
         for a in ("mmdf", "ddsa")
     }
     base = paper_scenario().replace({"duration": 400.0})
-    written = paper_figures(tmp_path, base, curves, seed=1234567890123456789, fmt="svg", dpi=100)
+    drawings = paper_figures(base, curves, seed=1234567890123456789)
+    written = write_figures(tmp_path, drawings, fmt="svg", dpi=100)
     assert [p.suffix for p in written] == [".svg"] * 4
     for path in written:
         root = ElementTree.parse(path).getroot()

@@ -7,7 +7,8 @@ from PIL import Image
 
 from forage import Scenario
 from forage.cli import main
-from forage.robustness import AXES, robustness_runs
+from forage.studies.robustness import AXES, robustness_runs
+from test_outputs import run_cli
 
 
 def test_levels_share_their_layouts_and_the_error_free_runs_are_shared():
@@ -44,6 +45,7 @@ def test_forage_robustness_writes_its_tables_and_figure(tmp_path, capsys):
     assert (image.reshape(-1, 3).std(axis=0) > 20).all()  # drawn, not blank
 
 
-def test_robustness_needs_two_runs(capsys):
-    assert main(["robustness", "--runs", "1"]) == 2
-    assert capsys.readouterr().err.startswith("error:")
+def test_robustness_needs_two_runs():
+    status, err = run_cli(["robustness", "--runs", "1"])
+    assert status == 2 and len(err) == 1 and err[0].startswith("error:")
+    assert "--runs: must be a whole number >= 2" in err[0]

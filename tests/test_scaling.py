@@ -10,7 +10,7 @@ import pytest
 
 from forage import Scenario
 from forage.cli import main
-from forage.scaling import (
+from forage.studies.swarm import (
     ALGORITHMS,
     REPLICATES,
     SIZES,
@@ -19,6 +19,7 @@ from forage.scaling import (
     size_scenario,
     swarm_runs,
 )
+from test_outputs import run_cli
 
 
 def test_sizes_double_from_3_to_768_at_the_papers_density():
@@ -95,12 +96,11 @@ def test_the_study_writes_its_table_and_figures(tmp_path, capsys):
     [
         (["--sizes", "3,7"], "swarm sizes must be among"),
         (["--sizes", "three"], "--sizes takes whole numbers"),
-        (["--replicates", "1"], "--replicates must be >= 2"),
+        (["--replicates", "1"], "--replicates: must be a whole number >= 2"),
     ],
 )
-def test_bad_study_options_are_one_error_line(tmp_path, capsys, argv, message):
-    code = main(["study", "swarm", "--out", str(tmp_path / "x"), "--quiet", *argv])
-    err = capsys.readouterr().err.strip().splitlines()
+def test_bad_study_options_are_one_error_line(tmp_path, argv, message):
+    code, err = run_cli(["study", "swarm", "--out", str(tmp_path / "x"), "--quiet", *argv])
     assert code == 2 and len(err) == 1 and err[0].startswith("error:") and message in err[0]
 
 
