@@ -271,49 +271,7 @@ def plot_trajectories(result: Result, ax: Axes | None = None, until: float | Non
         )
         handles.append(Line2D([], [], marker="s", linestyle="none", color=colour, label=label))
 
-    paths = _paths_until(trajectory, end)
-    starts = np.array([path[0] for path in paths])
-    ends = np.array([path[-1] for path in paths])
-    paths = thin_paths(paths, MAX_PATH_POINTS)
-    colours = [style.pick(style.FIGURE_ROBOT_COLOURS, r) for r in range(len(paths))]
-    few = len(paths) <= len(style.FIGURE_ROBOT_COLOURS)
-    ax.add_collection(
-        LineCollection(
-            paths,
-            colors=colours,
-            linewidths=1.0 if few else 0.3,
-            alpha=1.0 if few else 0.6,
-            zorder=3,
-        )
-    )
-    marker = 1.0 if few else 0.15
-    ax.scatter(
-        starts[:, 0],
-        starts[:, 1],
-        s=22 * marker,
-        facecolors="white",
-        edgecolors=colours,
-        linewidths=1.2 * marker,
-        zorder=5,
-    )
-    ax.scatter(
-        ends[:, 0],
-        ends[:, 1],
-        s=30 * marker,
-        color=colours,
-        edgecolors="black",
-        linewidths=0.6 * marker,
-        zorder=5,
-    )
-    if few:
-        handles += [
-            Line2D([], [], color=c, linewidth=1.5, label=f"robot {r + 1}")
-            for r, c in enumerate(colours)
-        ]
-    else:
-        handles.append(
-            Line2D([], [], color="#555555", linewidth=0.8, label=f"{len(paths)} robot paths")
-        )
+    handles += _draw_robot_paths(ax, trajectory, end)
     handles += [
         Line2D(
             [],
@@ -362,6 +320,56 @@ def plot_trajectories(result: Result, ax: Axes | None = None, until: float | Non
         fontsize=10,
     )
     return ax
+
+
+def _draw_robot_paths(ax: Axes, trajectory: Trajectory, end: float) -> list[Artist]:
+    """Each robot's path up to ``end`` s on ``ax`` (thinned for a swarm), from its start (circle)
+    to where it is then (disc), in its colour; returns the legend's entries for them."""
+    handles: list[Artist] = []
+    paths = _paths_until(trajectory, end)
+    starts = np.array([path[0] for path in paths])
+    ends = np.array([path[-1] for path in paths])
+    paths = thin_paths(paths, MAX_PATH_POINTS)
+    colours = [style.pick(style.FIGURE_ROBOT_COLOURS, r) for r in range(len(paths))]
+    few = len(paths) <= len(style.FIGURE_ROBOT_COLOURS)
+    ax.add_collection(
+        LineCollection(
+            paths,
+            colors=colours,
+            linewidths=1.0 if few else 0.3,
+            alpha=1.0 if few else 0.6,
+            zorder=3,
+        )
+    )
+    marker = 1.0 if few else 0.15
+    ax.scatter(
+        starts[:, 0],
+        starts[:, 1],
+        s=22 * marker,
+        facecolors="white",
+        edgecolors=colours,
+        linewidths=1.2 * marker,
+        zorder=5,
+    )
+    ax.scatter(
+        ends[:, 0],
+        ends[:, 1],
+        s=30 * marker,
+        color=colours,
+        edgecolors="black",
+        linewidths=0.6 * marker,
+        zorder=5,
+    )
+    if few:
+        handles += [
+            Line2D([], [], color=c, linewidth=1.5, label=f"robot {r + 1}")
+            for r, c in enumerate(colours)
+        ]
+    else:
+        handles.append(
+            Line2D([], [], color="#555555", linewidth=0.8, label=f"{len(paths)} robot paths")
+        )
+    return handles
 
 
 def draw_regions(ax: Axes, plan: Plan, colours: list[str] | None = None) -> None:

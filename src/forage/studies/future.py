@@ -24,17 +24,7 @@ import pandas as pd
 
 from ..campaign import CampaignSpec
 from ..errors import ConfigError
-from .base import (
-    ALGORITHMS,
-    DISTRIBUTIONS,
-    Drawing,
-    Outputs,
-    Plan,
-    Study,
-    cell,
-    ci_curve,
-    markdown,
-)
+from .base import ALGORITHMS, DISTRIBUTIONS, Drawing, Outputs, Plan, Study, cell, ci_curve, markdown
 
 if TYPE_CHECKING:
     from matplotlib.figure import Figure
