@@ -221,11 +221,8 @@ def plot_budget(runs: pd.DataFrame) -> Figure:
 
 @dataclass(frozen=True)
 class SwarmStudy(Study[Plan]):
-    """The swarm-size study (``forage study swarm``): the ``sizes`` (among :data:`SIZES`), each
-    with :data:`REPLICATES` paired runs unless the options give one count (>= 2) for every size;
-    on the default platform. Its folder holds the runs store, ``runs.parquet``, ``swarm.md``
-    (:func:`swarm_table`) and the figures ``swarm`` (:func:`plot_rates`) and ``swarm_budget``
-    (:func:`plot_budget`)."""
+    """The study of the module's docstring on ``sizes`` (among :data:`SIZES`), each with
+    :data:`REPLICATES` paired runs unless the options give one count (>= 2) for every size."""
 
     sizes: tuple[int, ...] = SIZES
 
