@@ -158,7 +158,7 @@ LAYERS = (
     ("scenario", "validation"),
     ("simulation", "results", "conformance", "assembly", "world"),
     ("campaign", "env"),
-    ("paper", "robustness", "studies", "scaling", "plots", "video", "viewer"),
+    ("studies", "plots", "video", "viewer"),
     ("cli", "__main__"),
 )
 
@@ -182,3 +182,59 @@ def test_every_module_imports_only_its_own_layer_and_those_below():
         if _layer(target) > _layer(module)
     )
     assert upward == []
+
+
+#: Where an algorithm's name may stand in the code (docs/architecture.md, "What presentation does
+#: not know"): the algorithms themselves, the studies that compare them (as data), the scenario's
+#: default algorithm and a campaign's default list.
+NAMES_ALLOWED_IN = (
+    "forage.algorithms",
+    "forage.studies",
+    "forage.sections",
+    "forage.campaign.spec",
+)
+
+
+def _string_constants(tree: ast.AST) -> list[tuple[int, str]]:
+    """(line, text) of every string constant of ``tree`` but the docstrings."""
+    docstrings = {
+        id(node.body[0].value)
+        for node in ast.walk(tree)
+        if isinstance(node, ast.Module | ast.ClassDef | ast.FunctionDef | ast.AsyncFunctionDef)
+        and node.body
+        and isinstance(node.body[0], ast.Expr)
+        and isinstance(node.body[0].value, ast.Constant)
+    }
+    return [
+        (node.lineno, node.value)
+        for node in ast.walk(tree)
+        if isinstance(node, ast.Constant)
+        and isinstance(node.value, str)
+        and id(node) not in docstrings
+    ]
+
+
+def test_no_algorithm_name_outside_the_algorithms_and_the_studies():
+    from forage.algorithms.registry import algorithm_names
+
+    names = set(algorithm_names())
+    found = sorted(
+        f"{module}:{line} {text!r}"
+        for module, path in _module_names().items()
+        if not module.startswith(NAMES_ALLOWED_IN)
+        for line, text in _string_constants(ast.parse(path.read_text()))
+        if text in names
+    )
+    assert found == []
+
+
+def test_no_function_is_longer_than_a_screenful():
+    """No function or method of forage is over 100 lines."""
+    long = sorted(
+        f"{module}.{node.name}: {node.end_lineno - node.lineno + 1} lines"
+        for module, path in _module_names().items()
+        for node in ast.walk(ast.parse(path.read_text()))
+        if isinstance(node, ast.FunctionDef | ast.AsyncFunctionDef)
+        and node.end_lineno - node.lineno + 1 > 100
+    )
+    assert long == []
