@@ -229,3 +229,17 @@ def test_the_example_package_runs_and_collects(example):
     result = simulate(Scenario().replace({"algorithm": "random-walk", "seed": 2}))
     assert result.metrics["delivered"] > 0
     assert math.isclose(result.scenario.section("random-walk").turn_interval, 2.0)
+
+
+def test_a_package_algorithm_s_shared_state_type_imports_nothing_more_of_it():
+    """The compiled-code cache reads the type of every algorithm's shared state whichever runs; for
+    MMDF and CPFA that reads their light ``state`` module, not the algorithm (forage.algorithms.lazy),
+    while the package still answers for every name of the algorithm."""
+    code = (
+        "import sys, forage.algorithms.mmdf.state, forage.algorithms.cpfa.state\n"
+        "print(sorted(m for m in sys.modules if m.endswith('.algorithm')))\n"
+        "from forage.algorithms import mmdf\n"
+        "print(mmdf.NAME, 'forage.algorithms.mmdf.algorithm' in sys.modules)\n"
+    )
+    done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=900)
+    assert done.stdout.splitlines() == ["[]", "mmdf True"], done.stderr

@@ -7,18 +7,6 @@ imports nothing more of CPFA.
 
 from __future__ import annotations
 
-from importlib import import_module
-from typing import Any
+from ..lazy import names_of
 
-
-def __getattr__(name: str) -> Any:
-    """The algorithm's names, from ``.algorithm``, imported on first use."""
-    module = import_module(".algorithm", __name__)
-    try:
-        return getattr(module, name)
-    except AttributeError:
-        raise AttributeError(f"module {__name__!r} has no attribute {name!r}") from None
-
-
-def __dir__() -> list[str]:
-    return sorted(set(globals()) | set(dir(import_module(".algorithm", __name__))))
+__getattr__, __dir__ = names_of(__name__)
