@@ -490,6 +490,13 @@ def begin_approach(p, rob, t, x, y):
 
 
 @jit
+def approach_in_view(p, rob, targets, t):
+    """Start driving to target ``t``, in view: believed where the camera shows it, at its offset
+    from the robot added to the robot's own belief of where it is."""
+    begin_approach(p, rob, t, rob.est_x + targets[t].x - rob.x, rob.est_y + targets[t].y - rob.y)
+
+
+@jit
 def approach(p, c, rob, r, cargo, targets, target_grid, events, seen, n_seen, step):
     """One step of approaching the robot's target: pick it up when the gripper reaches it (PICKED),
     give up when the robot is where it believed the target to be and it is not there (NOT_THERE),

@@ -300,9 +300,7 @@ def decide(p, ap, c, view, r, step, n_seen, completed):
         t = seen[0]
         mem.before_approach = mode
         rob.mode = APPROACH
-        behaviours.begin_approach(
-            p, rob, t, rob.est_x + targets[t].x - rob.x, rob.est_y + targets[t].y - rob.y
-        )
+        behaviours.approach_in_view(p, rob, targets, t)
         mode = APPROACH
     if mode == APPROACH:
         outcome = behaviours.approach(

@@ -162,9 +162,7 @@ def decide(p, ap, c, view, r, step, n_seen, completed):
     if rob.mode == WALK and n_seen > 0 and rob.n_carried < p.capacity:
         t = seen[0]
         rob.mode = APPROACH
-        behaviours.begin_approach(
-            p, rob, t, rob.est_x + targets[t].x - rob.x, rob.est_y + targets[t].y - rob.y
-        )
+        behaviours.approach_in_view(p, rob, targets, t)
     if rob.mode == APPROACH:
         outcome = behaviours.approach(
             p, c, rob, r, cargo, targets, target_grid, events, seen, n_seen, step

@@ -456,9 +456,7 @@ def decide(p, ap, c, view, r, step, n_seen, completed):
     if mode == SEARCH and n_seen > 0 and rob.n_carried < p.capacity:
         t = seen[0]  # the nearest target in view
         rob.mode = APPROACH
-        behaviours.begin_approach(
-            p, rob, t, rob.est_x + targets[t].x - rob.x, rob.est_y + targets[t].y - rob.y
-        )
+        behaviours.approach_in_view(p, rob, targets, t)
         mode = APPROACH
     if mode == APPROACH:
         outcome = behaviours.approach(
