@@ -163,6 +163,47 @@ def test_processes_take_turns_to_save_compiled_code(tmp_path):
     assert index.stat().st_mtime >= released - 0.1
 
 
+@pytest.mark.skipif(jit_disabled(), reason="nothing is compiled")
+def test_a_helper_called_with_constants_compiles_once(tmp_path):
+    """engine.jit: a compiled call passing a constant (a topic, an event code, a flag) types it
+    as a variable of its type, so a helper called with several constants and with a variable
+    compiles one signature, not one per constant; ``None`` keeps its own type (code may branch
+    on it while compiling), so it alone adds a signature."""
+    (tmp_path / "constants_kernel.py").write_text(
+        "from forage.engine.jit import entry, jit\n\n"
+        "@jit\n"
+        "def scaled(x, k, flag, extra):\n"
+        "    if extra is None:\n"
+        "        return x * k if flag else x\n"
+        "    return x * k + extra\n\n"
+        "@entry\n"
+        "def total(x, k):\n"
+        "    return (scaled(x, 1, True, None) + scaled(x, 2, False, None)\n"
+        "            + scaled(x, k, True, None) + scaled(x, 3, True, 1.5))\n"
+    )
+    env = {
+        **os.environ,
+        "NUMBA_CACHE_DIR": str(tmp_path / "cache"),
+        "PYTHONPATH": os.pathsep.join([str(tmp_path), os.environ.get("PYTHONPATH", "")]),
+    }
+    code = (
+        "import constants_kernel as k\n"
+        "print(k.total(1.0, 4))\n"
+        "print(sorted(' '.join(map(str, s)) for s in k.scaled.signatures))\n"
+    )
+    done = subprocess.run(
+        [sys.executable, "-c", code],
+        env=env,
+        check=True,
+        capture_output=True,
+        text=True,
+        timeout=600,
+    )
+    value, signatures = done.stdout.strip().splitlines()
+    assert float(value) == 1.0 + 1.0 + 4.0 + 4.5
+    assert signatures == "['float64 int64 bool float64', 'float64 int64 bool none']"
+
+
 # A crowd whose collectors wait a lot (every target left in a claimed sector): 300 robots.
 CROWD = {
     "algorithm": "mmdf",

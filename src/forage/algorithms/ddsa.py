@@ -256,7 +256,8 @@ def _finish(p, rob):
 
 @jit
 def _resume(p, rob, mem, waypoints, mode):
-    """Enter a navigation mode with its goal."""
+    """Enter navigation mode ``mode`` (a mode code, int64: callers widen ``memory``'s int8 field,
+    so that one compilation serves them all) with its goal."""
     rob.mode = mode
     if mode == GO_TO_NEST:
         _go_to_nest(p, rob)
@@ -282,7 +283,7 @@ def decide(p, ap, c, view, r, step, n_seen, completed):
         mem.pickup_x = rob.est_x
         mem.pickup_y = rob.est_y
         if rob.n_carried < p.capacity:
-            _resume(p, rob, mem, waypoints, mem.before_approach)
+            _resume(p, rob, mem, waypoints, np.int64(mem.before_approach))
         else:
             rob.mode = RETURN
             behaviours.head_home(p, rob)
@@ -314,7 +315,7 @@ def decide(p, ap, c, view, r, step, n_seen, completed):
         if outcome == behaviours.PICKED:
             return
         if outcome == behaviours.NOT_THERE:
-            _resume(p, rob, mem, waypoints, mem.before_approach)
+            _resume(p, rob, mem, waypoints, np.int64(mem.before_approach))
             mode = rob.mode
     if behaviours.handle_obstacles(p, robots, r, near, n_near, ap.obstacle_response):
         return

@@ -135,6 +135,30 @@ class SerialisedCache(numba.core.caching.FunctionCache):
             super()._save_overload(sig, data)
 
 
+def _type_calls_by_kind(dispatcher: numba.core.dispatcher.Dispatcher) -> None:
+    """Make compiled calls to ``dispatcher`` compile it for the types of their arguments, not
+    their values: a constant argument (``publish(..., TOPIC, ...)``, ``set_goal(..., DRIVE)``) is
+    typed as its plain type (``int64``, ``bool``), as a variable would be.
+
+    Numba types a constant at a call site as a literal (``Literal[int](3)``) and compiles the
+    callee once per constant it is called with: MMDF's first run compiled ``publish`` for 8
+    topics, ``log_event`` for 7 event codes, ``nearest_claimable`` for ``True`` and ``False``, 48
+    of its 220 signatures (benchmarks/bench_compile.py; docs/benchmarks.md). Each is the same
+    machine code but for constants LLVM folds anyway once it inlines the callee into its caller.
+    ``None`` and omitted arguments keep their types (code may branch on them while compiling).
+    (``get_call_template`` is the method Numba's typing of a call site asks for the callee's
+    signatures; tests/test_determinism.py counts the signatures compiled.)"""
+    call_template = dispatcher.get_call_template
+
+    def by_kind(args: tuple, kws: dict) -> object:
+        unliteral = numba.core.types.unliteral
+        return call_template(
+            tuple(map(unliteral, args)), {name: unliteral(t) for name, t in kws.items()}
+        )
+
+    dispatcher.get_call_template = by_kind
+
+
 def _njit(func: F, *, python_callable: bool, **options: object) -> F:
     previous = numba.config.CACHE_DIR
     numba.config.CACHE_DIR = cache_dir()
@@ -152,6 +176,7 @@ def _njit(func: F, *, python_callable: bool, **options: object) -> F:
         dispatcher = numba.njit(nogil=True, **options)(func)
         if isinstance(dispatcher, numba.core.dispatcher.Dispatcher):  # not NUMBA_DISABLE_JIT=1
             dispatcher._cache = SerialisedCache(func)
+            _type_calls_by_kind(dispatcher)
         return dispatcher  # type: ignore[no-any-return]
     finally:
         numba.config.CACHE_DIR = previous
