@@ -3,6 +3,7 @@
     python benchmarks/bench_compile.py                       # DDSA and MMDF, once each
     python benchmarks/bench_compile.py --repeats 2 --top 25
     python benchmarks/bench_compile.py --tree /tmp/old --tree .   # two trees, interleaved
+    python benchmarks/bench_compile.py --tree /tmp/old --tree . --reproduce   # and the first command
 
 Each measurement is a fresh interpreter with a fresh, empty compiled cache (its own
 ``XDG_CACHE_HOME``; ``NUMBA_CACHE_DIR`` unset) running ``forage.simulate(duration=1.0,
@@ -13,7 +14,9 @@ inside top-level compilations, the LLVM time, the number of functions and of sig
 the functions compiled for more than one signature (with the argument positions whose types
 differ), and the largest costs of a function alone (its own time, without its callees'
 compilations). ``--tree DIR`` measures the source in ``DIR/src`` instead of this tree's (by
-``PYTHONPATH``), so that two versions are measured in one session, interleaved.
+``PYTHONPATH``), so that two versions are measured in one session, interleaved. ``--reproduce``
+also times a cold ``forage reproduce --out DIR --quiet`` (the whole command, fresh cache and folder;
+its campaign warm-up compiles DDSA and MMDF side by side) after each repeat's compilations.
 
 Times are wall-clock seconds on this machine at the moment; the load average is printed beside
 them. Figures to read, not assertions.
@@ -73,8 +76,9 @@ print(json.dumps({"compiles": compiles, "llvm_s": llvm[0]}))
 """
 
 
-def measure(algorithm: str, tree: Path | None) -> dict:
-    """One cold first run of ``algorithm`` in a fresh process and cache (of ``tree``'s source)."""
+def _cold(arguments: list[str], tree: Path | None) -> tuple[str, float, float]:
+    """Run ``python ARGUMENTS`` with a fresh, empty cache (and ``tree``'s source): its output,
+    wall seconds and the load average as it started."""
     with tempfile.TemporaryDirectory() as cache:
         env = {k: v for k, v in os.environ.items() if k != "NUMBA_CACHE_DIR"}
         env["XDG_CACHE_HOME"] = cache
@@ -83,16 +87,26 @@ def measure(algorithm: str, tree: Path | None) -> dict:
         load = os.getloadavg()[0]
         started = time.perf_counter()
         done = subprocess.run(
-            [sys.executable, "-c", CHILD, algorithm],
-            check=True,
-            env=env,
-            capture_output=True,
-            text=True,
+            [sys.executable, *arguments], check=True, env=env, capture_output=True, text=True
         )
-        wall = time.perf_counter() - started
-    result = json.loads(done.stdout.strip().splitlines()[-1])
+        return done.stdout, time.perf_counter() - started, load
+
+
+def measure(algorithm: str, tree: Path | None) -> dict:
+    """One cold first run of ``algorithm`` in a fresh process and cache (of ``tree``'s source)."""
+    out, wall, load = _cold(["-c", CHILD, algorithm], tree)
+    result = json.loads(out.strip().splitlines()[-1])
     result.update(wall_s=wall, load=load, algorithm=algorithm, tree=str(tree or "."))
     return result
+
+
+def measure_reproduce(tree: Path | None) -> dict:
+    """A cold ``forage reproduce --out DIR --quiet``: the whole command, fresh cache and folder."""
+    with tempfile.TemporaryDirectory() as folder:
+        arguments = ["-m", "forage", "reproduce", "--out", f"{folder}/out", "--quiet"]
+        _, wall, load = _cold(arguments, tree)
+    print(f"\nforage reproduce, cold ({tree or '.'}), load {load:.1f}: {wall:.1f} s")
+    return {"algorithm": "reproduce", "tree": str(tree or "."), "wall_s": wall, "load": load}
 
 
 def _differing(signatures: list[list[str]]) -> str:
@@ -136,6 +150,7 @@ def main() -> None:
     parser.add_argument("--repeats", type=int, default=1)
     parser.add_argument("--tree", type=Path, action="append", help="a tree whose src/ to measure")
     parser.add_argument("--top", type=int, default=12, help="functions listed by own time")
+    parser.add_argument("--reproduce", action="store_true", help="also a cold forage reproduce")
     parser.add_argument("--json", type=Path, help="also write every measurement here")
     args = parser.parse_args()
     trees = args.tree or [None]
@@ -146,13 +161,19 @@ def main() -> None:
                 result = measure(algorithm, tree)
                 report(result, args.top)
                 results.append(result)
+        if args.reproduce:
+            results.extend(measure_reproduce(tree) for tree in trees)
     print("\nsummary (wall s of the whole process; compile s; functions / signatures; load)")
     for result in results:
-        compiles = result["compiles"]
-        print(
-            f"  {result['algorithm']:<5} {result['tree']:<28} {result['wall_s']:6.1f} "
+        compiles = result.get("compiles")
+        counts = (
             f"{sum(c['seconds'] for c in compiles if c['top']):6.1f}  "
-            f"{len({c['function'] for c in compiles}):4d} / {len(compiles):4d}  "
+            f"{len({c['function'] for c in compiles}):4d} / {len(compiles):4d}"
+            if compiles is not None
+            else f"{'':6}  {'':4}   {'':4}"
+        )
+        print(
+            f"  {result['algorithm']:<9} {result['tree']:<24} {result['wall_s']:6.1f} {counts}  "
             f"{result['load']:.1f}"
         )
     if args.json:
