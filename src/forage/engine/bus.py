@@ -56,7 +56,8 @@ def report_cell(p, report_rings, x, y):
 @jit
 def publish(p, c, messages, targets, robots, reports, topic, sender, target, x, y, step):
     """Append a message to the log and return its index. ``reports`` is the polar index of detection
-    reports: (report_heads, report_rings). The caller guarantees free space."""
+    reports: (report_heads, report_rings). The caller guarantees free space. Every field of the row
+    is written (links the topic does not use are -1), so the log's free rows may hold anything."""
     m = c.messages
     c.messages = m + 1
     msg = messages[m]
@@ -66,7 +67,9 @@ def publish(p, c, messages, targets, robots, reports, topic, sender, target, x, 
     msg.x = x
     msg.y = y
     msg.step = step
-    msg.next_same_target = -1
+    msg.next_same_target = -1  # every link written here: the log's free rows are left as allocated
+    msg.prev_same_sender = -1
+    msg.report_next = -1
     # About a robot's region (``target`` is that robot) or a place: in no target's chain.
     if topic == SEARCHED or topic == TAKEOVER or topic == PHEROMONE:
         c.published[topic] += 1

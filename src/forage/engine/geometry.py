@@ -11,8 +11,15 @@ TWO_PI = 2.0 * math.pi
 
 @jit
 def wrap_angle(angle):
-    """``angle`` (rad) wrapped to [-pi, pi)."""
-    return (angle + math.pi) % TWO_PI - math.pi
+    """``angle`` (rad) wrapped to [-pi, pi): ``(angle + pi) % 2 pi - pi``.
+
+    The modulo of a shifted angle already in [0, 2 pi) is that angle, to the bit, so it is only
+    computed for the others (Numba's float modulo, Python's semantics, is a call into its helper
+    library: 5% of the paper run's time, almost every call for an angle already in range)."""
+    shifted = angle + math.pi
+    if 0.0 <= shifted < TWO_PI:
+        return shifted - math.pi
+    return shifted % TWO_PI - math.pi
 
 
 @jit

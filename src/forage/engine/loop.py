@@ -77,9 +77,10 @@ def _all_finished(w):
 
 
 @jit
-def _false_detections(p, c, w, rob, n_seen):
-    """Add this frame's false detections to what robot ``rob`` sees: a Poisson number (mean
-    ``noise.false_detection_rate``) of ghost targets at random points of its footprint."""
+def _false_detections(p, c, targets, seen, seen_d2, rob, n_seen):
+    """Add this frame's false detections to what robot ``rob`` sees (``seen``, ``seen_d2``: see
+    :func:`_sense`): a Poisson number (mean ``noise.false_detection_rate``) of ghost targets at
+    random points of its footprint, written to spare rows of ``targets``."""
     chance = math.exp(-p.false_detection_rate)
     cumulative = chance
     draw = uniform(rob.noise_rng)
@@ -96,32 +97,35 @@ def _false_detections(p, c, w, rob, n_seen):
             left = p.cam_far_half * (2.0 * uniform(rob.noise_rng) - 1.0)
             if in_trapezoid(ahead, left, p.cam_near, p.cam_far, p.cam_near_half, p.cam_far_half):
                 break
-        ghost = w.targets[g]
+        ghost = targets[g]
         ghost.x = rob.x + c_ * ahead - s_ * left
         ghost.y = rob.y + s_ * ahead + c_ * left
         ghost.state = GHOST
         c.ghosts += 1
-        n_seen = insert_nearest(
-            w.seen, w.seen_d2, n_seen, p.cam_max, g, ahead * ahead + left * left
-        )
+        n_seen = insert_nearest(seen, seen_d2, n_seen, p.cam_max, g, ahead * ahead + left * left)
     return n_seen
 
 
 @jit
-def _sense(p, c, w, rob):
+def _sense(p, c, targets, target_grid, seen, seen_d2, rob):
     """What robot ``rob``'s camera reports this frame: targets in its footprint, each seen with
-    probability ``noise.detection_probability``, plus false detections."""
-    n_seen = camera(p, w.targets, w.target_grid, rob.x, rob.y, rob.theta, w.seen, w.seen_d2)
+    probability ``noise.detection_probability``, plus false detections. Returns how many, their ids
+    in ``seen[:n]`` nearest first and their squared distances (m^2) in ``seen_d2[:n]``.
+
+    It takes the World's arrays one by one, not the World: a compiled call passes every array of
+    a tuple as its fields, and the World's 29 cost some 200 words pushed per robot and step (a
+    tenth of the paper run's time, measured with perf; docs/benchmarks.md)."""
+    n_seen = camera(p, targets, target_grid, rob.x, rob.y, rob.theta, seen, seen_d2)
     if p.detection_probability < 1.0:
         kept = 0
         for k in range(n_seen):
             if uniform(rob.noise_rng) < p.detection_probability:
-                w.seen[kept] = w.seen[k]
-                w.seen_d2[kept] = w.seen_d2[k]
+                seen[kept] = seen[k]
+                seen_d2[kept] = seen_d2[k]
                 kept += 1
         n_seen = kept
     if p.false_detection_rate > 0.0:
-        n_seen = _false_detections(p, c, w, rob, n_seen)
+        n_seen = _false_detections(p, c, targets, seen, seen_d2, rob, n_seen)
     return n_seen
 
 
@@ -156,7 +160,7 @@ def _sense_and_decide(p, c, w, step):
             continue
         busy, completed = tick_action(rob)
         if not busy:
-            n_seen = _sense(p, c, w, rob)
+            n_seen = _sense(p, c, w.targets, w.target_grid, w.seen, w.seen_d2, rob)
             for k in range(n_seen):
                 t = w.seen[k]
                 if w.targets[t].detected_step < 0:

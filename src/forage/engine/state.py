@@ -496,7 +496,11 @@ def allocate_robots(
 
 
 def empty_messages(capacity: int) -> np.recarray:
-    return records(capacity, MESSAGE, next_same_target=-1, prev_same_sender=-1, report_next=-1)
+    """A message log of ``capacity`` rows, none used. The rows are zeros, not filled in: ``publish``
+    writes every field of the row it takes, and no row past the count is read. Zeroed memory is
+    mapped only as it is written, so the room the loop keeps free (robots x (camera's most + 8)
+    rows, 7.2 million at 100,000 robots) costs neither time nor resident memory until used."""
+    return records(capacity, MESSAGE)
 
 
 def empty_events(capacity: int) -> np.recarray:
