@@ -188,6 +188,15 @@ def phase(func: F) -> F:
     return dispatcher
 
 
+def inlined_phase(func: F) -> F:
+    """Like :func:`phase`, but inlined (as :func:`inlined`) into its single-threaded callers; the
+    threaded loop calls its twin. For a phase that takes the World, called once a step: a call
+    passes the World's 29 arrays as their fields, some 200-300 words pushed every step."""
+    dispatcher = inlined(func)
+    _PHASE_SOURCES[id(dispatcher)] = func
+    return dispatcher
+
+
 def _threaded_twin(func: Callable[..., object], *, python_callable: bool) -> Callable[..., object]:
     """``func`` compiled with Numba's runtime (which the threads' scheduling needs) and, if it has
     ``prange`` loops, the parallel transformation, calling the twins of the phases it calls. It

@@ -30,7 +30,7 @@ from numba.extending import overload
 from .bus import advance_window
 from .codes import ACT_DEAD, EV_DETECTED, FINISHED, GHOST, NEEDS_SPACE, RUNNING
 from .geometry import in_trapezoid
-from .jit import entry, jit, phase, threaded_entry
+from .jit import entry, inlined, inlined_phase, jit, phase, threaded_entry
 from .physics import command, count_contacts, integrate, localise, resolve_contacts, start_estimates
 from .recording import log_event, sample_trajectories, tally_time
 from .rng import uniform
@@ -129,9 +129,11 @@ def _sense(p, c, targets, target_grid, seen, seen_d2, rob):
     return n_seen
 
 
-@jit
+@inlined
 def _sense_and_decide(p, c, w, step):
-    """Sense and decide, robot after robot, on the state at the start of the step."""
+    """Sense and decide, robot after robot, on the state at the start of the step. Inlined into
+    the loop: a call would pass the World's 29 arrays as their fields, some 200-300 words pushed
+    every step (4-6% of the paper run's time, measured with perf)."""
     robots = w.robots
     algorithm = algorithm_of(w)
     ap = w.algorithm_params[0]
@@ -173,7 +175,7 @@ def _sense_and_decide(p, c, w, step):
         rob.activity_steps[rob.activity] += 1
 
 
-@phase
+@inlined_phase
 def _move(p, c, w, step):
     """Motion for all robots: controllers, kinematics, contacts, estimates, then the robot hash and
     neighbour lists for the next step, and the contacts that began. Every robot loop here but the
