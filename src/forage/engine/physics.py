@@ -100,7 +100,9 @@ def localise(p, rob, step):
     deviation ``noise.odometry_drift`` per square root of metre driven). The errors change once a
     second (``fix_steps``), as GPS fixes arrive; the drift then adds the whole distance driven since.
     With both at zero the estimate is the true pose and no random number is drawn."""
-    moved = math.hypot(rob.x - rob.start_x, rob.y - rob.start_y)
+    dx = rob.x - rob.start_x
+    dy = rob.y - rob.start_y
+    moved = 0.0 if dx == 0.0 and dy == 0.0 else math.hypot(dx, dy)  # (hypot is a library call)
     rob.distance += moved
     if rob.v > 0.0 and moved < 0.25 * rob.v * p.dt:
         rob.stalled += 1

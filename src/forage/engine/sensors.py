@@ -226,28 +226,15 @@ def _wall_range(p, x, y, dx, dy):
 
 
 @jit
-def ray_range(p, robots, near, n_near, r, angle):
-    """Range (m) of a sonar ray of robot ``r`` at heading ``angle`` (rad, world frame), from its
-    centre to the nearest wall (the square's, the boundary's or an obstacle's) or neighbour's disc,
-    at most ``sonar_range``."""
-    x = robots[r].x
-    y = robots[r].y
-    dx = math.cos(angle)
-    dy = math.sin(angle)
-    d = _wall_range(p, x, y, dx, dy)
-    for i in range(n_near[r]):
-        j = near[r, i]
-        hit = ray_hits_disc(x, y, dx, dy, robots[j].x, robots[j].y, p.radius)
-        if 0.0 <= hit < d:
-            d = hit
-    return d
-
-
-@jit
 def sonar(p, robots, near, n_near, r):
     """The three sonar rays of robot ``r``: (bitmask of rays nearer than the trigger distance,
     nearest range over the rays in m). Rays start at the robot centre and stop at walls and at the
-    discs of the robot's neighbours (``near``, ``n_near``: see :func:`find_neighbours`)."""
+    discs of the robot's neighbours (``near``, ``n_near``: see :func:`find_neighbours`).
+
+    Each ray's range is the nearest of its wall range (the square's, the boundary's or an
+    obstacle's, at most ``sonar_range``) and its hits on the neighbours' discs. The three rays go
+    through the neighbours together, so that each neighbour's record is read once, not three times
+    (in a crowd that read is most of the sonar's cost)."""
     x = robots[r].x
     y = robots[r].y
     theta = robots[r].theta
@@ -257,20 +244,33 @@ def sonar(p, robots, near, n_near, r):
         walls_far = not wall_within(p, x, y, p.sonar_trigger)
     if n_near[r] == 0 and walls_far:
         return 0, p.sonar_range  # nothing within the trigger distance: no ray can fire
+    left_x, left_y = math.cos(theta + p.sonar_side), math.sin(theta + p.sonar_side)
+    ahead_x, ahead_y = math.cos(theta), math.sin(theta)
+    right_x, right_y = math.cos(theta - p.sonar_side), math.sin(theta - p.sonar_side)
+    left = _wall_range(p, x, y, left_x, left_y)
+    ahead = _wall_range(p, x, y, ahead_x, ahead_y)
+    right = _wall_range(p, x, y, right_x, right_y)
+    for i in range(n_near[r]):
+        j = near[r, i]
+        cx = robots[j].x
+        cy = robots[j].y
+        hit = ray_hits_disc(x, y, left_x, left_y, cx, cy, p.radius)
+        if 0.0 <= hit < left:
+            left = hit
+        hit = ray_hits_disc(x, y, ahead_x, ahead_y, cx, cy, p.radius)
+        if 0.0 <= hit < ahead:
+            ahead = hit
+        hit = ray_hits_disc(x, y, right_x, right_y, cx, cy, p.radius)
+        if 0.0 <= hit < right:
+            right = hit
     mask = 0
-    nearest = p.sonar_range
-    for k in range(3):
-        if k == 0:
-            angle, bit = theta + p.sonar_side, SONAR_LEFT
-        elif k == 1:
-            angle, bit = theta, SONAR_CENTRE
-        else:
-            angle, bit = theta - p.sonar_side, SONAR_RIGHT
-        d = ray_range(p, robots, near, n_near, r, angle)
-        if d < p.sonar_trigger:
-            mask |= bit
-        nearest = min(nearest, d)
-    return mask, nearest
+    if left < p.sonar_trigger:
+        mask |= SONAR_LEFT
+    if ahead < p.sonar_trigger:
+        mask |= SONAR_CENTRE
+    if right < p.sonar_trigger:
+        mask |= SONAR_RIGHT
+    return mask, min(min(min(p.sonar_range, left), ahead), right)
 
 
 _SCAN_ALL_BELOW = 64  # robots: fewer than this, a full sonar range scan tests every robot
