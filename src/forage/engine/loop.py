@@ -191,7 +191,7 @@ def _move(p, c, w, step):
         if robots[r].alive:
             tally_time(robots[r])
     prepare_hash(w)
-    count_contacts(params, robots, w.near, w.n_near, c.contact_tally)
+    count_contacts(params, robots, w.near, w.n_near, w.bodies, c.contact_tally)
 
 
 @entry

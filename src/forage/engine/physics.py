@@ -341,7 +341,7 @@ def _restore_overlapping(p, bodies, near, n_near, suspects, marks):
 
 
 @phase
-def count_contacts(params, robots, near, n_near, tally):
+def count_contacts(params, robots, near, n_near, bodies, tally):
     """Count the contacts that began this step and remember who touches whom for the next step.
 
     A robot-robot contact begins when two robots touch that did not touch at the end of the last
@@ -350,14 +350,16 @@ def count_contacts(params, robots, near, n_near, tally):
     number). Per robot, every contact it is
     part of counts; ``tally`` (4,) counts each once: [robot pairs, of which within nest_area_radius
     (pair midpoint), walls, of which within nest_area_radius]. The neighbour lists must be current.
-    ``params``: the engine's (1,) PARAMS.
+    ``params``: the engine's (1,) PARAMS. ``bodies`` (N, 4) float64: the robots' positions (m) in
+    columns 0 and 1, as :func:`resolve_contacts` leaves them (the neighbours' are read there: a
+    whole robot record per neighbour missed the cache for most of this function's time).
     """
     pairs = 0
     pairs_in_nest = 0
     walls = 0
     walls_in_nest = 0
     for r in prange(robots.shape[0]):
-        fresh = _contacts_of(params[0], robots, near, n_near, r)
+        fresh = _contacts_of(params[0], robots, near, n_near, bodies, r)
         pairs += fresh[0]
         pairs_in_nest += fresh[1]
         walls += fresh[2]
@@ -369,7 +371,7 @@ def count_contacts(params, robots, near, n_near, tally):
 
 
 @jit
-def _contacts_of(p, robots, near, n_near, r):
+def _contacts_of(p, robots, near, n_near, bodies, r):
     """Robot ``r``'s part of :func:`count_contacts`: its own counters and touching list updated;
     returns the contacts that began, each counted by one robot: (robot pairs, of which in the nest
     area, walls, of which in the nest area)."""
@@ -406,8 +408,8 @@ def _contacts_of(p, robots, near, n_near, r):
     slot = 0
     for k in range(n_near[r]):
         j = near[r, k]
-        dx = robots[j].x - rob.x
-        dy = robots[j].y - rob.y
+        dx = bodies[j, 0] - rob.x
+        dy = bodies[j, 1] - rob.y
         if dx * dx + dy * dy > touch2:
             continue
         known = False
