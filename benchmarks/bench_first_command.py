@@ -3,6 +3,8 @@
     python benchmarks/bench_first_command.py                    # everything (30-60 min on 2 cores)
     python benchmarks/bench_first_command.py --only startup     # run --json and the paper runs
     python benchmarks/bench_first_command.py --old-commit ac45ef1 --cold-repeats 2
+    python benchmarks/bench_first_command.py --old-commit 3e20c03 --only paper swarm --swarm-old \
+        --results loop      # the loop against another commit: paper runs, 10,000 robots, both trees
 
 The old tree (``--old-commit``, default ac45ef1, the 2026-12-14 tree) is built from this
 repository's own history: ``git worktree add`` into a temporary folder, with its own virtual
@@ -20,8 +22,9 @@ on both), it measures:
   process that has loaded its compiled code, three processes per tree;
 * the machine's yardstick (``--yardstick FILE``, a script kept outside the repository that prints
   the seconds of the paper's job as a bare Numba loop), run between the trees' paper runs;
-* 10,000 robots, 100,000 targets, 300 m, 600 simulated seconds (this tree only: the goal is
-  absolute), per algorithm of ``--swarm-algorithms``.
+* 10,000 robots, 100,000 targets, 300 m, 600 simulated seconds, per algorithm of
+  ``--swarm-algorithms``: this tree only (the goal is absolute), or with ``--swarm-old`` both
+  trees, interleaved (the order alternating from one algorithm to the next).
 
 The child processes run with Python's defaults (``PYTHONDONTWRITEBYTECODE`` removed: a newcomer's
 Python writes bytecode). Goals (issue 25): reproduce cold and warm at most 0.6 x the old tree's;
@@ -213,22 +216,26 @@ def bench_paper(
     return {"runs": runs, "yardstick_s": sticks, "load": loads}
 
 
-def bench_swarm(tree: Tree, algorithms: list[str], cache: Path) -> dict[str, Any]:
-    """10,000 robots for 600 s per algorithm, this tree only, one run each (the engine's time)."""
-    out = {}
-    for algorithm in algorithms:
-        before = load()
-        seconds = tree.output(
-            SWARM_RUN,
-            json.dumps({**SWARM, "algorithm": algorithm}),
-            child_env(XDG_CACHE_HOME=str(cache)),
-        )
-        out[algorithm] = {
-            "engine_s": seconds,
-            "x_real_time": SWARM["duration"] / seconds,
-            "load": [before, load()],
-        }
-        print(f"  10,000 robots, {algorithm}: {seconds:.1f} s", flush=True)
+def bench_swarm(
+    trees: list[Tree], algorithms: list[str], caches: dict[str, Path]
+) -> dict[str, Any]:
+    """10,000 robots for 600 s per algorithm and tree, one run each (the engine's time), the
+    trees' order alternating from one algorithm to the next; keyed by algorithm, then tree."""
+    out: dict[str, Any] = {algorithm: {} for algorithm in algorithms}
+    for k, algorithm in enumerate(algorithms):
+        for tree in trees if k % 2 == 0 else trees[::-1]:
+            before = load()
+            seconds = tree.output(
+                SWARM_RUN,
+                json.dumps({**SWARM, "algorithm": algorithm}),
+                child_env(XDG_CACHE_HOME=str(caches[tree.name])),
+            )
+            out[algorithm][tree.name] = {
+                "engine_s": seconds,
+                "x_real_time": SWARM["duration"] / seconds,
+                "load": [before, load()],
+            }
+            print(f"  10,000 robots, {algorithm}, {tree.name}: {seconds:.1f} s", flush=True)
     return out
 
 
@@ -257,11 +264,24 @@ def main() -> None:
     parser.add_argument(
         "--only",
         nargs="*",
-        choices=("reproduce", "startup", "swarm"),
-        help="sections (default: all); startup is run --json, the paper runs and the yardstick",
+        choices=("reproduce", "startup", "paper", "swarm"),
+        help="sections (default: all); startup is run --json and paper; paper is the paper runs "
+        "in process and the yardstick",
+    )
+    parser.add_argument(
+        "--swarm-old",
+        action="store_true",
+        help="the 10,000-robot runs of the old tree too, interleaved with this tree's",
+    )
+    parser.add_argument(
+        "--results",
+        default="first_command",
+        help="the figures' file, benchmarks/results/NAME.json (default first_command)",
     )
     args = parser.parse_args()
     sections = set(args.only or ("reproduce", "startup", "swarm"))
+    if "startup" in sections:
+        sections.add("paper")
     yardstick = args.yardstick
     if yardstick is not None and not yardstick.is_file():
         parser.error(f"--yardstick: no such file {yardstick}")
@@ -269,7 +289,10 @@ def main() -> None:
     with tempfile.TemporaryDirectory(prefix="forage-bench-") as scratch_name:
         scratch = Path(scratch_name)
         new = Tree("this tree", REPOSITORY, Path(sys.executable))
-        old = build_old(args.old_commit, scratch) if sections & {"reproduce", "startup"} else None
+        compared = sections & {"reproduce", "startup", "paper"} or (
+            "swarm" in sections and args.swarm_old
+        )
+        old = build_old(args.old_commit, scratch) if compared else None
         trees = [old, new] if old is not None else [new]
         try:
             caches: dict[str, Path] = {}
@@ -280,12 +303,15 @@ def main() -> None:
             if "startup" in sections:
                 print("warm forage run --json, interleaved", flush=True)
                 report["run_json"] = bench_run_json(trees, args.json_repeats, scratch, caches)
+            for tree in trees:  # a tree's first process compiles, untimed, into its own cache
+                caches.setdefault(tree.name, Path(tempfile.mkdtemp(dir=scratch)))
+            if "paper" in sections:
                 print("the paper run in process, and the yardstick", flush=True)
                 report["paper"] = bench_paper(trees, args.paper_repeats, caches, yardstick)
             if "swarm" in sections and args.swarm_algorithms:
                 print("10,000 robots, 600 s", flush=True)
-                cache = caches.get(new.name) or Path(tempfile.mkdtemp(dir=scratch))
-                report["swarm_10k"] = bench_swarm(new, args.swarm_algorithms, cache)
+                swarm_trees = trees if args.swarm_old else [new]
+                report["swarm_10k"] = bench_swarm(swarm_trees, args.swarm_algorithms, caches)
         finally:
             if old is not None:
                 subprocess.run(
@@ -299,7 +325,7 @@ def main() -> None:
         key: report.pop(key) for key in ("load_at_start", "load_at_end", "uptime") if key in report
     }
     stamp["old_commit"] = args.old_commit
-    save("first_command", {name: {**figures, "run": stamp} for name, figures in report.items()})
+    save(args.results, {name: {**figures, "run": stamp} for name, figures in report.items()})
 
 
 def _uptime() -> str:
@@ -338,11 +364,15 @@ def print_report(report: dict[str, Any], old: str | None, new: str) -> None:
                 line(f"paper run, {algorithm.upper()}, {key[:-2]}", figures, "")
                 mine = median(figures[new])
                 print(f"{'':<34}this tree: {mine / stick:.2f} x the yardstick (goal <= 2 x)")
-    for algorithm, row in report.get("swarm_10k", {}).items():
-        print(
-            f"10,000 robots, 600 s, {algorithm.upper():<5}: {row['engine_s']:.1f} s, "
-            f"{row['x_real_time']:.1f} x real time (goal >= 10 x)"
-        )
+    for algorithm, rows in report.get("swarm_10k", {}).items():
+        for name, row in rows.items():
+            print(
+                f"10,000 robots, 600 s, {algorithm.upper():<5}, {name}: {row['engine_s']:.1f} s, "
+                f"{row['x_real_time']:.1f} x real time (goal >= 10 x)"
+            )
+        if old is not None and old in rows and new in rows:
+            ratio = rows[new]["engine_s"] / rows[old]["engine_s"]
+            print(f"{'':<34}this tree / old: {ratio:.2f}")
 
 
 if __name__ == "__main__":
