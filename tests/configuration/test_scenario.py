@@ -5,6 +5,7 @@ from __future__ import annotations
 import pytest
 
 from forage import ConfigError, Scenario
+from forage.algorithms.registry import algorithm_names
 from forage.scenario import parameter_names
 
 
@@ -130,7 +131,7 @@ def test_file_errors_name_the_file(tmp_path):
 def test_every_parameter_is_described_and_addressable():
     names = parameter_names()
     assert len(names) == len(set(names)) > 50
-    described = "".join(Scenario(algorithm=a).describe() for a in ("ddsa", "mmdf", "cpfa"))
+    described = "".join(Scenario(algorithm=a).describe() for a in algorithm_names())
     for name in names:
         assert name in described
     assert "mmdf.search_spacing" not in Scenario().describe()  # a DDSA scenario's own sections

@@ -73,9 +73,13 @@ def test_a_fresh_clone_passes_the_tests_that_read_the_maps(tmp_path):
     )
     assert Path(where.stdout.strip()).is_relative_to(clone)
     # Every test of the layouts, and those of the command line that read the maps.
-    tests = ["tests/test_layouts.py", "tests/test_cli.py", "tests/test_packaging.py"]
+    tests = [
+        "tests/configuration/test_layouts.py",
+        "tests/cli/test_commands.py",
+        "tests/project/test_packaging.py",
+    ]
     pytest_options = ["-q", "-p", "no:cacheprovider", "-p", "no:xdist", "-m", "not slow"]
-    pytest_options += ["-k", "not test_cli or world_layout or user_mistakes"]
+    pytest_options += ["-k", "not test_commands or world_layout or user_mistakes"]
     done = subprocess.run(
         [sys.executable, "-m", "pytest", *pytest_options, *tests],
         cwd=clone,

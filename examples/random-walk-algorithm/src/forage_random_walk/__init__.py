@@ -8,7 +8,7 @@ drop-off; then it walks on. It keeps no memory of its own: ``MEMORY = None``.
 
 It also shows an algorithm's own message topic: at each pick-up a robot publishes ``found``, a
 place (where it picked the target up); a walking robot that hears of a find within
-``recruit_radius`` heads there instead of turning at random (a pheromone of one message).
+``recruit_radius`` turns toward it instead of at random (a pheromone of one message).
 """
 
 from __future__ import annotations
@@ -53,7 +53,7 @@ class Params(Section):
     turn_interval: float = param(2.0, "s", "time between turns of the walk", gt=0)
     max_turn_deg: float = param(90.0, "deg", "largest turn either way", ge=0, le=180)
     recruit_radius: float = param(
-        5.0, "m", "a walker heads to a find it hears of within this distance (0: never)", ge=0
+        5.0, "m", "a walker turns toward a find it hears of within this distance (0: never)", ge=0
     )
 
 
@@ -102,8 +102,8 @@ def _walk_on(p, ap, rob):
 
 @jit
 def _heard_find(p, ap, c, messages, rob, r, step):
-    """Head for the nearest find within ``recruit_radius`` that reached robot ``r`` this step (the
-    bus's window); False if none did."""
+    """Turn toward the nearest find within ``recruit_radius`` that reached robot ``r`` this step
+    (the bus's window) and walk on that way; False if none did."""
     best = ap.recruit_radius * ap.recruit_radius
     found = -1
     for m in range(c.window_lo, c.window_hi):
@@ -116,7 +116,14 @@ def _heard_find(p, ap, c, messages, rob, r, step):
             found = m
     if found == -1:
         return False
-    behaviours.set_goal(p, rob, messages[found].x, messages[found].y, DRIVE)
+    heading = math.atan2(messages[found].y - rob.est_y, messages[found].x - rob.est_x)
+    behaviours.set_goal(
+        p,
+        rob,
+        rob.est_x + LOOK_AHEAD * math.cos(heading),
+        rob.est_y + LOOK_AHEAD * math.sin(heading),
+        DRIVE,
+    )
     return True
 
 
