@@ -18,8 +18,9 @@ compilations). ``--tree DIR`` measures the source in ``DIR/src`` instead of this
 also times a cold ``forage reproduce --out DIR --quiet`` (the whole command, fresh cache and folder;
 its campaign warm-up compiles DDSA and MMDF side by side) after each repeat's compilations.
 
-Times are wall-clock seconds on this machine at the moment; the load average is printed beside
-them. Figures to read, not assertions.
+Each measurement's summary goes to ``benchmarks/results/compile.json`` (``--json FILE`` also
+writes every compilation's record). Times are wall-clock seconds on this machine at the moment;
+the load average is printed beside them. Figures to read, not assertions.
 """
 
 from __future__ import annotations
@@ -32,6 +33,8 @@ import sys
 import tempfile
 import time
 from pathlib import Path
+
+from results_file import save
 
 #: Run in the fresh interpreter: the algorithm's first run, with a listener on compile events.
 #: Prints one JSON line: the compilations (function, signature, inclusive and own seconds) and
@@ -119,6 +122,23 @@ def _differing(signatures: list[list[str]]) -> str:
     return "; ".join(parts) or "same types (recompiled)"
 
 
+def summary(result: dict) -> dict:
+    """A measurement's figures without its list of compilations."""
+    figures = {k: v for k, v in result.items() if k != "compiles"}
+    compiles = result.get("compiles")
+    if compiles is not None:
+        counts: dict[str, int] = {}
+        for c in compiles:
+            counts[c["function"]] = counts.get(c["function"], 0) + 1
+        figures.update(
+            compile_s=sum(c["seconds"] for c in compiles if c["top"]),
+            functions=len(counts),
+            signatures=len(compiles),
+            several_signatures={f: n for f, n in sorted(counts.items()) if n > 1},
+        )
+    return figures
+
+
 def report(result: dict, top: int) -> None:
     """Print one measurement."""
     compiles = result["compiles"]
@@ -164,18 +184,15 @@ def main() -> None:
         if args.reproduce:
             results.extend(measure_reproduce(tree) for tree in trees)
     print("\nsummary (wall s of the whole process; compile s; functions / signatures; load)")
-    for result in results:
-        compiles = result.get("compiles")
+    figures = [summary(result) for result in results]
+    for f in figures:
         counts = (
-            f"{sum(c['seconds'] for c in compiles if c['top']):6.1f}  "
-            f"{len({c['function'] for c in compiles}):4d} / {len(compiles):4d}"
-            if compiles is not None
+            f"{f['compile_s']:6.1f}  {f['functions']:4d} / {f['signatures']:4d}"
+            if "compile_s" in f
             else f"{'':6}  {'':4}   {'':4}"
         )
-        print(
-            f"  {result['algorithm']:<9} {result['tree']:<24} {result['wall_s']:6.1f} {counts}  "
-            f"{result['load']:.1f}"
-        )
+        print(f"  {f['algorithm']:<9} {f['tree']:<24} {f['wall_s']:6.1f} {counts}  {f['load']:.1f}")
+    save("compile", {"cold": figures})
     if args.json:
         args.json.write_text(json.dumps(results))
 
