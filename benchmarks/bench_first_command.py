@@ -143,7 +143,7 @@ def build_old(commit: str, folder: Path) -> Tree:
         check=True,
         capture_output=True,
     )
-    return Tree(f"{commit} (2026-12-14)", root, python)
+    return Tree(f"{commit} (2026-12-14)" if commit == OLD_COMMIT else commit, root, python)
 
 
 def alternating(trees: list[Tree], repeats: int) -> Iterator[Tree]:
