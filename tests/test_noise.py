@@ -88,7 +88,9 @@ def _frames(probability, rate, frames=4000):
     real, ghosts = 0, []
     for _ in range(frames):
         before = int(c.ghosts)
-        n = loop._sense(p, c, world, world.robots[0])
+        n = loop._sense(
+            p, c, world.targets, world.target_grid, world.seen, world.seen_d2, world.robots[0]
+        )
         seen = world.seen[:n]
         real += int((seen < p.n_real).sum())
         ghosts.append(int(c.ghosts) - before)
