@@ -62,6 +62,23 @@ def test_a_lost_message_never_arrives_and_no_loss_means_none_lost():
     assert not any(bus.is_lost(p, log, m, r) for m in range(500) for r in range(4))
 
 
+def test_a_message_row_is_written_whole_so_free_rows_may_hold_anything():
+    """The log's free rows are left as allocated (zeros, unmapped until used: engine/state.py's
+    empty_messages): publish writes every field, -1 for the links its topic does not use."""
+    world, _, _ = _bus_world()
+    world.messages.prev_same_sender = 7  # rows as a reused or garbage-filled log would have them
+    world.messages.report_next = 7
+    world.messages.next_same_target = 7
+    for topic in (codes.MARK_LOST, codes.PICKED_UP, codes.DETECTED, codes.SEARCHED):
+        m = _publish(world, topic, 1, 2, step=5)
+        row = world.messages[m]
+        assert row.next_same_target == -1
+        assert row.prev_same_sender == (-1 if topic != codes.PICKED_UP else row.prev_same_sender)
+        assert row.report_next == (-1 if topic != codes.DETECTED else row.report_next)
+        assert row.prev_same_sender != 7 and row.report_next != 7
+    assert not empty_messages(1000).view(np.uint8).any()  # allocated zeroed, never filled
+
+
 def test_messages_are_counted_per_topic_and_private_notes_are_not():
     world, _, c = _bus_world()
     for topic in (codes.DETECTED, codes.DETECTED, codes.CLAIMED, codes.PICKED_UP, codes.MARK_LOST):
