@@ -7,8 +7,8 @@ import pytest
 from scipy import stats
 
 from forage import Scenario
-from forage.algorithms import mmdf
 from forage.algorithms.mmdf.sectors import sector_view
+from forage.algorithms.mmdf.state import SEARCHED
 from forage.engine import bus, codes
 from forage.engine.state import empty_messages
 from support.worlds import publish, world_of
@@ -70,7 +70,7 @@ def test_a_message_row_is_written_whole_so_free_rows_may_hold_anything():
     world.messages.prev_same_sender = 7  # rows as a reused or garbage-filled log would have them
     world.messages.report_next = 7
     world.messages.next_same_target = 7
-    for topic in (codes.MARK_LOST, codes.PICKED_UP, codes.DETECTED, mmdf.SEARCHED):
+    for topic in (codes.MARK_LOST, codes.PICKED_UP, codes.DETECTED, SEARCHED):
         m = _publish(world, topic, 1, 2, step=5)
         row = world.messages[m]
         assert row.next_same_target == -1
