@@ -147,7 +147,7 @@ def _type_calls_by_kind(dispatcher: numba.core.dispatcher.Dispatcher) -> None:
     machine code but for constants LLVM folds anyway once it inlines the callee into its caller.
     ``None`` and omitted arguments keep their types (code may branch on them while compiling).
     (``get_call_template`` is the method Numba's typing of a call site asks for the callee's
-    signatures; tests/test_determinism.py counts the signatures compiled.)"""
+    signatures; tests/engine/test_determinism.py counts the signatures compiled.)"""
     call_template = dispatcher.get_call_template
 
     def by_kind(args: tuple, kws: dict) -> object:
