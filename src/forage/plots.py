@@ -293,11 +293,8 @@ def plot_trajectories(result: Result, ax: Axes | None = None, until: float | Non
         ),
     ]
     if result.plan.regions is not None or result.plan.shapes is not None:
-        handles.append(
-            Rectangle(
-                (0, 0), 1, 1, label=f"search region ({scenario.algorithm.upper()})", **REGION_STYLE
-            )
-        )
+        region = f"search region ({scenario.algorithm.upper()})"
+        handles.append(Rectangle((0, 0), 1, 1, label=region, **REGION_STYLE))
     if shape_of(scenario).obstacles:
         handles.append(
             Rectangle(
