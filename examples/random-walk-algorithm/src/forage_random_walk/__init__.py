@@ -89,8 +89,8 @@ def parameters(scenario):
 
 
 @jit
-def _walk_on(p, ap, rob):
-    heading = wrap_angle(rob.est_theta + ap.max_turn * (2.0 * uniform(rob.rng) - 1.0))
+def _head(p, rob, heading):
+    """Walk on along ``heading`` (rad): a goal LOOK_AHEAD ahead that way."""
     behaviours.set_goal(
         p,
         rob,
@@ -98,6 +98,11 @@ def _walk_on(p, ap, rob):
         rob.est_y + LOOK_AHEAD * math.sin(heading),
         DRIVE,
     )
+
+
+@jit
+def _walk_on(p, ap, rob):
+    _head(p, rob, wrap_angle(rob.est_theta + ap.max_turn * (2.0 * uniform(rob.rng) - 1.0)))
 
 
 @jit
@@ -116,14 +121,7 @@ def _heard_find(p, ap, c, messages, rob, r, step):
             found = m
     if found == -1:
         return False
-    heading = math.atan2(messages[found].y - rob.est_y, messages[found].x - rob.est_x)
-    behaviours.set_goal(
-        p,
-        rob,
-        rob.est_x + LOOK_AHEAD * math.cos(heading),
-        rob.est_y + LOOK_AHEAD * math.sin(heading),
-        DRIVE,
-    )
+    _head(p, rob, math.atan2(messages[found].y - rob.est_y, messages[found].x - rob.est_x))
     return True
 
 
