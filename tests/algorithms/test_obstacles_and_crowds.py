@@ -10,8 +10,7 @@ import numpy as np
 import pytest
 
 from forage import Scenario, simulate
-from forage.algorithms import behaviours
-from forage.engine import codes, loop, sensors
+from forage.engine import behaviours, codes, loop, sensors
 from forage.errors import ConfigError
 from forage.world.arena import start_poses
 from support.worlds import drive_to, placed_world, step_through, world_of

@@ -11,9 +11,9 @@ import numpy as np
 import pytest
 
 from forage import Scenario, simulate
-from forage.algorithms import behaviours, contract, ddsa, mmdf
+from forage.algorithms import contract, ddsa, mmdf
 from forage.algorithms.registry import algorithm_names
-from forage.engine import codes, loop, rules, sensors
+from forage.engine import behaviours, codes, loop, rules, sensors
 from forage.engine.state import grown
 from forage.running.conformance import check_algorithm
 from forage.world.layouts import Layout

@@ -17,7 +17,7 @@ from filelock import FileLock
 
 from forage import Result, Scenario, simulate
 from forage.algorithms.registry import algorithm_names, get_algorithm
-from forage.engine import loop
+from forage.engine import dispatch, loop
 from forage.engine.jit import jit_disabled, source_fingerprint
 from forage.engine.state import algorithm_tag
 from forage.errors import ConfigError
@@ -108,16 +108,16 @@ def test_a_run_calls_only_the_driver_entry_points_from_python():
 
 @pytest.mark.parametrize("algorithm", algorithm_names())
 def test_the_loop_knows_the_algorithm_from_the_world_s_tag(algorithm):
-    """engine.loop.algorithm_of: the record type of World.algorithm names the algorithm's module
+    """engine.dispatch.algorithm_of: the record type of World.algorithm names the algorithm's module
     (an explicit identity); the compiled loop is compiled for that World alone."""
     module = get_algorithm(algorithm).load()
     scenario = Scenario().replace({"algorithm": algorithm, "duration": 1.0})
     world = assemble(scenario).world
     assert world.algorithm.dtype == algorithm_tag(module.__name__) and len(world.algorithm) == 0
-    assert loop.algorithm_of(world) is module
+    assert dispatch.algorithm_of(world) is module
     stranger = world._replace(algorithm=np.zeros(0, dtype=algorithm_tag("no.such.module")))
     with pytest.raises(ModuleNotFoundError):
-        loop.algorithm_of(stranger)
+        dispatch.algorithm_of(stranger)
     loop.run(world)
     if not jit_disabled():
         assert numba.typeof(world) in [signature[0] for signature in loop.run_steps.signatures]

@@ -7,8 +7,7 @@ import math
 import numpy as np
 import pytest
 
-from forage.algorithms import behaviours
-from forage.engine import sensors
+from forage.engine import behaviours, sensors
 from support.worlds import placed_world
 
 

@@ -41,7 +41,7 @@ algorithms whose records look alike never run each other's code.
 
 :func:`check_module` checks a module against this contract; the registry runs it when an algorithm
 is first loaded. Behaviours an algorithm may reuse (goals, waypoint stack, obstacle handling, the
-pick-up approach, bringing cargo home) are in ``forage.algorithms.behaviours``; the world's rules
+pick-up approach, bringing cargo home) are in ``forage.engine.behaviours``; the world's rules
 (taking a target, and the timed actions and the release the engine runs) are in
 ``forage.engine.rules``.
 """
@@ -56,14 +56,52 @@ from typing import Any, NoReturn, Protocol
 import numpy as np
 
 from ..configuration.params import Section, param
+
+# What a ``decide(o, i)`` algorithm needs, in one place: the compiler, the codes it reads and
+# writes, and the intent's orders (``engine.intents``).
 from ..engine.codes import (
+    ACT_COLLECTING,
+    ACT_IDLE,
+    ACT_SEARCHING,
+    ACT_WAITING,
     AVOID_NAMES,
+    AVOID_ROTATE,
+    AVOID_SIDESTEP,
+    BACKED_AWAY,
+    DELIVERED_CARGO,
+    DROP_AT_EDGE,
+    DROP_ON_SIGHT,
+    DROP_PASS_OVER,
+    DROPPED_CARGO,
     FIRST_ALGORITHM_TOPIC,
+    GRASPED,
     MAX_TOPICS,
     N_ACTIVITIES,
+    NOTHING_ENDED,
     TOPIC_ABOUT_NAMES,
     TOPIC_NAMES,
 )
+from ..engine.geometry import wrap_angle
+from ..engine.intents import (
+    APPROACHING,
+    NOT_APPROACHING,
+    NOT_THERE,
+    RELEASE,
+    RELEASE_OVER_NEST,
+    TAKE,
+    approach,
+    drive,
+    drive_to,
+    finish,
+    go_home,
+    grip,
+    halt,
+    publish,
+    random,
+    takes_intent,
+    turn_to,
+)
+from ..engine.jit import jit
 from ..engine.state import NO_RECORD, Parts, algorithm_tag, records
 from ..errors import ConfigError
 
@@ -84,6 +122,9 @@ DECIDE_ARGUMENTS: tuple[tuple[str, str], ...] = (
     ),
 )
 START_ARGUMENTS = ("p", "ap", "robots", "waypoints", "memory", "shared")
+#: The arguments of ``decide`` by the intent contract (``engine.intents``): the observation, the
+#: intent.
+INTENT_ARGUMENTS = ("o", "i")
 #: What the replay and the video can draw of an algorithm beyond what every run has.
 LAYER_NAMES = ("sectors",)
 #: Roles (``robots.role``, the trajectory's ``role``): every algorithm's robots start as foragers;
@@ -345,11 +386,20 @@ def check_module(name: str, module: ModuleType) -> None:
         fail("plan(scenario) is missing")
     if hasattr(module, "shared") and not callable(module.shared):
         fail("shared must be a function (scenario, plan) -> tuple")
-    for function, expected in (
+    entry_points: tuple[tuple[str, tuple[str, ...]], ...] = (
         ("start", START_ARGUMENTS),
         ("decide", tuple(arg for arg, _ in DECIDE_ARGUMENTS)),
         ("finished", FINISHED_ARGUMENTS),
-    ):
+    )
+    if takes_intent(module):
+        entry_points = (("decide", INTENT_ARGUMENTS),)
+        for extra in ("start", "finished"):
+            if hasattr(module, extra):
+                fail(
+                    f"decide(o, i) is its start and its end: drop {extra} (the first decision has "
+                    "o.me.step == 0; finish(i) ends a robot)"
+                )
+    for function, expected in entry_points:
         found = getattr(module, function, None)
         if not callable(found):
             fail(f"{function}(...) is missing")

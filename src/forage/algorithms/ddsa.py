@@ -30,6 +30,7 @@ import numpy as np
 
 from ..configuration.limits import check_search_passes
 from ..configuration.params import Section, param
+from ..engine import behaviours
 from ..engine.codes import (
     ACT_COLLECTING,
     ACT_IDLE,
@@ -50,7 +51,6 @@ from ..engine.sensors import sees_home
 from ..engine.state import records
 from ..world.arena import shape_of
 from ..world.territory import Router, clip_path, memo, plan_key, robot_territories
-from . import behaviours
 from .contract import ROLE_FORAGER, Plan, obstacle_response_param
 
 NAME = "ddsa"

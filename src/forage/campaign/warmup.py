@@ -1,6 +1,6 @@
 """Load the compiled engine of several algorithms, compiling those not in the disk cache side by side.
 
-Each algorithm has its own compiled loop (``engine.loop.algorithm_of``), so their compilations are
+Each algorithm has its own compiled loop (``engine.dispatch.algorithm_of``), so their compilations are
 independent: with more than one CPU they are shared out between this process and helper processes
 (``python -m forage.campaign.lifeline forage.campaign.warmup NAME ...``: each dies with this
 process from its first line, see :mod:`forage.campaign.lifeline`), one per further CPU, each

@@ -15,7 +15,6 @@ on the chunking.
 
 from __future__ import annotations
 
-import importlib
 import math
 import time
 from collections.abc import Callable
@@ -24,8 +23,6 @@ from dataclasses import dataclass
 import numba
 import numpy as np
 from numba import prange
-from numba.core import types
-from numba.extending import overload
 
 from .bus import advance_window
 from .codes import (
@@ -38,6 +35,7 @@ from .codes import (
     NOTHING_ENDED,
     RUNNING,
 )
+from .dispatch import algorithm_of, decide_robot, finished_robot, start_robots
 from .geometry import in_trapezoid
 from .jit import entry, inlined, inlined_phase, jit, phase, threaded_entry
 from .physics import command, count_contacts, integrate, localise, resolve_contacts, start_estimates
@@ -45,42 +43,18 @@ from .recording import log_event, sample_trajectories, tally_time
 from .rng import uniform
 from .rules import die, outcome_of, tick_action
 from .sensors import build_robot_grid, camera, find_neighbours, insert_nearest
-from .state import View, World, grown, module_of_tag
+from .state import View, World, grown
 
 GHOSTS_PER_FRAME = 16  # most false detections one frame can add
 
 
-def algorithm_of(w):
-    """The module of the algorithm World ``w`` runs: the one the record type of ``w.algorithm``
-    names (``state.algorithm_tag``).
-
-    Compiled code resolves it while compiling (see the overload below): a loop compiled for one
-    algorithm holds none of the others' code, so a DDSA run never waits for MMDF to compile. Plain
-    Python (``NUMBA_DISABLE_JIT=1``) looks it up at each call.
-    """
-    return importlib.import_module(module_of_tag(w.algorithm.dtype))
-
-
-@overload(algorithm_of)
-def _algorithm_of_compiled(w):
-    if not isinstance(w, types.BaseNamedTuple) or "algorithm" not in w.fields:
-        return None
-    record = w.types[w.fields.index("algorithm")].dtype
-    names = list(record.fields)
-    if len(names) != 1:
-        return None
-    module = importlib.import_module(names[0])
-    return lambda w: module  # a compile-time constant: calls through it are direct calls
-
-
 @jit
 def _all_finished(w):
-    algorithm = algorithm_of(w)
     robots = w.robots
     for r in range(robots.shape[0]):
         if not robots[r].alive:
             continue
-        if not algorithm.finished(robots[r]):
+        if not finished_robot(w, robots, w.intents, r):
             return False
     return True
 
@@ -145,7 +119,6 @@ def _sense_and_decide(p, c, w, step):
     every step (4-6% of the paper run's time, measured with perf)."""
     robots = w.robots
     algorithm = algorithm_of(w)
-    ap = w.algorithm_params[0]
     view = View(
         robots,
         w.cargo,
@@ -160,6 +133,8 @@ def _sense_and_decide(p, c, w, step):
         w.seen,
         w.near,
         w.n_near,
+        w.observation,
+        w.intents,
     )
     for r in range(robots.shape[0]):
         rob = robots[r]
@@ -184,7 +159,7 @@ def _sense_and_decide(p, c, w, step):
                 ended = outcome_of(
                     p, c, rob, r, w.cargo, w.targets, w.target_grid, w.events, step, completed
                 )
-            algorithm.decide(p, ap, c, view, r, step, n_seen, ended)
+            decide_robot(w, p, c, view, r, step, n_seen, ended)
             rob.activity = algorithm.MODE_ACTIVITY[rob.mode]
         rob.activity_steps[rob.activity] += 1
 
@@ -260,7 +235,7 @@ def prepare_hash(w):
 def prepare(w):
     """Initial modes and goals, and the first robot hash."""
     p = w.params[0]
-    algorithm_of(w).start(p, w.algorithm_params[0], w.robots, w.waypoints, w.memory, w.shared)
+    start_robots(w, p)
     start_estimates(p, w.robots)
     prepare_hash(w)
 

@@ -337,6 +337,8 @@ class World(NamedTuple):
     shared: tuple  # its shared state (a NamedTuple of arrays, or empty)
     seen: np.ndarray  # (cam_max,) int64 scratch: targets in view, nearest first
     seen_d2: np.ndarray  # (cam_max,) float64 scratch: their squared distances
+    observation: np.recarray  # (1,) intents.OBSERVATION scratch: what the deciding robot senses
+    intents: np.recarray  # (N,) intents.INTENT: each robot's standing orders (decide(o, i))
     near: np.ndarray  # (N, K) int64: each robot's neighbours (see sensors.find_neighbours)
     n_near: np.ndarray  # (N,) int64: how many
     bodies: np.ndarray  # (N, 4) float64 scratch: positions and start positions (m) for contacts
@@ -361,6 +363,8 @@ class View(NamedTuple):
     seen: np.ndarray  # (cam_max,) int64: targets in the robot's camera view, nearest first
     near: np.ndarray  # (N, K) int64: each robot's neighbours
     n_near: np.ndarray  # (N,) int64: how many
+    observation: np.recarray  # (1,) intents.OBSERVATION: the deciding robot's observation
+    intents: np.recarray  # (N,) intents.INTENT: each robot's intent
 
 
 @dataclass(frozen=True)

@@ -34,9 +34,9 @@ from ..engine.codes import (
     STOP,
     VELOCITY,
 )
+from ..engine.dispatch import algorithm_of
 from ..engine.geometry import clamp, inside_square
 from ..engine.jit import jit
-from ..engine.loop import algorithm_of
 from ..engine.rules import begin_drop_off, gripper_position, take_target, target_in_reach
 from ..engine.state import Parts, View, algorithm_tag, records
 from ..errors import ConfigError

@@ -2,7 +2,7 @@
 senses and is told, enforced on the code itself.
 
 An algorithm senses the world through forage's sensors, bus, rules and behaviours (the trusted
-library: ``forage.engine`` and ``forage.algorithms.behaviours``), which read the world's truth to
+library: ``forage.engine``, its behaviours included), which read the world's truth to
 compute what a robot senses. In its *own* code it may not read that truth (a target's record, a
 robot's true pose, its failure or its contacts) nor write the engine's records (targets, counters,
 parameters, messages, events, the cargo and the robots' engine-kept fields). :func:`audit` reads
@@ -35,7 +35,7 @@ from ..engine import state
 from .assembly import assemble
 
 #: Modules whose functions may read the truth: what they compute is what a robot senses.
-TRUSTED = ("forage.engine", "forage.algorithms.behaviours")
+TRUSTED = ("forage.engine",)
 
 #: A robot's fields that are the world's truth, not what it knows: its true pose, its drift, its
 #: failure, its contacts and its place in the robot hash.

@@ -12,6 +12,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from ..engine import state as st
+from ..engine.intents import INTENT, OBSERVATION
 from ..engine.rng import seed_streams
 from ..engine.state import Parts
 from .arena import engine_fields, robot_nests, start_poses
@@ -192,6 +193,8 @@ def initial_world(
         shared=algorithm.shared,
         seen=np.zeros(cam_max, dtype=np.int64),
         seen_d2=np.zeros(cam_max),
+        observation=st.records(1, OBSERVATION),
+        intents=st.records(n, INTENT),
         near=np.zeros(
             (n, min(n, st.neighbour_capacity(float(p.radius), float(p.robot_cell)))), dtype=np.int64
         ),

@@ -1,10 +1,10 @@
 """A random-walk foraging baseline, written against forage's algorithm contract
-(``forage.algorithms.contract``) from outside forage.
+(``forage.algorithms.contract``: sensors in, intent out) from outside forage.
 
 Each robot drives straight, and every ``turn_interval`` turns by a uniform angle within
-``max_turn_deg`` either way; a target in view it approaches and picks up (forage's pick-up
-behaviour); carrying, it goes home and drops the target off with the Swarmathon base code's
-drop-off; then it walks on. It keeps no memory of its own: ``MEMORY = None``.
+``max_turn_deg`` either way; a target in view it approaches and picks up; carrying, it goes home
+and drops the target off the Swarmathon base code's way (the engine does both); then it walks on.
+It keeps no memory of its own: ``MEMORY = None``.
 
 It also shows an algorithm's own message topic: at each pick-up a robot publishes ``found``, a
 place (where it picked the target up); a walking robot that hears of a find within
@@ -19,31 +19,14 @@ from typing import ClassVar
 
 import numpy as np
 
-from forage.algorithms import behaviours
-from forage.algorithms.contract import ROLE_FORAGER, Plan, Topic, topic_codes
+from forage.algorithms import contract as fc
 from forage.configuration.params import Section, param
-from forage.engine.bus import send, visible
-from forage.engine.codes import (
-    ACT_COLLECTING,
-    ACT_SEARCHING,
-    BACKED_AWAY,
-    DELIVERED_CARGO,
-    DRIVE,
-    DROP_PASS_OVER,
-    DROPPED_CARGO,
-    GRASPED,
-)
-from forage.engine.geometry import wrap_angle
-from forage.engine.jit import jit
-from forage.engine.rng import uniform
-from forage.engine.rules import backing_away
-from forage.engine.state import records
 
 NAME = "random-walk"
 SUMMARY = "Random walk (an example written outside forage): turn at random, collect on sight"
 USES_BUS = True
-TOPICS = (Topic("found", "place", "a target was picked up at (x, y)"),)
-(FOUND,) = topic_codes(TOPICS)
+TOPICS = (fc.Topic("found", "place", "a target was picked up at (x, y)"),)
+(FOUND,) = fc.topic_codes(TOPICS)
 
 
 @dataclass(frozen=True)
@@ -68,19 +51,19 @@ WALK = 0
 APPROACH = 1
 RETURN = 2
 MODE_NAMES = ("walk", "approach", "return")
-MODE_ACTIVITY = np.array([ACT_SEARCHING, ACT_COLLECTING, ACT_COLLECTING], dtype=np.int8)
+MODE_ACTIVITY = np.array([fc.ACT_SEARCHING, fc.ACT_COLLECTING, fc.ACT_COLLECTING], dtype=np.int8)
 LOOK_AHEAD = 2.0  # m: the walk's goal lies this far ahead
 
 
 def plan(scenario):
     """No waypoints."""
-    return Plan([np.zeros((0, 2)) for _ in range(scenario.robots.count)])
+    return fc.Plan([np.zeros((0, 2)) for _ in range(scenario.robots.count)])
 
 
 def parameters(scenario):
     """The compiled parameters, (1,) PARAMS, in loop units."""
     s = scenario.section(Params)
-    return records(
+    return fc.records(
         1,
         PARAMS,
         turn_steps=max(1, scenario.duration_steps(s.turn_interval)),
@@ -89,91 +72,51 @@ def parameters(scenario):
     )
 
 
-@jit
-def _head(p, rob, heading):
+@fc.jit
+def _walk(o, i, heading):
     """Walk on along ``heading`` (rad): a goal LOOK_AHEAD ahead that way."""
-    behaviours.set_goal(
-        p,
-        rob,
-        rob.est_x + LOOK_AHEAD * math.cos(heading),
-        rob.est_y + LOOK_AHEAD * math.sin(heading),
-        DRIVE,
-    )
+    i.mode = WALK
+    fc.drive_to(i, o.me.x + LOOK_AHEAD * math.cos(heading), o.me.y + LOOK_AHEAD * math.sin(heading))
 
 
-@jit
-def _walk_on(p, ap, rob):
-    _head(p, rob, wrap_angle(rob.est_theta + ap.max_turn * (2.0 * uniform(rob.rng) - 1.0)))
+@fc.jit
+def _turn_at_random(o, i):
+    _walk(o, i, fc.wrap_angle(o.me.theta + o.params.max_turn * (2.0 * fc.random(i) - 1.0)))
 
 
-@jit
-def _heard_find(p, ap, c, messages, rob, r, step):
-    """Turn toward the nearest find within ``recruit_radius`` that reached robot ``r`` this step
-    (the bus's window) and walk on that way; False if none did."""
-    best = ap.recruit_radius * ap.recruit_radius
+@fc.jit
+def _heard_find(o, i):
+    """Walk toward the nearest find within ``recruit_radius`` heard this step; False if none."""
+    me = o.me
+    best = o.params.recruit_radius**2
     found = -1
-    for m in range(c.window_lo, c.window_hi):
-        msg = messages[m]
-        if msg.topic != FOUND or msg.sender == r or not visible(p, messages, m, r, step):
-            continue
-        d2 = (msg.x - rob.est_x) ** 2 + (msg.y - rob.est_y) ** 2
-        if d2 <= best:
+    for k in range(me.n_heard):
+        d2 = (me.heard_x[k] - me.x) ** 2 + (me.heard_y[k] - me.y) ** 2
+        if me.heard_topic[k] == FOUND and d2 <= best:
             best = d2
-            found = m
-    if found == -1:
-        return False
-    _head(p, rob, math.atan2(messages[found].y - rob.est_y, messages[found].x - rob.est_x))
-    return True
+            found = k
+    if found >= 0:
+        _walk(o, i, math.atan2(me.heard_y[found] - me.y, me.heard_x[found] - me.x))
+    return found >= 0
 
 
-@jit
-def start(p, ap, robots, waypoints, memory, shared):
-    for r in range(robots.shape[0]):
-        robots[r].role = ROLE_FORAGER
-        robots[r].mode = WALK
-        _walk_on(p, ap, robots[r])
-
-
-@jit
-def decide(p, ap, c, view, r, step, n_seen, completed):
-    robots, cargo, targets, target_grid = view.robots, view.cargo, view.targets, view.target_grid
-    events, seen, near, n_near = view.events, view.seen, view.near, view.n_near
-    rob = robots[r]
-    if completed == GRASPED:
-        send(p, c, view, FOUND, r, -1, rob.est_x, rob.est_y, step)  # where it found a target
-        rob.mode = RETURN
-        behaviours.head_home(p, rob)
-    elif completed == DELIVERED_CARGO or completed == DROPPED_CARGO:
-        if backing_away(rob):
-            return
-        rob.mode = WALK
-        _walk_on(p, ap, rob)
-    elif completed == BACKED_AWAY:
-        rob.mode = WALK
-        _walk_on(p, ap, rob)
-    if rob.mode == WALK and n_seen > 0 and rob.n_carried < p.capacity:
-        t = seen[0]
-        rob.mode = APPROACH
-        behaviours.approach_in_view(p, rob, targets, t)
-    if rob.mode == APPROACH:
-        outcome = behaviours.approach(
-            p, c, rob, r, cargo, targets, target_grid, events, seen, n_seen, step
-        )
-        if outcome == behaviours.PICKED:
-            return
-        if outcome == behaviours.NOT_THERE:
-            rob.mode = WALK
-            _walk_on(p, ap, rob)
-    if behaviours.handle_obstacles(p, robots, r, near, n_near):
-        return
-    if rob.mode == RETURN:
-        behaviours.bring_home(p, rob, DROP_PASS_OVER)
-    elif rob.mode == WALK and _heard_find(p, ap, c, view.messages, rob, r, step):
-        return
-    elif rob.mode == WALK and (step % ap.turn_steps == 0 or behaviours.goal_reached(p, rob)):
-        _walk_on(p, ap, rob)
-
-
-@jit
-def finished(rob):
-    return False
+@fc.jit
+def decide(o, i):
+    me = o.me
+    if me.step == 0:
+        i.role = fc.ROLE_FORAGER
+        _turn_at_random(o, i)
+    if me.completed == fc.GRASPED:
+        fc.publish(i, FOUND, me.x, me.y)  # where it found a target
+        i.mode = RETURN
+        fc.go_home(i, fc.DROP_PASS_OVER)
+    elif me.completed != fc.NOTHING_ENDED and not me.backing_away:  # delivered, dropped, backed
+        _turn_at_random(o, i)
+    if i.mode == WALK and me.n_seen > 0 and me.n_carried < me.capacity:
+        i.mode = APPROACH
+        fc.approach(i, 0)  # the nearest detection
+    elif i.mode == APPROACH and me.approach == fc.NOT_THERE:
+        _turn_at_random(o, i)
+    elif i.mode == WALK and not me.avoiding and not _heard_find(o, i):
+        if me.step % o.params.turn_steps == 0 or me.goal_reached:
+            _turn_at_random(o, i)

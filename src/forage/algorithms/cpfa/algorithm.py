@@ -31,6 +31,7 @@ from typing import TYPE_CHECKING, ClassVar
 import numpy as np
 
 from ...configuration.params import Section, param
+from ...engine import behaviours
 from ...engine.arena import nearest_nest
 from ...engine.bus import publish, visible
 from ...engine.codes import (
@@ -50,7 +51,6 @@ from ...engine.rng import normal_pair, uniform
 from ...engine.rules import backing_away
 from ...engine.sensors import sees_home
 from ...engine.state import records
-from .. import behaviours
 from ..contract import ROLE_FORAGER, Plan, Topic, obstacle_response_param, topic_codes
 from .state import TALLY, Shared
 

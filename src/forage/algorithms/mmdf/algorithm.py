@@ -44,11 +44,11 @@ from __future__ import annotations
 
 import math
 
+from ...engine import behaviours
 from ...engine.bus import known
 from ...engine.codes import DETECTED, DRIVE
 from ...engine.jit import inlined, jit
 from ...engine.sensors import believed_position
-from .. import behaviours
 from ..contract import ROLE_COLLECTOR, ROLE_SEARCHER
 from .camera import camera_swath, inner_corner_inset
 from .collector import broadcast, collect_step, end_action

@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import math
 
+from ...engine import behaviours
 from ...engine.bus import publish, target_view, visible
 from ...engine.codes import (
     BACKED_AWAY,
@@ -31,7 +32,6 @@ from ...engine.jit import inlined, jit
 from ...engine.recording import log_event
 from ...engine.rules import backing_away
 from ...engine.sensors import believed_position
-from .. import behaviours
 from .claims import bearing_from_nest, claimable_view, nearest_claimable
 from .routes import improve_route, route_metres
 from .sectors import in_locked_arc, locked_arcs, unlocks

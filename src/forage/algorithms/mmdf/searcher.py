@@ -4,11 +4,11 @@ finishes a region says so (``searched``), and the first ``takeover`` of a region
 
 from __future__ import annotations
 
+from ...engine import behaviours
 from ...engine.bus import visible
 from ...engine.codes import DRIVE
 from ...engine.heartbeats import count_takeover, presumed_dead
 from ...engine.jit import inlined, jit
-from .. import behaviours
 from ..contract import ROLE_COLLECTOR, ROLE_SEARCHER
 from .collector import broadcast
 from .state import DECIDED, IDLE, NEED_TARGET, PARK, SEARCH, SEARCHED, TAKEOVER, WAIT

@@ -19,8 +19,8 @@ from __future__ import annotations
 
 import math
 
-from ..engine.arena import free_point, nest_at, nest_distance
-from ..engine.codes import (
+from .arena import free_point, nest_at, nest_distance
+from .codes import (
     AVOID_ROTATE,
     AVOID_SIDESTEP,
     DRIVE,
@@ -33,11 +33,11 @@ from ..engine.codes import (
     PIVOT,
     STOP,
 )
-from ..engine.geometry import clamp, distance_to_square, inside_square, to_robot_frame
-from ..engine.jit import jit
-from ..engine.rng import uniform
-from ..engine.rules import begin_drop_off, gripper_position, take_target
-from ..engine.sensors import (
+from .geometry import clamp, distance_to_square, inside_square, to_robot_frame
+from .jit import jit
+from .rng import uniform
+from .rules import begin_drop_off, gripper_position, take_target
+from .sensors import (
     SONAR_CENTRE,
     SONAR_LEFT,
     SONAR_RIGHT,

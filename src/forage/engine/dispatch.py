@@ -1,0 +1,123 @@
+"""Calling a World's algorithm: its module, chosen while compiling, and its entry points by the
+contract it keeps.
+
+An algorithm decides either by ``decide(o, i)`` (sensors in, intent out: ``engine.intents``) or
+by the engine-level ``decide(p, ap, c, view, r, step, n_seen, completed)``. The functions here
+take anything with the World's ``algorithm``, ``algorithm_params``, ``memory`` and ``shared``
+members (a World, or ``env.controlled``'s ``Shared`` for its scripted robots) and call the
+algorithm the right way; compiled, each is inlined, so the choice costs nothing at run time.
+"""
+
+from __future__ import annotations
+
+import importlib
+
+from numba.core import types
+from numba.extending import overload
+
+from .intents import Observation, avoidance_of, carry_out, observe, takes_intent
+from .state import module_of_tag
+
+
+def algorithm_of(w):
+    """The module of the algorithm ``w`` runs: the one the record type of ``w.algorithm`` names
+    (``state.algorithm_tag``).
+
+    Compiled code resolves it while compiling (see the overload below): a loop compiled for one
+    algorithm holds none of the others' code, so a DDSA run never waits for MMDF to compile. Plain
+    Python (``NUMBA_DISABLE_JIT=1``) looks it up at each call.
+    """
+    return importlib.import_module(module_of_tag(w.algorithm.dtype))
+
+
+def _module_of_type(w):
+    """The algorithm module a compiled ``w``'s type names, or None."""
+    if not isinstance(w, types.BaseNamedTuple) or "algorithm" not in w.fields:
+        return None
+    names = list(w.types[w.fields.index("algorithm")].dtype.fields)
+    return importlib.import_module(names[0]) if len(names) == 1 else None
+
+
+@overload(algorithm_of)
+def _algorithm_of_compiled(w):
+    module = _module_of_type(w)
+    if module is None:
+        return None
+    return lambda w: module  # a compile-time constant: calls through it are direct calls
+
+
+def _decision_of(module):
+    """Robot r's decision for one step, the way algorithm ``module`` takes it, as a function of
+    (w, p, c, view, r, step, n_seen, completed) (``completed``: what ended, ``codes.*``; ``view``:
+    the engine's ``state.View`` of the World)."""
+    decide = module.decide
+    if not takes_intent(module):
+
+        def engine_level(w, p, c, view, r, step, n_seen, completed):
+            decide(p, w.algorithm_params[0], c, view, r, step, n_seen, completed)
+
+        return engine_level
+    hears = bool(module.USES_BUS)
+
+    def by_intent(w, p, c, view, r, step, n_seen, completed):  # observe, decide, carry out
+        ap = w.algorithm_params[0]
+        me = view.observation[0]
+        i = view.intents[r]
+        observe(p, c, view, me, i, r, step, n_seen, completed, hears)
+        decide(Observation(me, ap, w.memory[r], w.shared), i)
+        carry_out(p, c, view, me, i, r, step, avoidance_of(ap))
+
+    return by_intent
+
+
+def _start_of(module):
+    """The algorithm's start, a function of (w, p): its ``start`` (engine-level), or nothing for
+    ``decide(o, i)``, whose first decision (``o.me.step == 0``) is its start."""
+    if takes_intent(module):
+        return lambda w, p: None
+    start = module.start
+    return lambda w, p: start(p, w.algorithm_params[0], w.robots, w.waypoints, w.memory, w.shared)
+
+
+def _finished_of(module):
+    """Whether robot r will never act again, a function of (w, robots, intents, r): its
+    algorithm's ``finished`` (engine-level), or its intent said so (``intents.finish``)."""
+    if takes_intent(module):
+        return lambda w, robots, intents, r: intents[r].done
+    finished = module.finished
+    return lambda w, robots, intents, r: finished(robots[r])
+
+
+def decide_robot(w, p, c, view, r, step, n_seen, completed):
+    """Robot ``r``'s decision for this step, by its algorithm's contract (see ``_decision_of``)."""
+    _decision_of(algorithm_of(w))(w, p, c, view, r, step, n_seen, completed)
+
+
+def start_robots(w, p):
+    """Initial modes and goals, by the algorithm's contract (see ``_start_of``)."""
+    _start_of(algorithm_of(w))(w, p)
+
+
+def finished_robot(w, robots, intents, r):
+    """Robot ``r`` will never act again, by its algorithm's contract (see ``_finished_of``)."""
+    return _finished_of(algorithm_of(w))(w, robots, intents, r)
+
+
+# Compiled, each resolves its module while compiling (Numba checks that a typing function's
+# arguments are the implementation's, hence one each).
+@overload(decide_robot, inline="always")
+def _decide_robot_compiled(w, p, c, view, r, step, n_seen, completed):
+    module = _module_of_type(w)
+    return None if module is None else _decision_of(module)
+
+
+@overload(start_robots, inline="always")
+def _start_robots_compiled(w, p):
+    module = _module_of_type(w)
+    return None if module is None else _start_of(module)
+
+
+@overload(finished_robot, inline="always")
+def _finished_robot_compiled(w, robots, intents, r):
+    module = _module_of_type(w)
+    return None if module is None else _finished_of(module)
