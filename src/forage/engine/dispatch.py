@@ -71,12 +71,15 @@ def _decision_of(module):
 
 
 def _start_of(module):
-    """The algorithm's start, a function of (w, p): its ``start`` (engine-level), or nothing for
-    ``decide(o, i)``, whose first decision (``o.me.step == 0``) is its start."""
+    """The algorithm's start, a function of (w, p, robots, waypoints): its ``start``
+    (engine-level), or nothing for ``decide(o, i)``, whose first decision (``o.me.step == 0``) is
+    its start."""
     if takes_intent(module):
-        return lambda w, p: None
+        return lambda w, p, robots, waypoints: None
     start = module.start
-    return lambda w, p: start(p, w.algorithm_params[0], w.robots, w.waypoints, w.memory, w.shared)
+    return lambda w, p, robots, waypoints: start(
+        p, w.algorithm_params[0], robots, waypoints, w.memory, w.shared
+    )
 
 
 def _finished_of(module):
@@ -93,9 +96,9 @@ def decide_robot(w, p, c, view, r, step, n_seen, completed):
     _decision_of(algorithm_of(w))(w, p, c, view, r, step, n_seen, completed)
 
 
-def start_robots(w, p):
+def start_robots(w, p, robots, waypoints):
     """Initial modes and goals, by the algorithm's contract (see ``_start_of``)."""
-    _start_of(algorithm_of(w))(w, p)
+    _start_of(algorithm_of(w))(w, p, robots, waypoints)
 
 
 def finished_robot(w, robots, intents, r):
@@ -112,7 +115,7 @@ def _decide_robot_compiled(w, p, c, view, r, step, n_seen, completed):
 
 
 @overload(start_robots, inline="always")
-def _start_robots_compiled(w, p):
+def _start_robots_compiled(w, p, robots, waypoints):
     module = _module_of_type(w)
     return None if module is None else _start_of(module)
 

@@ -235,7 +235,7 @@ def prepare_hash(w):
 def prepare(w):
     """Initial modes and goals, and the first robot hash."""
     p = w.params[0]
-    start_robots(w, p)
+    start_robots(w, p, w.robots, w.waypoints)
     start_estimates(p, w.robots)
     prepare_hash(w)
 

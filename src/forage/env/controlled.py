@@ -2,20 +2,20 @@
 drives: one more algorithm of the contract (``forage.algorithms.contract``), run by the same
 compiled loop, world and rules as ``forage run``.
 
-A policy robot's decision is the action Python wrote into ``shared.actions`` before the step: a
-command (v, omega), clipped to the platform's limits (``robots.speed``, ``robots.turn_rate``), that
-the engine integrates and whose contacts it resolves like any other (motion ``VELOCITY``); and its
-gripper, automatic or explicit (:class:`Params`). Picking up is the world's rule: a target on the
-ground within ``handling.pickup_radius`` of the gripper point is taken, and the grasp lasts
-``handling.pickup_duration`` (the robot stands still, no decisions). Dropping off is the gripper
-opening ``handling.dropoff_release`` after the robot stops: what it carries falls under the
-gripper point, delivered if that point is inside the nest, else back on the ground.
+It routes each robot to one of two algorithms, each called by its own contract through
+``engine.dispatch`` (as the loop calls a World's): a policy robot to ``env.policy``, whose
+``decide(o, i)`` turns the action Python wrote into ``shared.actions`` before the step into an
+intent (a command (v, omega) the engine clips to the platform's limits, and a grip, automatic or
+explicit: :class:`Params`); a scripted robot to the scenario's algorithm, exactly as ``forage run``
+runs it (its plan, memory, shared state, messages and decisions; its parts live in
+:class:`Shared`). Picking up and dropping off are the engine's: a target within
+``handling.pickup_radius`` of the gripper point is taken (the grasp lasts
+``handling.pickup_duration``); the gripper opens ``handling.dropoff_release`` after the robot
+stops, the cargo delivered if it falls inside a nest. A policy robot does not back away.
 
-A scripted robot runs the scenario's algorithm exactly as ``forage run`` does: its plan, memory,
-shared state, messages and decisions (the wrapped algorithm's parts live in :class:`Shared`; its
-module is resolved at compile time from ``Shared.algorithm``, as the loop resolves a World's).
-Between its decisions its ``robots.mode`` holds this module's mode (what its own mode counts as),
-its own mode kept in ``memory.inner_mode``: the loop indexes this module's ``MODE_ACTIVITY``.
+Between its decisions a scripted robot's ``robots.mode`` holds this module's mode (what its own
+mode counts as), its own mode kept in ``memory.inner_mode``: the loop indexes this module's
+``MODE_ACTIVITY``.
 """
 
 from __future__ import annotations
@@ -32,14 +32,12 @@ from ..engine.codes import (
     ACT_SEARCHING,
     ACT_WAITING,
     STOP,
-    VELOCITY,
 )
-from ..engine.dispatch import algorithm_of
-from ..engine.geometry import clamp, inside_square
+from ..engine.dispatch import algorithm_of, decide_robot, finished_robot, start_robots
 from ..engine.jit import jit
-from ..engine.rules import begin_drop_off, gripper_position, take_target, target_in_reach
-from ..engine.state import Parts, View, algorithm_tag, records
+from ..engine.state import NO_RECORD, Parts, View, algorithm_tag, records
 from ..errors import ConfigError
+from . import policy
 
 NAME = "controlled"
 SUMMARY = "Robots driven from outside (forage.env), beside robots the scenario's algorithm drives"
@@ -101,8 +99,8 @@ PARAMS = np.dtype(
 MEMORY = np.dtype([("inner_mode", np.int8)], align=True)
 
 # Modes (robots.mode). Scripted robots' modes say what their own algorithm's mode counts as.
-POLICY = 0
-POLICY_CARRYING = 1
+POLICY = policy.POLICY
+POLICY_CARRYING = policy.POLICY_CARRYING
 SCRIPTED = 2  # + the activity (ACT_SEARCHING .. ACT_IDLE) of the scripted robot's own mode
 SCRIPTED_FINISHED = 6
 MODE_NAMES = (
@@ -129,29 +127,41 @@ MODE_ACTIVITY = np.array(
 assert SCRIPTED + ACT_IDLE == SCRIPTED_FINISHED - 1
 
 ACTION_SIZE = {"auto": 2, "explicit": 3}
-_GRIP_THRESHOLD = 0.5
 
 
-class Shared(NamedTuple):
-    """What the robots of a controlled run share: the policy's actions and the scripted
-    algorithm's parts.
+class Part(NamedTuple):
+    """One algorithm's share of a controlled World, as ``engine.dispatch`` calls it.
 
     Attributes:
-        actions: (N, 3) float64: each robot's action for the next step: v (m/s), omega (rad/s),
-            grip (explicit pick-up only); rows of scripted robots are ignored.
-        policy: (N,) bool: driven by the policy (else by the scripted algorithm).
-        algorithm: (0,) the scripted algorithm's tag (``engine.state.algorithm_tag``).
+        algorithm: (0,) its tag (``engine.state.algorithm_tag``).
         algorithm_params: (1,) its parameters.
         memory: (N,) its per-robot memory.
         shared: its shared state.
     """
 
-    actions: np.ndarray
-    policy: np.ndarray
     algorithm: np.ndarray
     algorithm_params: np.recarray
     memory: np.recarray
     shared: tuple
+
+
+class Shared(NamedTuple):
+    """What the robots of a controlled run share: the policy's actions, and the two algorithms
+    its robots run.
+
+    Attributes:
+        actions: (N, 3) float64: each robot's action for the next step: v (m/s), omega (rad/s),
+            grip (explicit pick-up only); rows of scripted robots are ignored.
+        policy: (N,) bool: driven by the policy (else by the scripted algorithm).
+        steered: the policy's robots' algorithm (``env.policy``; its shared state holds
+            ``actions``).
+        scripted: the scenario's algorithm.
+    """
+
+    actions: np.ndarray
+    policy: np.ndarray
+    steered: Part
+    scripted: Part
 
 
 def parameters(options: Params) -> np.recarray:
@@ -181,13 +191,17 @@ def policy_robots(options: Params, n_robots: int) -> np.ndarray:
 def parts(options: Params, inner: Parts, n_robots: int) -> Parts:
     """This module's share of a World whose robots ``options.scripted`` run the algorithm whose
     parts are ``inner`` (as ``contract.parts_of`` built them) and the others the policy."""
+    actions = np.zeros((n_robots, 3))
     shared = Shared(
-        actions=np.zeros((n_robots, 3)),
+        actions=actions,
         policy=policy_robots(options, n_robots),
-        algorithm=inner.tag,
-        algorithm_params=inner.params,
-        memory=inner.memory,
-        shared=inner.shared,
+        steered=Part(
+            np.zeros(0, dtype=algorithm_tag(policy.__name__)),
+            parameters(options),
+            records(n_robots, NO_RECORD),
+            policy.Actions(actions),
+        ),
+        scripted=Part(inner.tag, inner.params, inner.memory, inner.shared),
     )
     return Parts(
         tag=np.zeros(0, dtype=algorithm_tag(__name__)),
@@ -200,20 +214,20 @@ def parts(options: Params, inner: Parts, n_robots: int) -> Parts:
 
 
 @jit
-def _hand_over(rob, memory, r, inner):
+def _hand_over(robots, intents, memory, r, scripted):
     """After a scripted robot's own algorithm set its mode: keep that mode in its memory and show
     what it counts as."""
+    rob = robots[r]
     memory[r].inner_mode = rob.mode
-    if inner.finished(rob):
+    if finished_robot(scripted, robots, intents, r):
         rob.mode = SCRIPTED_FINISHED
     else:
-        rob.mode = SCRIPTED + inner.MODE_ACTIVITY[rob.mode]
+        rob.mode = SCRIPTED + algorithm_of(scripted).MODE_ACTIVITY[rob.mode]
 
 
 @jit
 def start(p, ap, robots, waypoints, memory, shared):
-    inner = algorithm_of(shared)
-    inner.start(p, shared.algorithm_params[0], robots, waypoints, shared.memory, shared.shared)
+    start_robots(shared.scripted, p, robots, waypoints)
     for r in range(robots.shape[0]):
         rob = robots[r]
         if shared.policy[r]:
@@ -223,44 +237,14 @@ def start(p, ap, robots, waypoints, memory, shared):
             rob.v = 0.0
             rob.w = 0.0
         else:
-            _hand_over(rob, memory, r, inner)
+            memory[r].inner_mode = rob.mode
+            rob.mode = SCRIPTED + algorithm_of(shared.scripted).MODE_ACTIVITY[rob.mode]
 
 
 @jit
-def _policy_decide(p, ap, c, rob, r, cargo, targets, target_grid, events, actions, step):
-    """One step of policy robot ``r``: take or drop as the gripper mode says, else drive at the
-    commanded (v, omega), clipped to the limits. (A drop-off's release is the engine's: a policy
-    robot's does not back away.)"""
-    grip = actions[r, 2]
-    if rob.n_carried < p.capacity and (not ap.explicit or grip > _GRIP_THRESHOLD):
-        t = target_in_reach(p, rob, targets, target_grid)
-        if t >= 0:
-            take_target(p, c, rob, r, cargo, targets, target_grid, events, t, step)
-            rob.mode = POLICY_CARRYING
-            return
-    if rob.n_carried > 0:
-        if ap.explicit:
-            drop = grip < -_GRIP_THRESHOLD
-        else:
-            gx, gy = gripper_position(p, rob)
-            drop = inside_square(gx, gy, p.nest_half)
-        if drop:
-            begin_drop_off(p, rob, False, False)
-            rob.motion = STOP
-            rob.v = 0.0
-            rob.w = 0.0
-            return
-    rob.mode = POLICY_CARRYING if rob.n_carried > 0 else POLICY
-    rob.motion = VELOCITY
-    rob.v = clamp(actions[r, 0], -p.speed, p.speed)
-    rob.w = clamp(actions[r, 1], -p.turn_rate, p.turn_rate)
-
-
-@jit
-def _inner_view(view):
-    """``view`` as the scripted robots' own algorithm sees it: its memory and shared state (kept
-    in this algorithm's shared state) in place of this algorithm's."""
-    inner = view.shared
+def _view_of(view, part):
+    """``view`` as one of the two algorithms sees it: its memory and shared state in place of
+    this module's."""
     return View(  # every member by name: a member added to View is an error here, not a shift
         robots=view.robots,
         cargo=view.cargo,
@@ -270,26 +254,27 @@ def _inner_view(view):
         messages=view.messages,
         reports=view.reports,
         events=view.events,
-        memory=inner.memory,
-        shared=inner.shared,
+        memory=part.memory,
+        shared=part.shared,
         seen=view.seen,
         near=view.near,
         n_near=view.n_near,
+        observation=view.observation,
+        intents=view.intents,
     )
 
 
 @jit
 def decide(p, ap, c, view, r, step, n_seen, completed):
-    robots, cargo, targets, target_grid = view.robots, view.cargo, view.targets, view.target_grid
-    events, memory, shared = view.events, view.memory, view.shared
-    rob = robots[r]
+    shared = view.shared
     if shared.policy[r]:
-        _policy_decide(p, ap, c, rob, r, cargo, targets, target_grid, events, shared.actions, step)
+        decide_robot(shared.steered, p, c, view, r, step, n_seen, completed)
         return
-    inner = algorithm_of(shared)
-    rob.mode = memory[r].inner_mode
-    inner.decide(p, shared.algorithm_params[0], c, _inner_view(view), r, step, n_seen, completed)
-    _hand_over(rob, memory, r, inner)
+    scripted = shared.scripted
+    robots, memory = view.robots, view.memory
+    robots[r].mode = memory[r].inner_mode
+    decide_robot(scripted, p, c, _view_of(view, scripted), r, step, n_seen, completed)
+    _hand_over(robots, view.intents, memory, r, scripted)
 
 
 @jit
