@@ -130,6 +130,8 @@ def takes_intent(module: ModuleType) -> bool:
     ``decide(p, ap, c, view, r, step, n_seen, completed)``)."""
     decide = getattr(module, "decide", None)
     target = getattr(decide, "py_func", decide)
+    if not callable(target):
+        return False
     try:
         return len(inspect.signature(target).parameters) == 2
     except (TypeError, ValueError):
