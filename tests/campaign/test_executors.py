@@ -176,9 +176,10 @@ def test_killed_campaign_resumes_to_the_same_tables(resumable, tmp_path, stop):
 
 
 WARM_UP = (
-    "from forage.campaign.warmup import engine_cached, warm_up_all; from forage.engine import loop; "
+    "from forage.campaign.warmup import engine_cached, loop_of, warm_up_all; "
     "before = engine_cached(['ddsa', 'mmdf']); warm_up_all(['ddsa', 'mmdf']); "
-    "print(len(loop.run_steps.stats.cache_misses), len(loop.run_steps.stats.cache_hits), "
+    "loops = [loop_of('ddsa').stats, loop_of('mmdf').stats]; "
+    "print(sum(len(s.cache_misses) for s in loops), sum(len(s.cache_hits) for s in loops), "
     "int(before), int(engine_cached(['ddsa', 'mmdf'])))"
 )
 

@@ -120,7 +120,8 @@ def test_the_loop_knows_the_algorithm_from_the_world_s_tag(algorithm):
         dispatch.algorithm_of(stranger)
     loop.run(world)
     if not jit_disabled():
-        assert numba.typeof(world) in [signature[0] for signature in loop.run_steps.signatures]
+        compiled = loop.steps_for(module).signatures  # the algorithm's own loop
+        assert numba.typeof(world) in [signature[0] for signature in compiled]
 
 
 @pytest.mark.skipif(jit_disabled(), reason="nothing is compiled or cached")

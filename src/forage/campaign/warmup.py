@@ -24,7 +24,7 @@ import subprocess
 import sys
 from collections.abc import Collection, Iterable, Sequence
 from pathlib import Path
-from typing import Any, cast
+from typing import Any
 
 from ..algorithms.registry import algorithm_names, get_algorithm
 from ..configuration.scenario import Scenario
@@ -80,18 +80,24 @@ def compile_note(algorithms: Collection[str]) -> str:
     )
 
 
+def loop_of(algorithm: str) -> Any:
+    """The compiled loop (a Numba dispatcher) ``forage run`` runs for ``algorithm``
+    (``engine.loop.steps_for``)."""
+    return loop.steps_for(get_algorithm(algorithm).load())
+
+
 def engine_cached(algorithms: Collection[str]) -> bool:
-    """Whether the disk cache (``engine.jit.cache_dir``) likely holds the compiled loop of
-    ``algorithms``: as many compiled signatures of ``loop.run_steps`` (one per algorithm) as
-    there are algorithms, in Numba's folder for this copy of the source (Numba names it after
-    the source folder's path). True when nothing is compiled (``NUMBA_DISABLE_JIT=1``)."""
+    """Whether the disk cache (``engine.jit.cache_dir``) likely holds the compiled loop of every
+    one of ``algorithms`` (:func:`loop_of`): a file of each, in Numba's folder for this copy of
+    the source (Numba names it after the source folder's path). True when nothing is compiled
+    (``NUMBA_DISABLE_JIT=1``)."""
     if jit_disabled():
         return True
     from numba.core.caching import _CacheLocator
 
     folder = Path(cache_dir()) / _CacheLocator.get_suitable_cache_subpath(loop.__file__)
-    name = loop.run_steps.py_func.__qualname__  # type: ignore[attr-defined]  # names the files
-    return len(list(folder.glob(f"loop.{name}-*.nbc"))) >= len(algorithms)
+    names = [loop_of(algorithm).py_func.__qualname__ for algorithm in algorithms]
+    return all(any(folder.glob(f"loop.{name}-*.nbc")) for name in names)
 
 
 def warm_up(algorithm: str) -> None:
@@ -125,7 +131,7 @@ def warm_up_all(algorithms: Sequence[str]) -> None:
             break
     try:
         warm_up(shares[0][0])
-        compiled_here = cast(Any, loop.run_steps).stats.cache_misses  # a Numba dispatcher's
+        compiled_here = loop_of(shares[0][0]).stats.cache_misses  # a Numba dispatcher's
         if helpers and not compiled_here:  # it came from the cache
             for helper in helpers:
                 helper.terminate()

@@ -10,12 +10,14 @@ algorithm the right way; compiled, each is inlined, so the choice costs nothing 
 
 from __future__ import annotations
 
+import functools
 import importlib
 
 from numba.core import types
 from numba.extending import overload
 
 from .intents import Observation, avoidance_of, carry_out, observe, takes_intent
+from .jit import copy_of, inlined
 from .state import module_of_tag
 
 
@@ -46,28 +48,39 @@ def _algorithm_of_compiled(w):
     return lambda w: module  # a compile-time constant: calls through it are direct calls
 
 
-def _decision_of(module):
+def _engine_level(w, p, c, view, r, step, n_seen, completed):
+    """One engine-level decision (a copy's global ``_decide`` is the algorithm's)."""
+    _decide(p, w.algorithm_params[0], c, view, r, step, n_seen, completed)  # noqa: F821
+
+
+def _by_intent(w, p, c, view, r, step, n_seen, completed):
+    """Observe, decide, carry out: one step of ``decide(o, i)`` (a copy's globals ``_decide`` and
+    ``_hears`` are the algorithm's decide and whether it hears messages)."""
+    ap = w.algorithm_params[0]
+    me = view.observation[0]
+    i = view.intents[r]
+    observe(p, c, view, me, i, r, step, n_seen, completed, _hears)  # noqa: F821
+    _decide(Observation(me, ap, w.memory[r], w.shared), i)  # noqa: F821
+    carry_out(p, c, view, me, i, r, step, avoidance_of(ap))
+
+
+@functools.cache
+def _decision_of(module, decide=None):
     """Robot r's decision for one step, the way algorithm ``module`` takes it, as a function of
     (w, p, c, view, r, step, n_seen, completed) (``completed``: what ended, ``codes.*``; ``view``:
-    the engine's ``state.View`` of the World)."""
-    decide = module.decide
+    the engine's ``state.View`` of the World), calling ``decide`` (default: the module's)."""
+    decide = module.decide if decide is None else decide
+    suffix = module.__name__.replace(".", "_")
     if not takes_intent(module):
+        return copy_of(_engine_level, suffix, _decide=decide)
+    return copy_of(_by_intent, suffix, _decide=decide, _hears=bool(module.USES_BUS))
 
-        def engine_level(w, p, c, view, r, step, n_seen, completed):
-            decide(p, w.algorithm_params[0], c, view, r, step, n_seen, completed)
 
-        return engine_level
-    hears = bool(module.USES_BUS)
-
-    def by_intent(w, p, c, view, r, step, n_seen, completed):  # observe, decide, carry out
-        ap = w.algorithm_params[0]
-        me = view.observation[0]
-        i = view.intents[r]
-        observe(p, c, view, me, i, r, step, n_seen, completed, hears)
-        decide(Observation(me, ap, w.memory[r], w.shared), i)
-        carry_out(p, c, view, me, i, r, step, avoidance_of(ap))
-
-    return by_intent
+def inlined_decision(module):
+    """The decision of ``module`` (:func:`_decision_of`) with its ``decide`` inlined at Numba's
+    IR level, itself to be inlined into a loop of the algorithm's own (``loop.steps_for``)."""
+    decide = inlined(copy_of(module.decide, "inlined"))
+    return inlined(copy_of(_decision_of(module, decide), "inlined"))
 
 
 def _start_of(module):

@@ -222,6 +222,24 @@ def inlined_phase(func: F) -> F:
     return dispatcher
 
 
+def copy_of(func: Callable[..., object], suffix: str, **names: object) -> types.FunctionType:
+    """A copy of the plain function ``func`` named ``<name>_<suffix>`` (so that the disk cache
+    keeps the compilations apart) whose globals are its own with ``names`` in place: a compiled
+    caller of the copy calls (or inlines) what ``names`` give instead of what ``func`` calls."""
+    func = getattr(func, "py_func", func)
+    copy = types.FunctionType(
+        func.__code__,
+        {**func.__globals__, **names},
+        f"{func.__name__}_{suffix}",
+        func.__defaults__,
+        func.__closure__,
+    )
+    copy.__qualname__ = f"{func.__qualname__}_{suffix}"
+    copy.__doc__ = func.__doc__
+    copy.__module__ = func.__module__
+    return copy
+
+
 def _threaded_twin(func: Callable[..., object], *, python_callable: bool) -> Callable[..., object]:
     """``func`` compiled with Numba's runtime (which the threads' scheduling needs) and, if it has
     ``prange`` loops, the parallel transformation, calling the twins of the phases it calls. It
@@ -229,13 +247,8 @@ def _threaded_twin(func: Callable[..., object], *, python_callable: bool) -> Cal
     compilations apart) whose globals name those twins in place of the phases."""
     if id(func) in _TWINS:
         return _TWINS[id(func)]
-    names = dict(func.__globals__)
-    copy = types.FunctionType(
-        func.__code__, names, f"{func.__name__}_threaded", func.__defaults__, func.__closure__
-    )
-    copy.__qualname__ = f"{func.__qualname__}_threaded"
-    copy.__doc__ = func.__doc__
-    copy.__module__ = func.__module__
+    copy = copy_of(func, "threaded")
+    names = copy.__globals__
     parallel = "prange" in func.__code__.co_names  # (else it only calls twins)
     twin = _njit(copy, python_callable=python_callable, parallel=parallel, _nrt=True)
     _TWINS[id(func)] = twin  # before its callees' twins, which may call it back

@@ -19,6 +19,7 @@ import math
 import time
 from collections.abc import Callable
 from dataclasses import dataclass
+from types import ModuleType
 
 import numba
 import numpy as np
@@ -35,9 +36,15 @@ from .codes import (
     NOTHING_ENDED,
     RUNNING,
 )
-from .dispatch import algorithm_of, decide_robot, finished_robot, start_robots
+from .dispatch import (
+    algorithm_of,
+    decide_robot,
+    finished_robot,
+    inlined_decision,
+    start_robots,
+)
 from .geometry import in_trapezoid
-from .jit import entry, inlined, inlined_phase, jit, phase, threaded_entry
+from .jit import copy_of, entry, inlined, inlined_phase, jit, phase, threaded_entry
 from .physics import command, count_contacts, integrate, localise, resolve_contacts, start_estimates
 from .recording import log_event, sample_trajectories, tally_time
 from .rng import uniform
@@ -221,6 +228,24 @@ run_steps = entry(_run_steps)
 run_steps_threaded = threaded_entry(_run_steps)  # the motion phase on Numba's threads
 
 
+def steps_for(module: ModuleType, threaded: bool = False) -> Callable:
+    """The compiled loop of one algorithm (``module``): :data:`run_steps` (or, ``threaded``, its
+    twin) with the algorithm's decision inlined into it at Numba's IR level
+    (``dispatch.inlined_decision``), so that no call passes the View's arrays for each robot's
+    decision. The driver (:func:`run`) runs it; ``run_steps`` calls the decision instead, for
+    tools and tests that call the loop directly."""
+    key = (module.__name__, threaded)
+    if key not in _LOOPS:
+        suffix = module.__name__.replace(".", "_")
+        sense = inlined(copy_of(_sense_and_decide, suffix, decide_robot=inlined_decision(module)))
+        steps = copy_of(_run_steps, suffix, _sense_and_decide=sense)
+        _LOOPS[key] = threaded_entry(steps) if threaded else entry(steps)
+    return _LOOPS[key]
+
+
+_LOOPS: dict[tuple[str, bool], Callable] = {}  # steps_for's, by module name and threading
+
+
 @phase
 def prepare_hash(w):
     """Build the robot hash and neighbour lists from the robots' current positions."""
@@ -296,10 +321,9 @@ def run(
             ``NUMBA_NUM_THREADS``, checked by the caller). The results are the same for any number
             (see ``jit.phase``).
     """
-    steps_of = run_steps
     if threads > 1:
         numba.set_num_threads(threads)
-        steps_of = run_steps_threaded
+    steps_of = steps_for(algorithm_of(world), threaded=threads > 1)
     if inspect is not None:
         chunk_steps = 1
     p = world.params[0]
