@@ -19,6 +19,8 @@ from __future__ import annotations
 
 import math
 
+import numpy as np
+
 from .arena import free_point, nest_at, nest_distance
 from .codes import (
     AVOID_ROTATE,
@@ -308,6 +310,25 @@ def handle_obstacles(p, robots, r, near, n_near, response=AVOID_SIDESTEP):
     event). ``near``, ``n_near`` are the neighbour lists the sonar looks at.
     """
     rob = robots[r]
+    if not _may_meet_obstacles(p, rob):
+        return False
+    mask, nearest = sonar(p, robots, near, n_near, r)
+    return _respond(p, rob, mask, nearest, response)
+
+
+@jit
+def handle_obstacles_sensed(p, rob, mask, nearest, response):
+    """:func:`handle_obstacles` on the sonar reading (``sensors.sonar``: side bits, nearest
+    range in m) the robot took this step (``engine.intents``: its observation's)."""
+    if not _may_meet_obstacles(p, rob):
+        return False
+    return _respond(p, rob, np.int64(mask), nearest, response)
+
+
+@jit
+def _may_meet_obstacles(p, rob):
+    """Whether the robot can have an Obstacle Detection event this step: not turning in place,
+    and not dropping off (unless ``avoidance.during_dropoff``; an episode then ends)."""
     if rob.motion == STOP:
         return False
     if not p.avoid_in_dropoff and in_drop_off(rob):
@@ -315,19 +336,24 @@ def handle_obstacles(p, robots, r, near, n_near, response=AVOID_SIDESTEP):
             _end_episode(rob)
         rob.stalled = 0
         return False
-    mask, nearest, nest = _obstacle_reading(p, robots, r, near, n_near)
+    return True
+
+
+@jit
+def _respond(p, rob, mask, nearest, response):
+    """The obstacle response to this step's sonar reading (see :func:`handle_obstacles`)."""
+    mask, nearest, nest = _obstacle_reading(p, rob, mask, nearest)
     if response == AVOID_ROTATE:
         return _rotate_away(p, rob, mask, nearest, nest)
     return _side_step(p, rob, mask, nearest)
 
 
 @jit
-def _obstacle_reading(p, robots, r, near, n_near):
-    """What robot ``r`` reads as obstacles this step: (side bits, distance in m, whether the
-    nearest is a nest): the sonar (its centre ray ignored after a pick-up until it reads clear), a
-    stall as a blocked centre, the nest ahead as an obstacle to a robot not carrying."""
-    rob = robots[r]
-    mask, nearest = sonar(p, robots, near, n_near, r)
+def _obstacle_reading(p, rob, mask, nearest):
+    """What the robot reads as obstacles this step, from its sonar's (side bits, nearest range
+    in m): (side bits, distance in m, whether the nearest is a nest): the sonar (its centre ray
+    ignored after a pick-up until it reads clear), a stall as a blocked centre, the nest ahead as
+    an obstacle to a robot not carrying."""
     if rob.ignore_centre:
         if mask & SONAR_CENTRE:
             mask &= ~SONAR_CENTRE

@@ -326,7 +326,7 @@ def carry_out(p, c, view, me, i, r, step, avoidance):
         )
         if picked == behaviours.PICKED:
             return
-    if behaviours.handle_obstacles(p, view.robots, r, view.near, view.n_near, avoidance):
+    if behaviours.handle_obstacles_sensed(p, rob, me.sonar, me.sonar_range, avoidance):
         return
     if i.motion == HOME and rob.n_carried > 0:
         behaviours.bring_home(p, rob, i.target)
