@@ -72,6 +72,7 @@ from ..engine.codes import (
     DROP_AT_EDGE,
     DROP_ON_SIGHT,
     DROP_PASS_OVER,
+    DROPOFF_NAMES,
     DROPPED_CARGO,
     FIRST_ALGORITHM_TOPIC,
     GRASPED,
@@ -94,10 +95,20 @@ from ..engine.intents import (
     drive_to,
     finish,
     go_home,
+    go_home_nearest,
     grip,
     halt,
+    message_sender,
+    message_step,
+    message_topic,
+    message_x,
+    message_y,
+    my_nest_nearest,
+    normal,
     publish,
+    publish_message,
     random,
+    received,
     takes_intent,
     turn_to,
 )
@@ -245,6 +256,23 @@ class Plan:
         )
         skipped = [r["skipped_m"] for r in robots] if robots and "skipped_m" in robots[0] else None
         return cls(waypoints, regions, shapes, skipped)
+
+
+def arena_boundary(scenario: Any) -> np.ndarray:
+    """The walls of ``scenario``'s arena boundary, (S, 4) float64 segments (x0, y0, x1, y1) m
+    counter-clockwise, as the engine's walls hold them; none, (0, 4), for the square arena. What
+    a robot knows of its arena's map, for an algorithm's plain-Python setup (its ``parameters``
+    or ``shared``)."""
+    from ..world.arena import shape_of
+
+    vertices = shape_of(scenario).boundary
+    if vertices is None:
+        return np.zeros((0, 4))
+    vertices = list(vertices)
+    return np.array(
+        [(*a, *b) for a, b in zip(vertices, vertices[1:] + vertices[:1], strict=True)],
+        dtype=np.float64,
+    ).reshape(-1, 4)
 
 
 def shape_rings(geometry: Any) -> list:

@@ -15,7 +15,7 @@ import importlib
 from numba.core import types
 from numba.extending import overload
 
-from .intents import Observation, avoidance_of, carry_out, observe, takes_intent
+from .intents import Bus, Observation, avoidance_of, carry_out, observe, takes_intent
 from .state import module_of_tag
 
 
@@ -49,7 +49,8 @@ def _algorithm_of_compiled(w):
 def _decision_of(module):
     """Robot r's decision for one step, the way algorithm ``module`` takes it, as a function of
     (w, p, c, view, r, step, n_seen, completed) (``completed``: what ended, ``codes.*``; ``view``:
-    the engine's ``state.View`` of the World)."""
+    the engine's ``state.View`` of the World). A ``decide(o, i)`` gets the message log in
+    ``o.bus``, for the bus queries (``intents.received``, ...)."""
     decide = module.decide
     if not takes_intent(module):
 
@@ -64,7 +65,7 @@ def _decision_of(module):
         me = view.observation[0]
         i = view.intents[r]
         observe(p, c, view, me, i, r, step, n_seen, completed, hears)
-        decide(Observation(me, ap, w.memory[r], w.shared), i)
+        decide(Observation(me, ap, w.memory[r], w.shared, Bus(p, c, view.messages)), i)
         carry_out(p, c, view, me, i, r, step, avoidance_of(ap))
 
     return by_intent

@@ -16,6 +16,7 @@ intent. Order helpers (:func:`drive_to`, :func:`approach`, :func:`go_home`, ...)
 from __future__ import annotations
 
 import inspect
+import math
 from types import ModuleType
 from typing import NamedTuple
 
@@ -24,12 +25,12 @@ from numba.core import types
 from numba.extending import overload
 
 from . import behaviours
-from .arena import nest_at
+from .arena import nearest_nest, nest_at
 from .bus import send, visible
 from .codes import AVOID_SIDESTEP, DRIVE, GRASPED, STOP, VELOCITY
 from .geometry import clamp
 from .jit import jit
-from .rng import uniform
+from .rng import normal_pair, uniform
 from .rules import backing_away, begin_drop_off, gripper_position, take_target, target_in_reach
 from .sensors import believed_position, sees_home, sonar
 
@@ -111,9 +112,19 @@ INTENT = np.dtype(
         ("publish_y", _f8, (PUBLISH,)),
         ("rng", np.uint64, (4,)),  # the robot's own random stream, lent for the decision
         ("done", _b1),  # it will never act again
+        ("nearest_nest", _b1),  # HOME: first make the nest nearest to it its nest (go_home_nearest)
     ],
     align=True,
 )
+
+
+class Bus(NamedTuple):
+    """What the bus queries (:func:`received`, :func:`message_x`, ...) read: the engine's records,
+    which a decision never reads itself (``running.audit`` refuses a read of any member)."""
+
+    params: np.record  # the engine's PARAMS (latency, loss, blackouts, nests)
+    counters: np.record  # the engine's COUNTERS (the log's length)
+    messages: np.recarray  # (K,) MESSAGE: the bus log
 
 
 class Observation(NamedTuple):
@@ -123,6 +134,7 @@ class Observation(NamedTuple):
     params: np.record  # its algorithm's parameters (read-only)
     memory: np.record  # its own memory (the algorithm's MEMORY): its to read and write
     shared: tuple  # what the algorithm's robots share: theirs to read and write
+    bus: Bus  # the message log as this robot receives it: for the bus queries only
 
 
 def takes_intent(module: ModuleType) -> bool:
@@ -185,6 +197,7 @@ def go_home(i, style):
     DROP_PASS_OVER, DROP_ON_SIGHT)."""
     i.motion = HOME
     i.target = style
+    i.nearest_nest = False
     i.fresh = True
 
 
@@ -218,6 +231,92 @@ def random(i):
 def finish(i):
     """The robot will never act again (the run ends when every robot has finished)."""
     i.done = True
+
+
+# ------------------------------------------------------- bus queries (for decide: read-only, o.bus)
+# The log as robot o.me.robot receives it at step o.me.step: message m (an index of the log, in
+# publication order) is received once it has reached the robot (the bus's latency and loss; its
+# own at once). The observation's heard_* fields are what reached it this step; these queries
+# answer for any message, e.g. one whose index the algorithm kept (:func:`publish_message`).
+@jit
+def received(o, m):
+    """True if robot ``o.me.robot`` has received message ``m`` by now (its own: once sent)."""
+    bus = o.bus
+    if m < 0 or m >= bus.counters.messages:
+        return False
+    return visible(bus.params, bus.messages, m, o.me.robot, o.me.step)
+
+
+@jit
+def message_topic(o, m):
+    """The topic of message ``m``, if the robot has received it (else -1)."""
+    return o.bus.messages[m].topic if received(o, m) else -1
+
+
+@jit
+def message_sender(o, m):
+    """The robot that published message ``m``, if the robot has received it (else -1)."""
+    return o.bus.messages[m].sender if received(o, m) else -1
+
+
+@jit
+def message_x(o, m):
+    """The place of message ``m`` (x, m), if the robot has received it (else NaN)."""
+    return o.bus.messages[m].x if received(o, m) else math.nan
+
+
+@jit
+def message_y(o, m):
+    """The place of message ``m`` (y, m), if the robot has received it (else NaN)."""
+    return o.bus.messages[m].y if received(o, m) else math.nan
+
+
+@jit
+def message_step(o, m):
+    """The step message ``m`` was published at, if the robot has received it (else -1)."""
+    return o.bus.messages[m].step if received(o, m) else -1
+
+
+@jit
+def publish_message(o, i, topic, x, y):
+    """:func:`publish`, returning the index message will have in the log (for the queries above),
+    or -1 if it is not queued: this step's PUBLISH messages are taken, or the robot is backing away
+    (nothing is published then). It is in the log from this step's carry_out on."""
+    if o.me.backing_away:
+        return -1
+    k = i.n_publish
+    if not publish(i, topic, x, y):
+        return -1
+    return o.bus.counters.messages + k
+
+
+# ------------------------------------------------------------ CPFA's orders (for decide: Hecker
+# & Moses 2015; a site's nest, a normal draw)
+@jit
+def go_home_nearest(i, style):
+    """Order: :func:`go_home`, to the nest nearest to where the robot believes it is, which becomes
+    its nest (MPFA's SetClosestNest; with one nest, its own)."""
+    i.motion = HOME
+    i.target = style
+    i.nearest_nest = True
+    i.fresh = True
+
+
+@jit
+def my_nest_nearest(o, x, y):
+    """True if of the arena's nests the robot's own is the nearest to (x, y), m (the lowest index
+    among equals; always, with one nest)."""
+    p = o.bus.params
+    if p.n_nests == 1:
+        return True
+    k = nearest_nest(p, x, y)
+    return p.nests[k, 0] == o.me.nest_x and p.nests[k, 1] == o.me.nest_y
+
+
+@jit
+def normal(i):
+    """A standard normal draw from the robot's own random stream."""
+    return normal_pair(i.rng)[0]
 
 
 # ------------------------------------------------------------------------------- the engine's side
@@ -344,6 +443,9 @@ def _new_order(p, view, me, i, rob):
         if 0 <= i.target < me.n_seen:
             behaviours.approach_in_view(p, rob, view.targets, view.seen[i.target])
     elif i.motion == HOME:
+        if i.nearest_nest and p.n_nests > 1:
+            rob.nest = nearest_nest(p, rob.est_x, rob.est_y)
+        i.nearest_nest = False
         behaviours.head_home(p, rob)
 
 

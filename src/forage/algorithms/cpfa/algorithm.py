@@ -20,6 +20,11 @@ proportion to its strength, else it departs at random.
 Pheromones are messages on the bus (topic ``pheromone``: the site, and the step it was laid), so they
 reach other robots with the bus's latency and loss; a pheromone's strength decays as
 exp(-``pheromone_decay`` t) and it is forgotten below 0.001, like the reference code's.
+
+It decides by the contract's ``decide(o, i)`` (``engine.intents``): it reads its observation and
+the message log through the bus queries (``received``, ``message_x``, ...), and orders motion
+(drive to a place, turn in place, approach the nearest detection, bring the cargo home); the
+engine carries the orders out, and runs the approach, the obstacle episodes and the drop-off.
 """
 
 from __future__ import annotations
@@ -31,27 +36,37 @@ from typing import TYPE_CHECKING, ClassVar
 import numpy as np
 
 from ...configuration.params import Section, param
-from ...engine import behaviours
-from ...engine.arena import nearest_nest
-from ...engine.bus import publish, visible
-from ...engine.codes import (
+from ..contract import (
     ACT_COLLECTING,
     ACT_SEARCHING,
     AVOID_NAMES,
     BACKED_AWAY,
     DELIVERED_CARGO,
-    DRIVE,
     DROPOFF_NAMES,
     DROPPED_CARGO,
     GRASPED,
+    NOT_THERE,
+    ROLE_FORAGER,
+    Plan,
+    Topic,
+    approach,
+    arena_boundary,
+    drive_to,
+    go_home_nearest,
+    jit,
+    message_x,
+    message_y,
+    my_nest_nearest,
+    normal,
+    obstacle_response_param,
+    publish_message,
+    random,
+    received,
+    records,
+    topic_codes,
+    turn_to,
+    wrap_angle,
 )
-from ...engine.geometry import wrap_angle
-from ...engine.jit import jit
-from ...engine.rng import normal_pair, uniform
-from ...engine.rules import backing_away
-from ...engine.sensors import sees_home
-from ...engine.state import records
-from ..contract import ROLE_FORAGER, Plan, Topic, obstacle_response_param, topic_codes
 from .state import TALLY, Shared
 
 if TYPE_CHECKING:
@@ -138,6 +153,10 @@ class Params(Section):
 
 PHEROMONE_THRESHOLD = 0.001  # Pheromone.cpp: a pheromone is active while its strength exceeds this
 SURVEY_CAPACITY = 256  # most distinct targets one survey counts
+# m: a survey's detections this near one another (as offsets from the robot, which turns in place)
+# are one target: half the 0.1 m forage's layouts keep between targets (targets.min_spacing,
+# targets.cluster_pitch), and far more than a turn in place moves them.
+SAME_TARGET = 0.05
 
 PARAMS = np.dtype(
     [
@@ -153,6 +172,10 @@ PARAMS = np.dtype(
         ("edge", np.float64),  # m: half-side of the square whose edge random departures aim at
         ("dropoff", np.int64),
         ("obstacle_response", np.int64),  # engine.codes AVOID_*
+        ("pivot_tolerance", np.float64),  # rad: a turn in place is done within this (controller)
+        ("square_walls", np.bool_),  # the arena is the square (else shared.boundary's polygon)
+        ("radius", np.float64),  # m: the robot's
+        ("n_nests", np.int64),
     ],
     align=True,
 )
@@ -212,6 +235,10 @@ def parameters(scenario: Scenario) -> np.recarray:
         edge=scenario.arena.size / 2 - scenario.robots.radius,
         dropoff=DROPOFF_NAMES.index(s.dropoff),
         obstacle_response=AVOID_NAMES.index(s.obstacle_response),
+        pivot_tolerance=scenario.controller.pivot_tolerance,
+        square_walls=len(arena_boundary(scenario)) == 0,
+        radius=scenario.robots.radius,
+        n_nests=max(1, len(scenario.arena.nests)),
     )
 
 
@@ -221,13 +248,17 @@ def memory(scenario: Scenario, plan: Plan) -> np.recarray:
 
 
 def shared(scenario: Scenario, plan: Plan) -> Shared:
-    """Room for a pheromone per target (one is laid at most per delivery), and survey scratch."""
+    """Room for a pheromone per target (one is laid at most per delivery), survey scratch, and the
+    arena's boundary."""
     n = scenario.robots.count
     return Shared(
         pheromones=np.zeros(scenario.targets.count + 1, dtype=np.int64),
+        laid=np.zeros(scenario.targets.count + 1, dtype=np.int64),
         tally=records(1, TALLY),
-        surveyed=np.zeros((n, SURVEY_CAPACITY), dtype=np.int64),
+        surveyed_x=np.zeros((n, SURVEY_CAPACITY)),
+        surveyed_y=np.zeros((n, SURVEY_CAPACITY)),
         n_surveyed=np.zeros(n, dtype=np.int64),
+        boundary=arena_boundary(scenario),
     )
 
 
@@ -244,25 +275,21 @@ def poisson_cdf(k, rate):
 
 
 @jit
-def _walk(p, rob, heading):
+def _walk(o, i, heading):
     """Head on along ``heading`` (rad): a goal LOOK_AHEAD along it (clipped to the arena)."""
-    behaviours.set_goal(
-        p,
-        rob,
-        rob.est_x + LOOK_AHEAD * math.cos(heading),
-        rob.est_y + LOOK_AHEAD * math.sin(heading),
-        DRIVE,
-    )
+    me = o.me
+    drive_to(i, me.x + LOOK_AHEAD * math.cos(heading), me.y + LOOK_AHEAD * math.sin(heading))
 
 
 @jit
-def _edge_point(p, ap, rob):
+def _edge_point(o, i):
     """A uniform point of the arena's edge, a robot's radius inside: of a side of the square
     chosen at random (the reference's four walls), or, for a polygonal boundary, a point drawn
     uniformly along its perimeter."""
-    if p.square_walls:
-        side = min(int(4.0 * uniform(rob.rng)), 3)
-        along = ap.edge * (2.0 * uniform(rob.rng) - 1.0)
+    ap = o.params
+    if ap.square_walls:
+        side = min(int(4.0 * random(i)), 3)
+        along = ap.edge * (2.0 * random(i) - 1.0)
         if side == 0:
             return along, ap.edge
         if side == 1:
@@ -270,260 +297,255 @@ def _edge_point(p, ap, rob):
         if side == 2:
             return ap.edge, along
         return -ap.edge, along
+    walls = o.shared.boundary
+    n = walls.shape[0]
     perimeter = 0.0
-    for s in range(p.polygon_start[0], p.polygon_start[1]):
-        perimeter += math.hypot(p.walls[s, 2] - p.walls[s, 0], p.walls[s, 3] - p.walls[s, 1])
-    left = perimeter * uniform(rob.rng)
-    s = p.polygon_start[0]
-    for s in range(p.polygon_start[0], p.polygon_start[1]):
-        length = math.hypot(p.walls[s, 2] - p.walls[s, 0], p.walls[s, 3] - p.walls[s, 1])
-        if left <= length or s == p.polygon_start[1] - 1:
+    for s in range(n):
+        perimeter += math.hypot(walls[s, 2] - walls[s, 0], walls[s, 3] - walls[s, 1])
+    left = perimeter * random(i)
+    s = 0
+    for s in range(n):
+        length = math.hypot(walls[s, 2] - walls[s, 0], walls[s, 3] - walls[s, 1])
+        if left <= length or s == n - 1:
             break
         left -= length
-    ex = p.walls[s, 2] - p.walls[s, 0]
-    ey = p.walls[s, 3] - p.walls[s, 1]
+    ex = walls[s, 2] - walls[s, 0]
+    ey = walls[s, 3] - walls[s, 1]
     length = max(math.hypot(ex, ey), 1e-12)
     t = min(left / length, 1.0)
     # A robot's radius inside, along the edge's left normal (the boundary runs counter-clockwise).
     return (
-        p.walls[s, 0] + t * ex - p.radius * ey / length,
-        p.walls[s, 1] + t * ey + p.radius * ex / length,
+        walls[s, 0] + t * ex - ap.radius * ey / length,
+        walls[s, 1] + t * ey + ap.radius * ex / length,
     )
 
 
 @jit
-def _depart_at_random(p, ap, rob, mem, step):
+def _depart_at_random(o, i, mem):
     """Uninformed: head for a uniform point on the edge of the arena (:func:`_edge_point`)."""
-    x, y = _edge_point(p, ap, rob)
+    x, y = _edge_point(o, i)
     mem.informed = False
-    rob.mode = DEPART
-    mem.next_step = step + ap.step_every
-    behaviours.set_goal(p, rob, x, y, DRIVE)
+    i.mode = DEPART
+    mem.next_step = o.me.step + o.params.step_every
+    drive_to(i, x, y)
 
 
 @jit
-def _depart_to(p, ap, rob, mem, x, y, step):
+def _depart_to(o, i, mem, x, y):
     """Informed: head for a known site, to search about it on arrival."""
     mem.informed = True
-    rob.mode = DEPART
-    mem.next_step = step + ap.step_every
-    behaviours.set_goal(p, rob, x, y, DRIVE)
+    i.mode = DEPART
+    mem.next_step = o.me.step + o.params.step_every
+    drive_to(i, x, y)
 
 
 @jit
-def _start_search(ap, rob, mem, step):
-    """Search where it is: the walk's first step is this step; an informed one starts its decay."""
-    rob.mode = SEARCH
+def _start_search(i, mem, step):
+    """Search where it is: the walk's first step is at ``step``; an informed one starts its
+    decay."""
+    i.mode = SEARCH
     mem.informed_steps = 0
     mem.next_step = step
 
 
 @jit
-def _pheromone_strength(ap, messages, m, step):
-    return math.exp(-ap.decay_per_step * (step - messages[m].step))
-
-
-@jit
-def _known_here(p, messages, m, rob, r, step):
-    """True if robot ``r`` has received pheromone ``m`` and it belongs to the nest the robot is at:
-    with several nests, pheromones are kept per nest (MPFA: each nest's own list), a pheromone
-    belonging to the nest nearest to its site, the nest its layer brought that find to."""
-    if not visible(p, messages, m, r, step):
+def _known_here(o, m, pending, px, py):
+    """True if the robot has received pheromone ``m`` (or it is ``pending``, the one it lays this
+    step at (px, py)) and it belongs to the nest the robot is at: with several nests, pheromones
+    are kept per nest (MPFA: each nest's own list), a pheromone belonging to the nest nearest to
+    its site, the nest its layer brought that find to."""
+    if m == pending:
+        return my_nest_nearest(o, px, py)
+    if not received(o, m):
         return False
-    return p.n_nests == 1 or nearest_nest(p, messages[m].x, messages[m].y) == rob.nest
+    return o.params.n_nests == 1 or my_nest_nearest(o, message_x(o, m), message_y(o, m))
 
 
 @jit
-def _choose_pheromone(p, ap, shared, messages, rob, r, step):
-    """A pheromone robot ``r`` has heard of and that is still active, chosen with probability in
-    proportion to its strength (the reference's roulette wheel); -1 if it knows none."""
+def _choose_pheromone(o, i, pending, px, py):
+    """A pheromone the robot has heard of and that is still active, chosen with probability in
+    proportion to its strength (the reference's roulette wheel): its entry in the shared index, or
+    -1 if it knows none. ``pending``: the index of the pheromone it lays this step, at (px, py)."""
+    ap, shared, step = o.params, o.shared, o.me.step
     tally = shared.tally[0]
     while (
         tally.first_active < tally.pheromones
-        and step - messages[shared.pheromones[tally.first_active]].step >= ap.lifetime_steps
+        and step - shared.laid[tally.first_active] >= ap.lifetime_steps
     ):
         tally.first_active += 1  # forgotten by every robot: all pheromones live equally long
     total = 0.0
     for k in range(tally.first_active, tally.pheromones):
-        m = shared.pheromones[k]
-        if _known_here(p, messages, m, rob, r, step):
-            total += _pheromone_strength(ap, messages, m, step)
+        if _known_here(o, shared.pheromones[k], pending, px, py):
+            total += math.exp(-ap.decay_per_step * (step - shared.laid[k]))
     if total <= 0.0:
         return -1
-    draw = total * uniform(rob.rng)
+    draw = total * random(i)
     chosen = -1
     for k in range(tally.first_active, tally.pheromones):
-        m = shared.pheromones[k]
-        if _known_here(p, messages, m, rob, r, step):
-            chosen = m
-            draw -= _pheromone_strength(ap, messages, m, step)
+        if _known_here(o, shared.pheromones[k], pending, px, py):
+            chosen = k
+            draw -= math.exp(-ap.decay_per_step * (step - shared.laid[k]))
             if draw < 0.0:
-                return m
+                return k
     return chosen
 
 
 @jit
-def _next_trip(p, ap, c, robots, r, targets, messages, reports, mem, shared, step):
+def _next_trip(o, i, mem):
     """At the nest (with its cargo delivered, or having given up): lay a pheromone at its last find,
     then go back there (site fidelity), or follow a pheromone, or depart at random (the reference's
     Returning()). A robot with no find since it last gave up does neither of the first two."""
-    rob = robots[r]
-    lay = poisson_cdf(mem.density, ap.pheromone_rate) > uniform(rob.rng)
-    stay = poisson_cdf(mem.density, ap.fidelity_rate) > uniform(rob.rng)
+    ap, shared = o.params, o.shared
+    lay = poisson_cdf(mem.density, ap.pheromone_rate) > random(i)
+    stay = poisson_cdf(mem.density, ap.fidelity_rate) > random(i)
+    pending = -1
     if mem.has_site and lay:
-        m = publish(
-            p, c, messages, targets, robots, reports, PHEROMONE, r, -1, mem.site_x, mem.site_y, step
-        )
-        tally = shared.tally[0]
-        shared.pheromones[tally.pheromones] = m
-        tally.pheromones += 1
+        pending = publish_message(o, i, PHEROMONE, mem.site_x, mem.site_y)
+        if pending >= 0:
+            tally = shared.tally[0]
+            shared.pheromones[tally.pheromones] = pending
+            shared.laid[tally.pheromones] = o.me.step
+            tally.pheromones += 1
     if mem.has_site and stay:
-        _depart_to(p, ap, rob, mem, mem.site_x, mem.site_y, step)
+        _depart_to(o, i, mem, mem.site_x, mem.site_y)
         return
-    m = _choose_pheromone(p, ap, shared, messages, rob, r, step)
-    if m >= 0:
-        _depart_to(p, ap, rob, mem, messages[m].x, messages[m].y, step)
+    k = _choose_pheromone(o, i, pending, mem.site_x, mem.site_y)
+    if k < 0:
+        _depart_at_random(o, i, mem)
+    elif shared.pheromones[k] == pending:
+        _depart_to(o, i, mem, mem.site_x, mem.site_y)
     else:
-        _depart_at_random(p, ap, rob, mem, step)
+        m = shared.pheromones[k]
+        _depart_to(o, i, mem, message_x(o, m), message_y(o, m))
 
 
 @jit
-def _count_new(shared, r, seen, n_seen):
-    """Survey: how many of the targets in view robot ``r`` had not seen yet in this survey (the
-    last quarter turn sees the first one's ground again); remembers them (up to SURVEY_CAPACITY)."""
+def _count_new(o, r):
+    """Survey: how many of the detections in view are not where one seen earlier in this survey
+    was (within SAME_TARGET, as offsets from the robot: it turns in place; the last quarter turn
+    sees the first one's ground again); remembers them (up to SURVEY_CAPACITY)."""
+    me, shared = o.me, o.shared
     fresh = 0
-    for k in range(n_seen):
+    for k in range(me.n_seen):
+        dx = me.seen_x[k] - me.x
+        dy = me.seen_y[k] - me.y
         known = False
         for q in range(shared.n_surveyed[r]):
-            if shared.surveyed[r, q] == seen[k]:
+            ex = shared.surveyed_x[r, q] - dx
+            ey = shared.surveyed_y[r, q] - dy
+            if ex * ex + ey * ey <= SAME_TARGET * SAME_TARGET:
                 known = True
                 break
         if not known:
             fresh += 1
-            if shared.n_surveyed[r] < shared.surveyed.shape[1]:
-                shared.surveyed[r, shared.n_surveyed[r]] = seen[k]
-                shared.n_surveyed[r] += 1
+            q = shared.n_surveyed[r]
+            if q < shared.surveyed_x.shape[1]:
+                shared.surveyed_x[r, q] = dx
+                shared.surveyed_y[r, q] = dy
+                shared.n_surveyed[r] = q + 1
     return fresh
 
 
 @jit
-def _survey(p, rob, mem, shared, r, seen, n_seen):
+def _survey(o, i, mem, r):
     """One step of the survey (the reference's Surveying(), which turns to 0, pi/2, pi, 3 pi/2 and
     2 pi): count what came into view; True when the turn is complete."""
-    mem.density += _count_new(shared, r, seen, n_seen)
+    mem.density += _count_new(o, r)
     target = mem.survey_from + (mem.quarters + 1) * 0.5 * math.pi
-    if abs(wrap_angle(target - rob.est_theta)) <= p.pivot_tolerance:
+    if abs(wrap_angle(target - o.me.theta)) <= o.params.pivot_tolerance:
         mem.quarters += 1
         if mem.quarters >= 4:
             return True
         target += 0.5 * math.pi
-    behaviours.turn_to(rob, target)
+    turn_to(i, target)
     return False
 
 
 @jit
-def _head_to_nearest_nest(p, rob):
-    """Return to the nest nearest to where the robot believes it is (MPFA's SetClosestNest, at a
-    find or when giving up), which becomes its nest: the one whose pheromones it follows next."""
-    if p.n_nests > 1:
-        rob.nest = nearest_nest(p, rob.est_x, rob.est_y)
-    behaviours.head_home(p, rob)
+def _search_step(o, i, mem, at):
+    """A step of the walk, decided at step ``at``: give up (home to the nearest nest, which
+    becomes its nest, with nothing to tell; True) or turn by a normal draw and walk on."""
+    ap = o.params
+    mem.next_step = at + ap.step_every
+    if random(i) < ap.p_return:
+        mem.has_site = False
+        mem.density = 0
+        i.mode = RETURN
+        go_home_nearest(i, ap.dropoff)
+        return True
+    sigma = ap.uninformed_sigma
+    if mem.informed:
+        decay = math.exp(-ap.informed_decay * mem.informed_steps)
+        sigma = ap.uninformed_sigma + (4.0 * math.pi - ap.uninformed_sigma) * decay
+        mem.informed_steps += 1
+    _walk(o, i, wrap_angle(o.me.theta + sigma * normal(i)))
+    return False
 
 
 @jit
-def start(p, ap, robots, waypoints, memory, shared):
-    """Every robot departs for the nest first (the reference's initial target), then at random."""
-    for r in range(robots.shape[0]):
-        rob = robots[r]
-        rob.role = ROLE_FORAGER
-        rob.mode = DEPART
-        memory[r].to_nest = True
-        behaviours.set_goal(p, rob, p.nests[rob.nest, 0], p.nests[rob.nest, 1], DRIVE)
-
-
-@jit
-def decide(p, ap, c, view, r, step, n_seen, completed):
-    """One CPFA decision of robot ``r`` at ``step`` (see the module docstring; the arguments are
-    the contract's, ``contract.DECIDE_ARGUMENTS``)."""
-    robots, cargo, targets, target_grid = view.robots, view.cargo, view.targets, view.target_grid
-    messages, reports, events, memory = view.messages, view.reports, view.events, view.memory
-    shared, seen, near, n_near = view.shared, view.seen, view.near, view.n_near
-    rob = robots[r]
-    mem = memory[r]
+def decide(o, i):
+    """One CPFA decision of robot ``o.me.robot`` (see the module docstring). The first
+    (``o.me.step == 0``) is the start: every robot departs for its nest, then at random."""
+    me, ap, mem = o.me, o.params, o.memory
+    r, step = me.robot, me.step
+    if step == 0:  # the reference's initial target: the nest
+        i.role = ROLE_FORAGER
+        i.mode = DEPART
+        mem.to_nest = True
+        drive_to(i, me.nest_x, me.nest_y)
+    completed = me.completed
     if completed == GRASPED:  # found: remember the site, then survey it
-        mem.site_x = rob.est_x
-        mem.site_y = rob.est_y
+        mem.site_x = me.x
+        mem.site_y = me.y
         mem.has_site = True
         mem.density = 1  # the target it carries (the reference counts it too)
-        mem.survey_from = rob.est_theta
+        mem.survey_from = me.theta
         mem.quarters = 0
-        shared.n_surveyed[r] = 0
-        rob.mode = SURVEY
+        o.shared.n_surveyed[r] = 0
+        i.mode = SURVEY
     elif completed == DELIVERED_CARGO or completed == DROPPED_CARGO:
         if completed == DROPPED_CARGO:
             mem.has_site = False  # it fell outside the nest: nothing to tell
-        if not backing_away(rob):
-            _next_trip(p, ap, c, robots, r, targets, messages, reports, mem, shared, step)
+        if not me.backing_away:
+            _next_trip(o, i, mem)
         return
     elif completed == BACKED_AWAY:
-        _next_trip(p, ap, c, robots, r, targets, messages, reports, mem, shared, step)
-
-    mode = rob.mode
-    if mode == SURVEY:
-        if _survey(p, rob, mem, shared, r, seen, n_seen):
-            rob.mode = RETURN
-            _head_to_nearest_nest(p, rob)
+        _next_trip(o, i, mem)
         return
-    if mode == SEARCH and n_seen > 0 and rob.n_carried < p.capacity:
-        t = seen[0]  # the nearest target in view
-        rob.mode = APPROACH
-        behaviours.approach_in_view(p, rob, targets, t)
-        mode = APPROACH
-    if mode == APPROACH:
-        outcome = behaviours.approach(
-            p, c, rob, r, cargo, targets, target_grid, events, seen, n_seen, step
-        )
-        if outcome == behaviours.PICKED:
+
+    mode = i.mode
+    if mode == SURVEY:
+        if _survey(o, i, mem, r):
+            i.mode = RETURN
+            go_home_nearest(i, ap.dropoff)
+        return
+    if mode == APPROACH and me.approach == NOT_THERE:
+        # The engine gave the approach up last step: search from there, the walk's first step
+        # then (unless an obstacle episode took over).
+        _start_search(i, mem, step - 1)
+        mode = SEARCH
+        if not me.avoiding and _search_step(o, i, mem, step - 1):
             return
-        if outcome == behaviours.NOT_THERE:
-            _start_search(ap, rob, mem, step)
-            mode = SEARCH
-    if behaviours.handle_obstacles(p, robots, r, near, n_near, ap.obstacle_response):
+    if mode == SEARCH and me.n_seen > 0 and me.n_carried < me.capacity:
+        i.mode = APPROACH
+        approach(i, 0)  # the nearest target in view
+        return
+    if mode == APPROACH or me.avoiding:  # the engine approaches, or drives the obstacle episode
         return
     if mode == RETURN:
-        if rob.n_carried > 0:
-            behaviours.bring_home(p, rob, ap.dropoff)
-        elif behaviours.goal_reached(p, rob) or sees_home(p, rob):
-            _next_trip(p, ap, c, robots, r, targets, messages, reports, mem, shared, step)
+        if me.n_carried == 0 and (me.goal_reached or me.sees_home):  # gave up: at the nest
+            _next_trip(o, i, mem)
     elif mode == DEPART:
-        if behaviours.goal_reached(p, rob) or (mem.to_nest and sees_home(p, rob)):
+        # (At the start the goal just ordered is the nest, which no robot starts at.)
+        if (step > 0 and me.goal_reached) or (mem.to_nest and me.sees_home):
             mem.to_nest = False
             if mem.informed:
-                _start_search(ap, rob, mem, step)
+                _start_search(i, mem, step)
             else:  # at the nest (the start) or at the edge: off at random again
-                _depart_at_random(p, ap, rob, mem, step)
+                _depart_at_random(o, i, mem)
         elif not mem.informed and not mem.to_nest and step >= mem.next_step:
             mem.next_step = step + ap.step_every
-            if uniform(rob.rng) < ap.p_switch:
-                _start_search(ap, rob, mem, step)
+            if random(i) < ap.p_switch:
+                _start_search(i, mem, step)
     elif mode == SEARCH and step >= mem.next_step:
-        mem.next_step = step + ap.step_every
-        if uniform(rob.rng) < ap.p_return:  # give up: home, with nothing to tell
-            mem.has_site = False
-            mem.density = 0
-            rob.mode = RETURN
-            _head_to_nearest_nest(p, rob)
-            return
-        sigma = ap.uninformed_sigma
-        if mem.informed:
-            decay = math.exp(-ap.informed_decay * mem.informed_steps)
-            sigma = ap.uninformed_sigma + (4.0 * math.pi - ap.uninformed_sigma) * decay
-            mem.informed_steps += 1
-        heading = wrap_angle(rob.est_theta + sigma * normal_pair(rob.rng)[0])
-        _walk(p, rob, heading)
-
-
-@jit
-def finished(rob):
-    """CPFA robots forage until the end."""
-    return False
+        _search_step(o, i, mem, step)
