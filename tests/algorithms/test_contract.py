@@ -316,6 +316,29 @@ def test_an_algorithm_that_reads_the_truth_or_writes_the_engine_s_records_fails_
     )
 
 
+def test_a_decision_that_reads_the_records_behind_its_bus_fails_the_audit():
+    """``o.bus`` holds the engine's records for the bus queries alone: a decision that reads the
+    log's length, a message it has not received or (in a helper) the bus's loss is refused, each
+    read named with its function and line; asking the queries is not."""
+    registry.register("twin-eavesdrop", "support.twins.eavesdrop")
+    try:
+        module = registry.get_algorithm("twin-eavesdrop").load()
+        found = {str(b) for b in audit(module, default_check_scenario("twin-eavesdrop"))}
+    finally:
+        registry.unregister("twin-eavesdrop")
+    reads = "(the engine's: the bus queries read it)"
+    assert found == {
+        f"support.twins.eavesdrop._loss (line 23) reads bus.params {reads}",
+        f"support.twins.eavesdrop.decide (line 28) reads bus.counters {reads}",
+        f"support.twins.eavesdrop.decide (line 30) reads bus.messages {reads}",
+    }
+
+
+def test_cpfa_keeps_the_contract():
+    """CPFA (decide(o, i)) reads the message log through the bus queries only."""
+    assert audit(registry.get_algorithm("cpfa").load(), default_check_scenario("cpfa")) == []
+
+
 def test_the_twins_write_the_true_heading_and_the_audit_says_so(twins):
     """The spinning twins turn by writing their true heading (the controller bypassed): the
     audit sees the read and the write of robot.theta, and nothing else."""

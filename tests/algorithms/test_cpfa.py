@@ -11,8 +11,8 @@ from scipy import stats
 
 from forage import Scenario, simulate
 from forage.algorithms import cpfa
-from forage.engine import bus, codes, loop
-from forage.engine.state import grown
+from forage.engine import bus, codes, intents, loop
+from forage.engine.state import View, grown
 from support.worlds import placed_world
 
 
@@ -29,7 +29,7 @@ def advance(world, first, last):
 
 
 def lay_pheromone(world, robot, x, y, step):
-    """Robot ``robot`` publishes a pheromone at (x, y), as _next_trip does."""
+    """Robot ``robot`` publishes a pheromone at (x, y) and indexes it, as _next_trip does."""
     p, c = world.params[0], world.counters[0]
     reports = (world.report_heads, world.report_rings)
     m = bus.publish(
@@ -48,25 +48,25 @@ def lay_pheromone(world, robot, x, y, step):
     )
     tally = world.shared.tally[0]
     world.shared.pheromones[tally.pheromones] = m
+    world.shared.laid[tally.pheromones] = step
     tally.pheromones += 1
     return m
 
 
 def next_trip(world, r, step):
-    p, c = world.params[0], world.counters[0]
-    cpfa._next_trip(
-        p,
-        world.algorithm_params[0],
-        c,
-        world.robots,
-        r,
-        world.targets,
-        world.messages,
-        (world.report_heads, world.report_rings),
-        world.memory[r],
-        world.shared,
-        step,
+    """Robot ``r`` at the nest at ``step`` takes its next trip (_next_trip), as one decision of the
+    loop does: the engine's observation, the decision, the engine carrying out its intent."""
+    p, c, ap = world.params[0], world.counters[0], world.algorithm_params[0]
+    view = View._make(
+        (world.report_heads, world.report_rings) if name == "reports" else getattr(world, name)
+        for name in View._fields
     )
+    me, i = world.observation[0], world.intents[r]
+    intents.observe(p, c, view, me, i, r, step, 0, codes.NOTHING_ENDED, True)
+    bus_view = intents.Bus(p, c, world.messages)
+    o = intents.Observation(me, ap, world.memory[r], world.shared, bus_view)
+    cpfa._next_trip(o, i, world.memory[r])
+    intents.carry_out(p, c, view, me, i, r, step, ap.obstacle_response)
 
 
 def test_the_defaults_are_the_evolved_parameters():
@@ -155,12 +155,12 @@ def test_the_survey_turns_once_and_counts_the_targets_that_came_into_view():
     # The first target lies where the gripper can take it at once (0.25 m from the gripper point).
     world = cpfa_world([(0.0, 3.0, 0.0)], targets=[(0.45, 3.0), *ring])
     rob, mem = world.robots[0], world.memory[0]
-    rob.mode = cpfa.SEARCH
+    rob.mode = world.intents[0].mode = cpfa.SEARCH  # searching from step 1 on (0 is the start)
     rob.motion = codes.DRIVE
     rob.goal_x, rob.goal_y = 1.0, 3.0
     turned = 0.0
     last = float(rob.theta)
-    for step in range(400):
+    for step in range(1, 400):
         advance(world, step, step + 1)
         if rob.mode == cpfa.SURVEY:
             turned += abs(math.remainder(float(rob.theta) - last, 2 * math.pi))

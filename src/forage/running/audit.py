@@ -31,7 +31,7 @@ from numba.core.types.containers import BaseNamedTuple
 from numba.core.types.misc import unliteral
 
 from ..configuration.scenario import Scenario
-from ..engine import state
+from ..engine import intents, state
 from .assembly import assemble
 
 #: Modules whose functions may read the truth: what they compute is what a robot senses.
@@ -64,7 +64,11 @@ _RECORDS = {
     "params": state.PARAMS,
     "message": state.MESSAGE,
     "event": state.EVENT,
+    "observation": intents.OBSERVATION,
 }
+
+#: Members of a decide(o, i) observation the decision reads but never writes.
+_READ_ONLY_MEMBERS = frozenset({"me", "params"})
 
 #: Members of the View whose arrays belong to the engine (an algorithm's are memory and shared).
 _ENGINE_MEMBERS = frozenset(state.View._fields) - {"memory", "shared"}
@@ -95,9 +99,25 @@ def _record_kind(typ: types.Type) -> str | None:
     return None
 
 
+def _bus_member(typ: types.Type, value: ir.Expr) -> str | None:
+    """The member of an observation's ``bus`` (``intents.Bus``: the engine's parameters, counters
+    and message log) that expression ``value`` reads from a value of type ``typ``, or None if
+    ``typ`` is no Bus. Only the bus queries (``engine.intents``, trusted) read them."""
+    if not (isinstance(typ, BaseNamedTuple) and list(typ.fields) == list(intents.Bus._fields)):
+        return None
+    if value.op == "getattr":
+        return value.attr
+    index = value.index if value.op == "static_getitem" else None
+    if isinstance(index, int) and -len(typ.fields) <= index < len(typ.fields):
+        return typ.fields[index]
+    return "*"  # unpacked, or indexed by a value
+
+
 def _field_breach(kind: str, field: str, writes: bool) -> str | None:
     """What reading (or writing) ``field`` of an engine record of ``kind`` breaches, or None."""
     if writes:
+        if kind == "observation":
+            return f"writes observation.{field} (read-only)"
         if kind != "robot" or field in ENGINE_ROBOT_FIELDS:
             return f"writes {kind}.{field} (the engine's)"
         return None
@@ -132,7 +152,12 @@ class _Function:
     def _breach(self, stmt: ir.Stmt) -> str | None:
         if isinstance(stmt, ir.SetAttr):
             kind = _record_kind(self.typemap[stmt.target.name])
-            return _field_breach(kind, stmt.attr, writes=True) if kind else None
+            if kind:
+                return _field_breach(kind, stmt.attr, writes=True)
+            owner = self.owner.get(stmt.target.name)
+            if owner and owner[0] == "o":  # o.params.x = ...
+                return f"writes {owner[1]}.{stmt.attr} (read-only)"
+            return None
         if isinstance(stmt, ir.SetItem | ir.StaticSetItem):
             kind = _record_kind(self.typemap[stmt.target.name])
             if kind and isinstance(stmt, ir.StaticSetItem) and isinstance(stmt.index, str):
@@ -148,6 +173,10 @@ class _Function:
             self.owner[stmt.target.name] = self.owner[value.name]
         if not isinstance(value, ir.Expr):
             return None
+        if value.op in ("getattr", "static_getitem", "getitem", "exhaust_iter"):
+            member = _bus_member(self.typemap[value.value.name], value)
+            if member:
+                return f"reads bus.{member} (the engine's: the bus queries read it)"
         if value.op == "getattr" or (value.op == "static_getitem" and isinstance(value.index, str)):
             field = value.attr if value.op == "getattr" else value.index
             source = self.typemap[value.value.name]
@@ -158,6 +187,9 @@ class _Function:
             if isinstance(source, BaseNamedTuple) and field in _ENGINE_MEMBERS:
                 if list(source.fields) == list(state.View._fields):
                     self.owner[stmt.target.name] = ("view", field)
+            if isinstance(source, BaseNamedTuple) and field in _READ_ONLY_MEMBERS:
+                if list(source.fields) == list(intents.Observation._fields):
+                    self.owner[stmt.target.name] = ("o", field)
         if value.op in ("getitem", "static_getitem") and value.value.name in self.owner:
             if self.owner[value.value.name] == ("view", "target_grid"):
                 return "reads view.target_grid (the world's truth)"
@@ -187,6 +219,11 @@ def _entry_points(module, scenario: Scenario):
         for name in state.View._fields
     )
     p, ap, c = world.params[0], world.algorithm_params[0], world.counters[0]
+    if intents.takes_intent(module):
+        bus = intents.Bus(p, c, world.messages)
+        o = intents.Observation(world.observation[0], ap, world.memory[0], world.shared, bus)
+        yield module.decide, (o, world.intents[0])
+        return
     n = np.int64(0)
     yield module.decide, (p, ap, c, view, n, n, n, n)
     yield module.start, (p, ap, world.robots, world.waypoints, world.memory, world.shared)
