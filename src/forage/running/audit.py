@@ -5,7 +5,9 @@ An algorithm senses the world through forage's sensors, bus, rules and behaviour
 library: ``forage.engine``, its behaviours included), which read the world's truth to
 compute what a robot senses. In its *own* code it may not read that truth (a target's record, a
 robot's true pose, its failure or its contacts) nor write the engine's records (targets, counters,
-parameters, messages, events, the cargo and the robots' engine-kept fields). :func:`audit` reads
+parameters, messages, events, the cargo and the robots' engine-kept fields); a ``decide(o, i)``
+reads none of the records behind its observation's ``bus`` (``engine.intents.Bus``: the engine's
+parameters, counters and message log), which only the bus queries read. :func:`audit` reads
 the algorithm's typed code (Numba's type inference on its entry points, following every function
 it calls outside the trusted library; nothing is compiled) and returns one line per breach.
 
@@ -164,7 +166,8 @@ class _Function:
                 return _field_breach(kind, stmt.index, writes=True)  # rob["x"] = ...
             owner = self.owner.get(stmt.target.name)
             if owner:
-                return f"writes {owner[0]}.{owner[1]} (the engine's)"
+                whose = "read-only" if owner[0] in ("observation", "o") else "the engine's"
+                return f"writes {owner[0]}.{owner[1]} ({whose})"
             return None
         if not isinstance(stmt, ir.Assign):
             return None
