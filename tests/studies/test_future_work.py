@@ -169,11 +169,12 @@ def test_cpfa_returns_to_the_nest_nearest_its_find():
     rob.est_x, rob.est_y, rob.est_theta = 4.8, 3.0, 0.0
     from forage.algorithms import cpfa
 
-    rob.mode = cpfa.SURVEY  # the last quarter turn of its survey done: it returns
+    # The last quarter turn of its survey done (at step 1: step 0 is CPFA's start): it returns.
+    rob.mode = world.intents.mode[0] = cpfa.SURVEY
     world.memory.quarters[0] = 3
     world.memory.survey_from[0] = 0.0
     with np.errstate(over="ignore"):
-        assert loop.run_steps(world, 0, 1, 10, 10)[1] != codes.NEEDS_SPACE
+        assert loop.run_steps(world, 1, 2, 10, 10)[1] != codes.NEEDS_SPACE
     assert rob.mode == cpfa.RETURN and rob.nest == 1
     assert (rob.goal_x, rob.goal_y) == pytest.approx((3.75, 0.0))
 
