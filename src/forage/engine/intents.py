@@ -11,6 +11,8 @@ A decision cannot reach the world's truth: nothing in ``o`` leads to it. ``o.me`
 ``o.params`` are read-only (``running.audit`` refuses a write); the robot's own memory
 (``o.memory``) and the algorithm's shared state (``o.shared``) are its own to write, and so is the
 intent. Order helpers (:func:`drive_to`, :func:`approach`, :func:`go_home`, ...) write an intent.
+The message log is read through the bus queries (:func:`received`, :func:`message_x`, ...): ``o.bus``
+holds the engine's records they read, which a decision's own code may not (``running.audit``).
 """
 
 from __future__ import annotations
