@@ -121,6 +121,28 @@ def test_a_laid_pheromone_recruits_another_robot_once_it_has_heard_of_it():
     assert world.memory[1].informed and (rob.goal_x, rob.goal_y) == (-5.0, 4.0)
 
 
+def test_a_laid_pheromone_is_indexed_where_the_log_holds_it():
+    """The decision lays a pheromone as an intent (publish_message): the index it keeps is the row
+    the engine then writes, and the layer may follow its own pheromone at once (strength 1)."""
+    world = cpfa_world(  # a far target: room for two pheromones
+        [(1.5, 0.0, 0.0)],
+        targets=[(6.0, 6.0)],
+        **{"cpfa.pheromone_rate": 1e-6, "cpfa.fidelity_rate": 1e3},
+    )  # laying certain (the CDF is 1), site fidelity impossible (0)
+    mem = world.memory[0]
+    mem.has_site, mem.site_x, mem.site_y, mem.density = True, 4.0, -3.0, 5
+    lay_pheromone(world, 0, -5.0, 4.0, step=0)
+    next_trip(world, 0, 100)
+    tally, c = world.shared.tally[0], world.counters[0]
+    assert tally.pheromones == 2 and world.shared.laid[1] == 100
+    m = world.shared.pheromones[1]
+    msg = world.messages[m]
+    assert m == c.messages - 1 and msg.topic == cpfa.PHEROMONE and msg.sender == 0
+    assert (msg.x, msg.y, msg.step) == (4.0, -3.0, 100)
+    rob = world.robots[0]
+    assert mem.informed and (rob.goal_x, rob.goal_y) in ((4.0, -3.0), (-5.0, 4.0))
+
+
 def test_a_pheromone_is_chosen_in_proportion_to_its_strength():
     far = [(6.0, 6.0), (-6.0, 6.0)]  # room for two pheromones (at most one per target is laid)
     world = cpfa_world([(0.0, 1.5, 0.0)], targets=far, **{"cpfa.pheromone_decay": 0.01})
