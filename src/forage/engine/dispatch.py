@@ -16,7 +16,7 @@ import importlib
 from numba.core import types
 from numba.extending import overload
 
-from .intents import Observation, avoidance_of, carry_out, observe, takes_intent
+from .intents import Bus, Observation, avoidance_of, carry_out, observe, takes_intent
 from .jit import copy_of, inlined
 from .state import module_of_tag
 
@@ -60,7 +60,7 @@ def _by_intent(w, p, c, view, r, step, n_seen, completed):
     me = view.observation[0]
     i = view.intents[r]
     observe(p, c, view, me, i, r, step, n_seen, completed, _hears)  # noqa: F821
-    _decide(Observation(me, ap, w.memory[r], w.shared), i)  # noqa: F821
+    _decide(Observation(me, ap, w.memory[r], w.shared, Bus(p, c, view.messages)), i)  # noqa: F821
     carry_out(p, c, view, me, i, r, step, avoidance_of(ap))
 
 
@@ -68,7 +68,9 @@ def _by_intent(w, p, c, view, r, step, n_seen, completed):
 def _decision_of(module, decide=None):
     """Robot r's decision for one step, the way algorithm ``module`` takes it, as a function of
     (w, p, c, view, r, step, n_seen, completed) (``completed``: what ended, ``codes.*``; ``view``:
-    the engine's ``state.View`` of the World), calling ``decide`` (default: the module's)."""
+    the engine's ``state.View`` of the World), calling ``decide`` (default: the module's). A
+    ``decide(o, i)`` gets the message log in ``o.bus``, for the bus queries
+    (``intents.received``, ...)."""
     decide = module.decide if decide is None else decide
     suffix = module.__name__.replace(".", "_")
     if not takes_intent(module):

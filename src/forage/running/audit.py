@@ -5,7 +5,9 @@ An algorithm senses the world through forage's sensors, bus, rules and behaviour
 library: ``forage.engine``, its behaviours included), which read the world's truth to
 compute what a robot senses. In its *own* code it may not read that truth (a target's record, a
 robot's true pose, its failure or its contacts) nor write the engine's records (targets, counters,
-parameters, messages, events, the cargo and the robots' engine-kept fields). :func:`audit` reads
+parameters, messages, events, the cargo and the robots' engine-kept fields); a ``decide(o, i)``
+reads none of the records behind its observation's ``bus`` (``engine.intents.Bus``: the engine's
+parameters, counters and message log), which only the bus queries read. :func:`audit` reads
 the algorithm's typed code (Numba's type inference on its entry points, following every function
 it calls outside the trusted library; nothing is compiled) and returns one line per breach.
 
@@ -99,6 +101,20 @@ def _record_kind(typ: types.Type) -> str | None:
     return None
 
 
+def _bus_member(typ: types.Type, value: ir.Expr) -> str | None:
+    """The member of an observation's ``bus`` (``intents.Bus``: the engine's parameters, counters
+    and message log) that expression ``value`` reads from a value of type ``typ``, or None if
+    ``typ`` is no Bus. Only the bus queries (``engine.intents``, trusted) read them."""
+    if not (isinstance(typ, BaseNamedTuple) and list(typ.fields) == list(intents.Bus._fields)):
+        return None
+    if value.op == "getattr":
+        return value.attr
+    index = value.index if value.op == "static_getitem" else None
+    if isinstance(index, int) and -len(typ.fields) <= index < len(typ.fields):
+        return typ.fields[index]
+    return "*"  # unpacked, or indexed by a value
+
+
 def _field_breach(kind: str, field: str, writes: bool) -> str | None:
     """What reading (or writing) ``field`` of an engine record of ``kind`` breaches, or None."""
     if writes:
@@ -160,6 +176,10 @@ class _Function:
             self.owner[stmt.target.name] = self.owner[value.name]
         if not isinstance(value, ir.Expr):
             return None
+        if value.op in ("getattr", "static_getitem", "getitem", "exhaust_iter"):
+            member = _bus_member(self.typemap[value.value.name], value)
+            if member:
+                return f"reads bus.{member} (the engine's: the bus queries read it)"
         if value.op == "getattr" or (value.op == "static_getitem" and isinstance(value.index, str)):
             field = value.attr if value.op == "getattr" else value.index
             source = self.typemap[value.value.name]
@@ -203,7 +223,8 @@ def _entry_points(module, scenario: Scenario):
     )
     p, ap, c = world.params[0], world.algorithm_params[0], world.counters[0]
     if intents.takes_intent(module):
-        o = intents.Observation(world.observation[0], ap, world.memory[0], world.shared)
+        bus = intents.Bus(p, c, world.messages)
+        o = intents.Observation(world.observation[0], ap, world.memory[0], world.shared, bus)
         yield module.decide, (o, world.intents[0])
         return
     n = np.int64(0)
