@@ -19,6 +19,11 @@ beside the nest) and stops.
 Handling follows the Swarmathon base code, which DDSA-ROS uses (see docs/behaviour.md): the slow
 final approach and the grasp of its pick-up controller, and its drop-off controller (drive in slowly
 on first sight of the nest, pass over it, release, back away: ``ddsa.dropoff = "pass_over"``).
+
+It decides by the contract's ``decide(o, i)`` (``forage.algorithms.contract``): what it senses in,
+its intent out. Its own memory is the pick-up point and the mode an approach interrupted; the
+engine carries the orders out (the approach and grasp, the obstacle episodes, following the spiral's
+corners, bringing cargo home, parking).
 """
 
 from __future__ import annotations
@@ -30,28 +35,32 @@ import numpy as np
 
 from ..configuration.limits import check_search_passes
 from ..configuration.params import Section, param
-from ..engine import behaviours
-from ..engine.codes import (
+from ..world.arena import shape_of
+from ..world.territory import Router, clip_path, memo, plan_key, robot_territories
+from .contract import (
     ACT_COLLECTING,
     ACT_IDLE,
     ACT_SEARCHING,
     AVOID_NAMES,
     BACKED_AWAY,
     DELIVERED_CARGO,
-    DRIVE,
     DROPOFF_NAMES,
     DROPPED_CARGO,
     GRASPED,
-    PIVOT,
+    NOT_THERE,
+    ROLE_FORAGER,
+    Plan,
+    approach,
+    drive_to,
+    finish,
+    follow,
+    go_home,
+    halt,
+    jit,
+    obstacle_response_param,
+    park,
+    records,
 )
-from ..engine.geometry import inside_square
-from ..engine.jit import jit
-from ..engine.rules import backing_away
-from ..engine.sensors import sees_home
-from ..engine.state import records
-from ..world.arena import shape_of
-from ..world.territory import Router, clip_path, memo, plan_key, robot_territories
-from .contract import ROLE_FORAGER, Plan, obstacle_response_param
 
 NAME = "ddsa"
 SUMMARY = (
@@ -227,120 +236,100 @@ def memory(scenario: Scenario, plan: Plan) -> np.recarray:
 
 # -------------------------------------------------------------------------------------- decisions
 @jit
-def start(p, ap, robots, waypoints, memory, shared):
-    for r in range(robots.shape[0]):
-        robots[r].role = ROLE_FORAGER
-        robots[r].mode = GO_TO_NEST
-        _go_to_nest(p, robots[r])
-
-
-@jit
-def _go_to_nest(p, rob):
-    """Drive to the centre of its nest, where its spiral starts."""
-    behaviours.set_goal(p, rob, p.nests[rob.nest, 0], p.nests[rob.nest, 1], DRIVE)
-
-
-@jit
-def _finish(p, rob):
+def _finish(o, i):
     """Pattern exhausted: take any cargo home, else go and park."""
-    if rob.n_carried > 0:
-        rob.mode = RETURN
-        behaviours.head_home(p, rob)
+    if o.me.n_carried > 0:
+        i.mode = RETURN
+        go_home(i, o.params.dropoff)
     else:
-        rob.mode = FINISH
-        behaviours.go_park(p, rob)
+        i.mode = FINISH
+        park(i)
 
 
 @jit
-def _resume(p, rob, mem, waypoints, mode):
+def _resume(o, i, mode):
     """Enter navigation mode ``mode`` (a mode code, int64: callers widen ``memory``'s int8 field,
-    so that one compilation serves them all) with its goal."""
-    rob.mode = mode
-    if mode == GO_TO_NEST:
-        _go_to_nest(p, rob)
+    so that one compilation serves them all) with its order."""
+    i.mode = mode
+    if mode == GO_TO_NEST:  # its nest's centre, where its spiral starts
+        drive_to(i, o.me.nest_x, o.me.nest_y)
     elif mode == SEARCH:
-        if not behaviours.head_for_waypoint(p, rob, waypoints, PIVOT):
-            _finish(p, rob)
-    elif mode == GO_BACK:
-        behaviours.set_goal(p, rob, mem.pickup_x, mem.pickup_y, DRIVE)
-    elif mode == FINISH:
-        _finish(p, rob)
-
-
-@jit
-def decide(p, ap, c, view, r, step, n_seen, completed):
-    """One DDSA decision of robot ``r`` at ``step`` (see the module docstring; the arguments are
-    the contract's, ``contract.DECIDE_ARGUMENTS``). DDSA uses neither the bus nor shared state."""
-    robots, cargo, waypoints, targets = view.robots, view.cargo, view.waypoints, view.targets
-    target_grid, events, memory, seen = view.target_grid, view.events, view.memory, view.seen
-    near, n_near = view.near, view.n_near
-    rob = robots[r]
-    mem = memory[r]
-    if completed == GRASPED:
-        mem.pickup_x = rob.est_x
-        mem.pickup_y = rob.est_y
-        if rob.n_carried < p.capacity:
-            _resume(p, rob, mem, waypoints, np.int64(mem.before_approach))
+        if o.me.plan_exhausted:
+            _finish(o, i)
         else:
-            rob.mode = RETURN
-            behaviours.head_home(p, rob)
-    elif completed == DELIVERED_CARGO or completed == DROPPED_CARGO:
-        if backing_away(rob):
-            return
-        _resume(p, rob, mem, waypoints, GO_BACK)
-    elif completed == BACKED_AWAY:
-        _resume(p, rob, mem, waypoints, GO_BACK)
-
-    mode = rob.mode
-    if mode == STOPPED:
-        return
-    # A target in view and room to carry it: go for the nearest one.
-    if n_seen > 0 and rob.n_carried < p.capacity and mode != APPROACH and mode != RETURN:
-        t = seen[0]
-        mem.before_approach = mode
-        rob.mode = APPROACH
-        behaviours.approach_in_view(p, rob, targets, t)
-        mode = APPROACH
-    if mode == APPROACH:
-        outcome = behaviours.approach(
-            p, c, rob, r, cargo, targets, target_grid, events, seen, n_seen, step
-        )
-        if outcome == behaviours.PICKED:
-            return
-        if outcome == behaviours.NOT_THERE:
-            _resume(p, rob, mem, waypoints, np.int64(mem.before_approach))
-            mode = rob.mode
-    if behaviours.handle_obstacles(p, robots, r, near, n_near, ap.obstacle_response):
-        return
-    done = behaviours.goal_reached(p, rob)
-    if mode == GO_TO_NEST:  # the spiral starts from the nest: being at it is enough
-        if (
-            done
-            or behaviours.gave_up_goal(p, rob)
-            or inside_square(
-                rob.est_x - p.nests[rob.nest, 0],
-                rob.est_y - p.nests[rob.nest, 1],
-                p.nests[rob.nest, 2],
-            )
-            or sees_home(p, rob)
-        ):
-            _resume(p, rob, mem, waypoints, SEARCH)
+            follow(i)  # the engine pivots to each corner, and is done with it on arrival or give-up
     elif mode == GO_BACK:
-        if done or behaviours.gave_up_goal(p, rob):
-            _resume(p, rob, mem, waypoints, SEARCH)
-    elif mode == SEARCH:
-        if done or behaviours.gave_up_goal(p, rob):
-            behaviours.pop_waypoint(rob)
-            _resume(p, rob, mem, waypoints, SEARCH)
-    elif mode == RETURN:
-        behaviours.bring_home(p, rob, ap.dropoff)
+        drive_to(i, o.memory.pickup_x, o.memory.pickup_y)
     elif mode == FINISH:
-        if done:
-            rob.mode = STOPPED
-            behaviours.stand_still(rob)
+        _finish(o, i)
 
 
 @jit
-def finished(rob):
-    """True once the robot can never act again."""
-    return rob.mode == STOPPED
+def _at_nest(me):
+    """In its nest's square by belief, or its tags in view: the spiral may start."""
+    inside = abs(me.x - me.nest_x) <= me.nest_half and abs(me.y - me.nest_y) <= me.nest_half
+    return inside or me.sees_home
+
+
+@jit
+def decide(o, i):
+    """One DDSA decision (see the module docstring): sensors in (``o``), intent out (``i``). DDSA
+    uses neither the bus nor shared state.
+
+    The engine carries the intent out after the decision (``engine.intents.carry_out``): the
+    approach, then the obstacle episode, then following the spiral (FOLLOW: a corner reached or
+    given up is done with in that step, as before). The other arrivals (at the nest, back at the
+    pick-up point, at the parking place) are decided here, on the step's observation, that is
+    before that step's obstacle handling rather than after it, and not during an obstacle
+    episode; a target that is not there is noticed the step after the engine's approach found it
+    gone (docs/behaviour.md, DDSA)."""
+    me = o.me
+    mem = o.memory
+    if me.step == 0:  # the start: drive to the nest
+        i.role = ROLE_FORAGER
+        _resume(o, i, GO_TO_NEST)
+    if me.backing_away:  # the drop-off's end is the engine's
+        return
+    completed = me.completed
+    if completed == GRASPED:
+        mem.pickup_x = me.x
+        mem.pickup_y = me.y
+        if me.n_carried < me.capacity:
+            _resume(o, i, np.int64(mem.before_approach))
+        else:
+            i.mode = RETURN
+            go_home(i, o.params.dropoff)
+    elif completed == DELIVERED_CARGO or completed == DROPPED_CARGO or completed == BACKED_AWAY:
+        _resume(o, i, GO_BACK)
+
+    if i.mode == STOPPED:
+        return
+    if i.mode == APPROACH and me.approach == NOT_THERE:
+        _resume(o, i, np.int64(mem.before_approach))
+    if i.mode == SEARCH and me.plan_exhausted and not i.fresh:
+        if me.n_carried > 0:
+            _finish(o, i)
+        else:
+            i.mode = FINISH  # the FOLLOW order parks once the plan is exhausted
+    # A target in view and room to carry it: go for the nearest one.
+    mode = i.mode
+    if me.n_seen > 0 and me.n_carried < me.capacity and mode != APPROACH and mode != RETURN:
+        mem.before_approach = mode
+        i.mode = APPROACH
+        approach(i, 0)
+        return
+    # Arrivals. A goal given this step cannot have been reached yet; during an obstacle episode
+    # the engine drives.
+    settled = not i.fresh and not me.avoiding
+    done = settled and (me.goal_reached or me.gave_up)
+    if mode == GO_TO_NEST:  # the spiral starts from the nest: being at it is enough
+        if done or ((i.fresh or not me.avoiding) and _at_nest(me)):
+            _resume(o, i, SEARCH)
+    elif mode == GO_BACK:
+        if done:
+            _resume(o, i, SEARCH)
+    elif mode == FINISH:
+        if settled and me.goal_reached:
+            i.mode = STOPPED
+            halt(i)
+            finish(i)

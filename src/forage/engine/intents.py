@@ -26,7 +26,7 @@ from numba.extending import overload
 from . import behaviours
 from .arena import nest_at
 from .bus import send, visible
-from .codes import AVOID_SIDESTEP, DRIVE, GRASPED, STOP, VELOCITY
+from .codes import AVOID_SIDESTEP, DRIVE, GRASPED, PIVOT, STOP, VELOCITY
 from .geometry import clamp
 from .jit import jit
 from .rng import uniform
@@ -56,6 +56,62 @@ RELEASE_OVER_NEST = 4  # open it only with the gripper over a nest
 NOT_APPROACHING = -1
 APPROACHING = behaviours.APPROACHING
 NOT_THERE = behaviours.NOT_THERE
+
+# ------------------------------------------------------------ following the plan, parking (DDSA's)
+# Orders and observation fields for an algorithm that follows its planned waypoints
+# (``Plan.waypoints``, the robot's waypoint stack) and parks when done: DDSA's needs.
+FOLLOW = 6  # follow its planned waypoints: turn in place to face the next, then drive to it; on
+# arrival (within controller.goal_tolerance, m) or give-up (avoidance.give_up_after obstacle
+# episodes) that waypoint is done with and the next follows, in the same step; with none left it
+# parks (as PARK): OBSERVATION.plan_exhausted says so
+PARK = 7  # drive to its parking place (its start position beside its nest, m) and stay there
+
+PLAN_FIELDS = [
+    ("gave_up", np.bool_),  # obstacles interrupted its goal avoidance.give_up_after times
+    ("plan_exhausted", np.bool_),  # no planned waypoint is left to follow
+]
+
+
+@jit
+def follow(i):
+    """Order: follow the planned waypoints from the next one not yet done with (see FOLLOW); once
+    none is left, park (see PARK)."""
+    i.motion = FOLLOW
+    i.fresh = True
+
+
+@jit
+def park(i):
+    """Order: drive to its parking place (its start position, beside its nest) and stay there."""
+    i.motion = PARK
+    i.fresh = True
+
+
+@jit
+def _observe_plan(p, rob, me):
+    """The PLAN_FIELDS of robot ``rob``'s observation ``me``."""
+    me.gave_up = behaviours.gave_up_goal(p, rob)
+    me.plan_exhausted = rob.wp_next >= rob.wp_end
+
+
+@jit
+def _begin_plan_order(p, view, i, rob):
+    """Begin a FOLLOW or PARK order."""
+    if i.motion == PARK or not behaviours.head_for_waypoint(p, rob, view.waypoints, PIVOT):
+        behaviours.go_park(p, rob)
+
+
+@jit
+def _follow_step(p, view, rob):
+    """A step of FOLLOW, when no obstacle episode took it: the waypoint reached or given up is
+    done with, the next one becomes the goal (none left: park)."""
+    if rob.wp_next >= rob.wp_end:  # parking
+        return
+    if behaviours.goal_reached(p, rob) or behaviours.gave_up_goal(p, rob):
+        behaviours.pop_waypoint(rob)
+        if not behaviours.head_for_waypoint(p, rob, view.waypoints, PIVOT):
+            behaviours.go_park(p, rob)
+
 
 _f8, _i8, _i1, _b1 = np.float64, np.int64, np.int8, np.bool_
 
@@ -91,6 +147,7 @@ OBSERVATION = np.dtype(
         ("heard_y", _f8, (HEARD,)),  # m: the message's place
         ("mode", _i1),
         ("role", _i1),  # as the last intent set them
+        *PLAN_FIELDS,
     ],
     align=True,
 )
@@ -99,7 +156,7 @@ INTENT = np.dtype(
     [
         ("mode", _i1),
         ("role", _i1),
-        ("motion", _i1),  # HALT .. HOME: the standing order
+        ("motion", _i1),  # HALT .. HOME, FOLLOW, PARK: the standing order
         ("fresh", _b1),  # the order is new this step (the helpers set it)
         ("x", _f8),
         ("y", _f8),  # the order's numbers (see the motion orders)
@@ -256,6 +313,7 @@ def observe(p, c, view, me, i, r, step, n_seen, completed, hears):
         _hear(p, c, view.messages, me, r, step)
     me.mode = rob.mode
     me.role = rob.role
+    _observe_plan(p, rob, me)
     for k in range(4):
         i.rng[k] = rob.rng[k]
 
@@ -283,7 +341,7 @@ def _hear(p, c, messages, me, r, step):
 def carry_out(p, c, view, me, i, r, step, avoidance):
     """Carry out robot ``r``'s intent ``i`` after its decision on observation ``me``: its mode,
     role and messages, a new motion order, the grip, then one step of the standing order (the
-    approach, the obstacle episodes ``avoidance``, bringing cargo home)."""
+    approach, the obstacle episodes ``avoidance``, bringing cargo home, following the plan)."""
     rob = view.robots[r]
     for k in range(4):
         rob.rng[k] = i.rng[k]
@@ -328,6 +386,8 @@ def carry_out(p, c, view, me, i, r, step, avoidance):
         return
     if i.motion == HOME and rob.n_carried > 0:
         behaviours.bring_home(p, rob, i.target)
+    elif i.motion == FOLLOW:
+        _follow_step(p, view, rob)
 
 
 @jit
@@ -345,6 +405,8 @@ def _new_order(p, view, me, i, rob):
             behaviours.approach_in_view(p, rob, view.targets, view.seen[i.target])
     elif i.motion == HOME:
         behaviours.head_home(p, rob)
+    elif i.motion == FOLLOW or i.motion == PARK:
+        _begin_plan_order(p, view, i, rob)
 
 
 @jit
