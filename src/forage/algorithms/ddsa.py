@@ -28,6 +28,7 @@ corners, bringing cargo home, parking).
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from typing import TYPE_CHECKING, ClassVar
 
@@ -91,8 +92,12 @@ class Params(Section):
         check_search_passes("ddsa.gap", self.gap, scenario.arena.size)
 
 
-# Its drop-off style (engine.codes DROP_*) and obstacle response (AVOID_*).
-PARAMS = np.dtype([("dropoff", np.int64), ("obstacle_response", np.int64)], align=True)
+# Its drop-off style (engine.codes DROP_*), obstacle response (AVOID_*), and the distance (m)
+# within which a goal is reached (controller.goal_tolerance: a goal it has just set may be).
+PARAMS = np.dtype(
+    [("dropoff", np.int64), ("obstacle_response", np.int64), ("goal_tolerance", np.float64)],
+    align=True,
+)
 # Per-robot memory: the pick-up point it returns to, and the mode an approach interrupted.
 MEMORY = np.dtype(
     [("pickup_x", np.float64), ("pickup_y", np.float64), ("before_approach", np.int8)], align=True
@@ -226,6 +231,7 @@ def parameters(scenario: Scenario) -> np.recarray:
         PARAMS,
         dropoff=DROPOFF_NAMES.index(s.dropoff),
         obstacle_response=AVOID_NAMES.index(s.obstacle_response),
+        goal_tolerance=scenario.controller.goal_tolerance,
     )
 
 
@@ -325,8 +331,9 @@ def decide(o, i):
     if mode == GO_TO_NEST:  # the spiral starts from the nest: being at it is enough
         if done or ((i.fresh or not me.avoiding) and _at_nest(me)):
             _resume(o, i, SEARCH)
-    elif mode == GO_BACK:
-        if done:
+    elif mode == GO_BACK:  # back at the pick-up point (perhaps already as it sets out)
+        there = math.hypot(mem.pickup_x - me.x, mem.pickup_y - me.y) < o.params.goal_tolerance
+        if done or (i.fresh and there):
             _resume(o, i, SEARCH)
     elif mode == FINISH:
         if settled and me.goal_reached:

@@ -62,8 +62,8 @@ NOT_THERE = behaviours.NOT_THERE
 # (``Plan.waypoints``, the robot's waypoint stack) and parks when done: DDSA's needs.
 FOLLOW = 6  # follow its planned waypoints: turn in place to face the next, then drive to it; on
 # arrival (within controller.goal_tolerance, m) or give-up (avoidance.give_up_after obstacle
-# episodes) that waypoint is done with and the next follows, in the same step; with none left it
-# parks (as PARK): OBSERVATION.plan_exhausted says so
+# episodes), from the step after the order was given, that waypoint is done with and the next
+# follows in the same step; with none left it parks (as PARK): OBSERVATION.plan_exhausted says so
 PARK = 7  # drive to its parking place (its start position beside its nest, m) and stay there
 
 PLAN_FIELDS = [
@@ -103,8 +103,8 @@ def _begin_plan_order(p, view, i, rob):
 
 @jit
 def _follow_step(p, view, rob):
-    """A step of FOLLOW, when no obstacle episode took it: the waypoint reached or given up is
-    done with, the next one becomes the goal (none left: park)."""
+    """A step of FOLLOW after the one it was given in, when no obstacle episode took it: the
+    waypoint reached or given up is done with, the next one becomes the goal (none left: park)."""
     if rob.wp_next >= rob.wp_end:  # parking
         return
     if behaviours.goal_reached(p, rob) or behaviours.gave_up_goal(p, rob):
@@ -352,7 +352,8 @@ def carry_out(p, c, view, me, i, r, step, avoidance):
     for k in range(i.n_publish):
         send(p, c, view, i.publish_topic[k], r, -1, i.publish_x[k], i.publish_y[k], step)
     i.n_publish = 0
-    if i.fresh:
+    fresh = i.fresh
+    if fresh:
         i.fresh = False
         _new_order(p, view, me, i, rob)
     bits = i.grip
@@ -386,7 +387,7 @@ def carry_out(p, c, view, me, i, r, step, avoidance):
         return
     if i.motion == HOME and rob.n_carried > 0:
         behaviours.bring_home(p, rob, i.target)
-    elif i.motion == FOLLOW:
+    elif i.motion == FOLLOW and not fresh:
         _follow_step(p, view, rob)
 
 
