@@ -85,6 +85,7 @@ from ..engine.codes import (
 from ..engine.geometry import wrap_angle
 from ..engine.intents import (
     APPROACHING,
+    LEAD_IN,
     NOT_APPROACHING,
     NOT_THERE,
     RELEASE,
@@ -95,6 +96,7 @@ from ..engine.intents import (
     drive_to,
     finish,
     follow,
+    follow_from,
     go_home,
     grip,
     halt,

@@ -48,6 +48,7 @@ from .contract import (
     DROPOFF_NAMES,
     DROPPED_CARGO,
     GRASPED,
+    LEAD_IN,
     NOT_THERE,
     ROLE_FORAGER,
     Plan,
@@ -55,6 +56,7 @@ from .contract import (
     drive_to,
     finish,
     follow,
+    follow_from,
     go_home,
     halt,
     jit,
@@ -264,8 +266,8 @@ def _resume(o, i, mode):
             _finish(o, i)
         else:
             follow(i)  # the engine pivots to each corner, and is done with it on arrival or give-up
-    elif mode == GO_BACK:
-        drive_to(i, o.memory.pickup_x, o.memory.pickup_y)
+    elif mode == GO_BACK:  # the engine drives back to the pick-up point, then follows the spiral
+        follow_from(i, o.memory.pickup_x, o.memory.pickup_y)
     elif mode == FINISH:
         _finish(o, i)
 
@@ -331,10 +333,10 @@ def decide(o, i):
     if mode == GO_TO_NEST:  # the spiral starts from the nest: being at it is enough
         if done or ((i.fresh or not me.avoiding) and _at_nest(me)):
             _resume(o, i, SEARCH)
-    elif mode == GO_BACK:  # back at the pick-up point (perhaps already as it sets out)
+    elif mode == GO_BACK:  # back at the pick-up point (perhaps already as it sets out): searching
         there = math.hypot(mem.pickup_x - me.x, mem.pickup_y - me.y) < o.params.goal_tolerance
-        if done or (i.fresh and there):
-            _resume(o, i, SEARCH)
+        if done or (i.fresh and there) or (not i.fresh and i.target != LEAD_IN):
+            i.mode = SEARCH  # the engine switches to the spiral after this step's obstacles
     elif mode == FINISH:
         if settled and me.goal_reached:
             i.mode = STOPPED

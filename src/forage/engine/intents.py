@@ -62,9 +62,13 @@ NOT_THERE = behaviours.NOT_THERE
 # (``Plan.waypoints``, the robot's waypoint stack) and parks when done: DDSA's needs.
 FOLLOW = 6  # follow its planned waypoints: turn in place to face the next, then drive to it; on
 # arrival (within controller.goal_tolerance, m) or give-up (avoidance.give_up_after obstacle
-# episodes), from the step after the order was given, that waypoint is done with and the next
-# follows in the same step; with none left it parks (as PARK): OBSERVATION.plan_exhausted says so
+# episodes), checked after the step's obstacle handling from the step after the order was given,
+# that waypoint is done with and the next follows in the same step; with none left it parks (as
+# PARK): OBSERVATION.plan_exhausted says so. With a lead-in (INTENT.target == LEAD_IN, see
+# follow_from) it first drives to (x, y), m, checked from the step the order is given; then the
+# engine sets target to 0 and the waypoints follow
 PARK = 7  # drive to its parking place (its start position beside its nest, m) and stay there
+LEAD_IN = 1  # INTENT.target of a FOLLOW order while its lead-in lasts
 
 PLAN_FIELDS = [
     ("gave_up", np.bool_),  # obstacles interrupted its goal avoidance.give_up_after times
@@ -77,6 +81,18 @@ def follow(i):
     """Order: follow the planned waypoints from the next one not yet done with (see FOLLOW); once
     none is left, park (see PARK)."""
     i.motion = FOLLOW
+    i.target = 0
+    i.fresh = True
+
+
+@jit
+def follow_from(i, x, y):
+    """Order: drive to (x, y), m, until there or given up, then follow the planned waypoints
+    (see FOLLOW): the switch comes after that step's obstacle handling."""
+    i.motion = FOLLOW
+    i.target = LEAD_IN
+    i.x = x
+    i.y = y
     i.fresh = True
 
 
@@ -97,18 +113,24 @@ def _observe_plan(p, rob, me):
 @jit
 def _begin_plan_order(p, view, i, rob):
     """Begin a FOLLOW or PARK order."""
-    if i.motion == PARK or not behaviours.head_for_waypoint(p, rob, view.waypoints, PIVOT):
+    if i.motion == FOLLOW and i.target == LEAD_IN:
+        behaviours.set_goal(p, rob, i.x, i.y, DRIVE)
+    elif i.motion == PARK or not behaviours.head_for_waypoint(p, rob, view.waypoints, PIVOT):
         behaviours.go_park(p, rob)
 
 
 @jit
-def _follow_step(p, view, rob):
-    """A step of FOLLOW after the one it was given in, when no obstacle episode took it: the
-    waypoint reached or given up is done with, the next one becomes the goal (none left: park)."""
-    if rob.wp_next >= rob.wp_end:  # parking
+def _follow_step(p, view, i, rob):
+    """A step of FOLLOW when no obstacle episode took it (after the step it was given in, unless
+    it leads in): the goal reached or given up is done with, the next waypoint becomes the goal
+    (none left: park)."""
+    if i.target != LEAD_IN and rob.wp_next >= rob.wp_end:  # parking
         return
     if behaviours.goal_reached(p, rob) or behaviours.gave_up_goal(p, rob):
-        behaviours.pop_waypoint(rob)
+        if i.target == LEAD_IN:
+            i.target = 0
+        else:
+            behaviours.pop_waypoint(rob)
         if not behaviours.head_for_waypoint(p, rob, view.waypoints, PIVOT):
             behaviours.go_park(p, rob)
 
@@ -387,8 +409,8 @@ def carry_out(p, c, view, me, i, r, step, avoidance):
         return
     if i.motion == HOME and rob.n_carried > 0:
         behaviours.bring_home(p, rob, i.target)
-    elif i.motion == FOLLOW and not fresh:
-        _follow_step(p, view, rob)
+    elif i.motion == FOLLOW and (i.target == LEAD_IN or not fresh):
+        _follow_step(p, view, i, rob)
 
 
 @jit
