@@ -85,7 +85,6 @@ from ..engine.codes import (
 from ..engine.geometry import wrap_angle
 from ..engine.intents import (
     APPROACHING,
-    LEAD_IN,
     NOT_APPROACHING,
     NOT_THERE,
     RELEASE,
@@ -100,6 +99,7 @@ from ..engine.intents import (
     go_home,
     grip,
     halt,
+    lead_in_done,
     park,
     publish,
     random,

@@ -48,18 +48,17 @@ from .contract import (
     DROPOFF_NAMES,
     DROPPED_CARGO,
     GRASPED,
-    LEAD_IN,
     NOT_THERE,
     ROLE_FORAGER,
     Plan,
     approach,
-    drive_to,
     finish,
     follow,
     follow_from,
     go_home,
     halt,
     jit,
+    lead_in_done,
     obstacle_response_param,
     park,
     records,
@@ -100,9 +99,15 @@ PARAMS = np.dtype(
     [("dropoff", np.int64), ("obstacle_response", np.int64), ("goal_tolerance", np.float64)],
     align=True,
 )
-# Per-robot memory: the pick-up point it returns to, and the mode an approach interrupted.
+# Per-robot memory: the pick-up point it returns to, the mode an approach interrupted.
 MEMORY = np.dtype(
-    [("pickup_x", np.float64), ("pickup_y", np.float64), ("before_approach", np.int8)], align=True
+    [
+        ("pickup_x", np.float64),
+        ("pickup_y", np.float64),
+        ("before_approach", np.int8),
+        ("lead_mode", np.int8),  # the mode whose drive (to the nest, back) leads to the spiral
+    ],
+    align=True,
 )
 
 if TYPE_CHECKING:
@@ -259,14 +264,16 @@ def _resume(o, i, mode):
     """Enter navigation mode ``mode`` (a mode code, int64: callers widen ``memory``'s int8 field,
     so that one compilation serves them all) with its order."""
     i.mode = mode
-    if mode == GO_TO_NEST:  # its nest's centre, where its spiral starts
-        drive_to(i, o.me.nest_x, o.me.nest_y)
+    if mode == GO_TO_NEST:  # its nest's centre, where its spiral starts (see decide)
+        o.memory.lead_mode = mode
+        follow_from(i, o.me.nest_x, o.me.nest_y)
     elif mode == SEARCH:
         if o.me.plan_exhausted:
             _finish(o, i)
         else:
             follow(i)  # the engine pivots to each corner, and is done with it on arrival or give-up
     elif mode == GO_BACK:  # the engine drives back to the pick-up point, then follows the spiral
+        o.memory.lead_mode = mode
         follow_from(i, o.memory.pickup_x, o.memory.pickup_y)
     elif mode == FINISH:
         _finish(o, i)
@@ -312,6 +319,8 @@ def decide(o, i):
 
     if i.mode == STOPPED:
         return
+    if i.mode == SEARCH and me.lead_in and not i.fresh:  # an obstacle episode held the handover
+        i.mode = mem.lead_mode
     if i.mode == APPROACH and me.approach == NOT_THERE:
         _resume(o, i, np.int64(mem.before_approach))
     if i.mode == SEARCH and me.plan_exhausted and not i.fresh:
@@ -326,17 +335,22 @@ def decide(o, i):
         i.mode = APPROACH
         approach(i, 0)
         return
-    # Arrivals. A goal given this step cannot have been reached yet; during an obstacle episode
-    # the engine drives.
+    # Arrivals, where the spiral begins. The engine hands over from the lead-in (to the nest, or
+    # back to the pick-up point) after the step's obstacle handling, when no obstacle episode takes
+    # the step; the mode follows: at once when no episode lasts, else the step after the handover.
+    # A goal given this step cannot have been reached yet.
     settled = not i.fresh and not me.avoiding
+    handed_over = not i.fresh and not me.lead_in
     done = settled and (me.goal_reached or me.gave_up)
     if mode == GO_TO_NEST:  # the spiral starts from the nest: being at it is enough
-        if done or ((i.fresh or not me.avoiding) and _at_nest(me)):
-            _resume(o, i, SEARCH)
-    elif mode == GO_BACK:  # back at the pick-up point (perhaps already as it sets out): searching
+        there = _at_nest(me)
+        lead_in_done(i, there)
+        if handed_over or done or ((i.fresh or not me.avoiding) and there):
+            i.mode = SEARCH
+    elif mode == GO_BACK:  # back at the pick-up point (perhaps already as it sets out)
         there = math.hypot(mem.pickup_x - me.x, mem.pickup_y - me.y) < o.params.goal_tolerance
-        if done or (i.fresh and there) or (not i.fresh and i.target != LEAD_IN):
-            i.mode = SEARCH  # the engine switches to the spiral after this step's obstacles
+        if handed_over or done or (i.fresh and there):
+            i.mode = SEARCH
     elif mode == FINISH:
         if settled and me.goal_reached:
             i.mode = STOPPED

@@ -62,17 +62,19 @@ NOT_THERE = behaviours.NOT_THERE
 # (``Plan.waypoints``, the robot's waypoint stack) and parks when done: DDSA's needs.
 FOLLOW = 6  # follow its planned waypoints: turn in place to face the next, then drive to it; on
 # arrival (within controller.goal_tolerance, m) or give-up (avoidance.give_up_after obstacle
-# episodes), checked after the step's obstacle handling from the step after the order was given,
-# that waypoint is done with and the next follows in the same step; with none left it parks (as
-# PARK): OBSERVATION.plan_exhausted says so. With a lead-in (INTENT.target == LEAD_IN, see
-# follow_from) it first drives to (x, y), m, checked from the step the order is given; then the
-# engine sets target to 0 and the waypoints follow
+# episodes), checked after the step's obstacle handling, that waypoint is done with and the next
+# follows in the same step; with none left it parks (as PARK): OBSERVATION.plan_exhausted says so.
+# With a lead-in (follow_from) it first drives to (x, y), m, and the waypoints begin after the
+# obstacle handling of the step it is there or gives up, or, once the algorithm says it is there
+# by a rule of its own (lead_in_done), of the first step no obstacle episode takes
 PARK = 7  # drive to its parking place (its start position beside its nest, m) and stay there
-LEAD_IN = 1  # INTENT.target of a FOLLOW order while its lead-in lasts
+LEAD_IN = 1  # INTENT.target of a FOLLOW order driving to (x, y) first (0: on the waypoints)
+ARRIVED = 2  # INTENT.target of a FOLLOW order whose lead-in is over: the waypoints begin
 
 PLAN_FIELDS = [
     ("gave_up", np.bool_),  # obstacles interrupted its goal avoidance.give_up_after times
     ("plan_exhausted", np.bool_),  # no planned waypoint is left to follow
+    ("lead_in", np.bool_),  # its FOLLOW order has not yet begun on the waypoints
 ]
 
 
@@ -87,13 +89,22 @@ def follow(i):
 
 @jit
 def follow_from(i, x, y):
-    """Order: drive to (x, y), m, until there or given up, then follow the planned waypoints
-    (see FOLLOW): the switch comes after that step's obstacle handling."""
+    """Order: drive to (x, y), m, until there or given up (checked after the step's obstacle
+    handling, from this step on), then follow the planned waypoints (see FOLLOW)."""
     i.motion = FOLLOW
     i.target = LEAD_IN
     i.x = x
     i.y = y
     i.fresh = True
+
+
+@jit
+def lead_in_done(i, done):
+    """For a FOLLOW order still leading in: whether the robot counts as there by the algorithm's
+    own rule (``done``: the waypoints begin after this step's obstacle handling, when no obstacle
+    episode takes it), or not (it leads in on). No new order: an obstacle episode goes on."""
+    if i.motion == FOLLOW and (i.target == LEAD_IN or i.target == ARRIVED):
+        i.target = ARRIVED if done else LEAD_IN
 
 
 @jit
@@ -104,16 +115,17 @@ def park(i):
 
 
 @jit
-def _observe_plan(p, rob, me):
-    """The PLAN_FIELDS of robot ``rob``'s observation ``me``."""
+def _observe_plan(p, rob, me, i):
+    """The PLAN_FIELDS of robot ``rob``'s observation ``me`` (``i``: its intent)."""
     me.gave_up = behaviours.gave_up_goal(p, rob)
     me.plan_exhausted = rob.wp_next >= rob.wp_end
+    me.lead_in = i.motion == FOLLOW and i.target != 0
 
 
 @jit
 def _begin_plan_order(p, view, i, rob):
-    """Begin a FOLLOW or PARK order."""
-    if i.motion == FOLLOW and i.target == LEAD_IN:
+    """Begin a FOLLOW (its lead-in, or its next waypoint) or PARK order."""
+    if i.motion == FOLLOW and i.target != 0:
         behaviours.set_goal(p, rob, i.x, i.y, DRIVE)
     elif i.motion == PARK or not behaviours.head_for_waypoint(p, rob, view.waypoints, PIVOT):
         behaviours.go_park(p, rob)
@@ -121,18 +133,21 @@ def _begin_plan_order(p, view, i, rob):
 
 @jit
 def _follow_step(p, view, i, rob):
-    """A step of FOLLOW when no obstacle episode took it (after the step it was given in, unless
-    it leads in): the goal reached or given up is done with, the next waypoint becomes the goal
-    (none left: park)."""
-    if i.target != LEAD_IN and rob.wp_next >= rob.wp_end:  # parking
-        return
-    if behaviours.goal_reached(p, rob) or behaviours.gave_up_goal(p, rob):
-        if i.target == LEAD_IN:
-            i.target = 0
-        else:
-            behaviours.pop_waypoint(rob)
-        if not behaviours.head_for_waypoint(p, rob, view.waypoints, PIVOT):
-            behaviours.go_park(p, rob)
+    """A step of FOLLOW when no obstacle episode took it: its lead-in is over (ARRIVED, or its
+    goal reached or given up), or the waypoint reached or given up is done with; the next
+    waypoint becomes the goal (none left: park)."""
+    if i.target == 0:
+        if rob.wp_next >= rob.wp_end:  # parking
+            return
+        if not (behaviours.goal_reached(p, rob) or behaviours.gave_up_goal(p, rob)):
+            return
+        behaviours.pop_waypoint(rob)
+    elif i.target == LEAD_IN:
+        if not (behaviours.goal_reached(p, rob) or behaviours.gave_up_goal(p, rob)):
+            return
+    i.target = 0
+    if not behaviours.head_for_waypoint(p, rob, view.waypoints, PIVOT):
+        behaviours.go_park(p, rob)
 
 
 _f8, _i8, _i1, _b1 = np.float64, np.int64, np.int8, np.bool_
@@ -335,7 +350,7 @@ def observe(p, c, view, me, i, r, step, n_seen, completed, hears):
         _hear(p, c, view.messages, me, r, step)
     me.mode = rob.mode
     me.role = rob.role
-    _observe_plan(p, rob, me)
+    _observe_plan(p, rob, me, i)
     for k in range(4):
         i.rng[k] = rob.rng[k]
 
@@ -374,8 +389,7 @@ def carry_out(p, c, view, me, i, r, step, avoidance):
     for k in range(i.n_publish):
         send(p, c, view, i.publish_topic[k], r, -1, i.publish_x[k], i.publish_y[k], step)
     i.n_publish = 0
-    fresh = i.fresh
-    if fresh:
+    if i.fresh:
         i.fresh = False
         _new_order(p, view, me, i, rob)
     bits = i.grip
@@ -409,7 +423,7 @@ def carry_out(p, c, view, me, i, r, step, avoidance):
         return
     if i.motion == HOME and rob.n_carried > 0:
         behaviours.bring_home(p, rob, i.target)
-    elif i.motion == FOLLOW and (i.target == LEAD_IN or not fresh):
+    elif i.motion == FOLLOW:
         _follow_step(p, view, i, rob)
 
 
