@@ -91,6 +91,7 @@ from ..engine.intents import (
     RELEASE_OVER_NEST,
     TAKE,
     approach,
+    approach_or_resume,
     drive,
     drive_to,
     finish,

@@ -48,10 +48,9 @@ from .contract import (
     DROPOFF_NAMES,
     DROPPED_CARGO,
     GRASPED,
-    NOT_THERE,
     ROLE_FORAGER,
     Plan,
-    approach,
+    approach_or_resume,
     finish,
     follow,
     follow_from,
@@ -321,8 +320,8 @@ def decide(o, i):
         return
     if i.mode == SEARCH and me.lead_in and not i.fresh:  # an obstacle episode held the handover
         i.mode = mem.lead_mode
-    if i.mode == APPROACH and me.approach == NOT_THERE:
-        _resume(o, i, np.int64(mem.before_approach))
+    if i.mode == APPROACH and mem.before_approach == GO_TO_NEST:  # should the target not be there
+        lead_in_done(i, _at_nest(me))
     if i.mode == SEARCH and me.plan_exhausted and not i.fresh:
         if me.n_carried > 0:
             _finish(o, i)
@@ -332,8 +331,8 @@ def decide(o, i):
     mode = i.mode
     if me.n_seen > 0 and me.n_carried < me.capacity and mode != APPROACH and mode != RETURN:
         mem.before_approach = mode
+        approach_or_resume(i, 0)  # if it is not there, the engine resumes what it was doing
         i.mode = APPROACH
-        approach(i, 0)
         return
     # Arrivals, where the spiral begins. The engine hands over from the lead-in (to the nest, or
     # back to the pick-up point) after the step's obstacle handling, when no obstacle episode takes

@@ -76,6 +76,15 @@ PLAN_FIELDS = [
     ("plan_exhausted", np.bool_),  # no planned waypoint is left to follow
     ("lead_in", np.bool_),  # its FOLLOW order has not yet begun on the waypoints
 ]
+# What an approach ordered by approach_or_resume falls back on, in the INTENT: the mode and the
+# order (as INTENT's motion, x, y, target) it interrupted; else_motion is -1 for approach().
+ELSE_FIELDS = [
+    ("else_mode", np.int8),
+    ("else_motion", np.int8),
+    ("else_x", np.float64),
+    ("else_y", np.float64),
+    ("else_target", np.int64),
+]
 
 
 @jit
@@ -100,11 +109,33 @@ def follow_from(i, x, y):
 
 @jit
 def lead_in_done(i, done):
-    """For a FOLLOW order still leading in: whether the robot counts as there by the algorithm's
-    own rule (``done``: the waypoints begin after this step's obstacle handling, when no obstacle
-    episode takes it), or not (it leads in on). No new order: an obstacle episode goes on."""
+    """For a FOLLOW order still leading in (or one an approach falls back on): whether the robot
+    counts as there by the algorithm's own rule (``done``: the waypoints begin after this step's
+    obstacle handling, when no obstacle episode takes it), or not (it leads in on). No new order:
+    an obstacle episode goes on."""
     if i.motion == FOLLOW and (i.target == LEAD_IN or i.target == ARRIVED):
         i.target = ARRIVED if done else LEAD_IN
+    elif i.motion == APPROACH and i.else_motion == FOLLOW and i.else_target != 0:
+        i.else_target = ARRIVED if done else LEAD_IN
+
+
+@jit
+def approach_or_resume(i, k):
+    """Order: approach detection ``k`` of the observation and pick it up, as :func:`approach`;
+    if the target is not there (the approach gives up), the engine resumes in that step, before
+    the step's obstacle handling, the mode and the order the intent held when this was called,
+    as a new order (its observation's approach then reads NOT_APPROACHING)."""
+    mode = i.mode
+    motion = i.motion
+    x = i.x
+    y = i.y
+    target = i.target
+    approach(i, k)
+    i.else_mode = mode
+    i.else_motion = motion
+    i.else_x = x
+    i.else_y = y
+    i.else_target = target
 
 
 @jit
@@ -148,6 +179,19 @@ def _follow_step(p, view, i, rob):
     i.target = 0
     if not behaviours.head_for_waypoint(p, rob, view.waypoints, PIVOT):
         behaviours.go_park(p, rob)
+
+
+@jit
+def _fall_back(p, view, me, i, rob):
+    """The approach gave up: resume the mode and order it interrupted (approach_or_resume)."""
+    i.mode = i.else_mode
+    rob.mode = i.mode
+    i.motion = i.else_motion
+    i.x = i.else_x
+    i.y = i.else_y
+    i.target = i.else_target
+    i.else_motion = -1
+    _new_order(p, view, me, i, rob)
 
 
 _f8, _i8, _i1, _b1 = np.float64, np.int64, np.int8, np.bool_
@@ -205,6 +249,7 @@ INTENT = np.dtype(
         ("publish_y", _f8, (PUBLISH,)),
         ("rng", np.uint64, (4,)),  # the robot's own random stream, lent for the decision
         ("done", _b1),  # it will never act again
+        *ELSE_FIELDS,
     ],
     align=True,
 )
@@ -270,6 +315,7 @@ def approach(i, k):
     """Order: approach detection ``k`` of the observation (0: the nearest) and pick it up."""
     i.motion = APPROACH
     i.target = k
+    i.else_motion = -1
     i.fresh = True
 
 
@@ -419,6 +465,8 @@ def carry_out(p, c, view, me, i, r, step, avoidance):
         )
         if picked == behaviours.PICKED:
             return
+        if picked == behaviours.NOT_THERE and i.else_motion >= 0:
+            _fall_back(p, view, me, i, rob)
     if behaviours.handle_obstacles(p, view.robots, r, view.near, view.n_near, avoidance):
         return
     if i.motion == HOME and rob.n_carried > 0:
