@@ -151,10 +151,23 @@ def _decide_with_two_arguments_swapped():
     return scope["decide"]
 
 
+def _intent_decide(o, i):
+    return None
+
+
+def _intent_decide_swapped(i, o):
+    return None
+
+
 @pytest.mark.parametrize(
     ("changes", "message"),
     [
         ({"decide": None}, "decide(...) is missing"),
+        ({"decide": _intent_decide}, "decide(o, i) is its start and its end: drop start"),
+        (
+            {"decide": _intent_decide_swapped, "start": None, "finished": None},
+            "named and in this order: o, i",
+        ),
         ({"decide": _decide_with_one_argument}, "decide takes 1 arguments"),
         ({"decide": _decide_with_two_arguments_swapped()}, "named and in this order"),
         ({"NAME": "other"}, "NAME is 'other', but it is registered as 'twin-left'"),
@@ -289,10 +302,9 @@ def test_no_algorithm_runs_the_engine_s_timed_actions():
     found = {
         str(path.relative_to(ROOT)): sorted(_names_in(path) & ENGINE_ONLY)
         for path in modules
-        if path.name != "behaviours.py"
     }
     assert {path: names for path, names in found.items() if names} == {}
-    assert _names_in(package / "algorithms" / "behaviours.py") & ENGINE_ONLY == set()
+    assert _names_in(package / "engine" / "behaviours.py") & ENGINE_ONLY == set()
 
 
 def test_an_algorithm_that_reads_the_truth_or_writes_the_engine_s_records_fails_its_check():
@@ -336,3 +348,37 @@ def test_code_the_audit_cannot_type_fails_the_audit_in_one_line(twins):
     module.decide = decide
     (breach,) = audit(module, default_check_scenario("twin-left"))
     assert breach.function.endswith("decide") and "cannot be typed for the audit" in breach.what
+
+
+def test_a_decision_that_writes_its_observation_or_parameters_fails_its_check():
+    """decide(o, i): the observation and the parameters are read-only, the memory and the intent
+    are the decision's: the audit names each write of the first two, and nothing else."""
+    registry.register("twin-peek", "support.twins.peek")
+    try:
+        with pytest.raises(AssertionError) as failed:
+            check_algorithm("twin-peek")
+    finally:
+        registry.unregister("twin-peek")
+    message = str(failed.value)
+    assert "\n" not in message and message.startswith("twin-peek breaks the contract: ")
+    breaches = message.removeprefix("twin-peek breaks the contract: ").split("; ")
+    assert sorted(breaches) == [
+        "support.twins.peek._forget_what_it_saw (line 22) writes observation.n_seen (read-only)",
+        "support.twins.peek._forget_what_it_saw (line 23) writes observation.seen_x (read-only)",
+        "support.twins.peek.decide (line 29) writes params.rate (read-only)",
+    ]
+
+
+def test_the_example_imports_nothing_of_forage_beyond_the_contract():
+    """An outside algorithm needs the contract and its scenario section's parameter types only."""
+    tree = ast.parse((EXAMPLE / "forage_random_walk" / "__init__.py").read_text())
+    imported = {
+        node.module if isinstance(node, ast.ImportFrom) else alias.name
+        for node in ast.walk(tree)
+        if isinstance(node, ast.Import | ast.ImportFrom)
+        for alias in node.names
+    }
+    assert {m for m in imported if m and m.startswith("forage")} == {
+        "forage.algorithms",
+        "forage.configuration.params",
+    }

@@ -31,7 +31,7 @@ from numba.core.types.containers import BaseNamedTuple
 from numba.core.types.misc import unliteral
 
 from ..configuration.scenario import Scenario
-from ..engine import state
+from ..engine import intents, state
 from .assembly import assemble
 
 #: Modules whose functions may read the truth: what they compute is what a robot senses.
@@ -64,7 +64,11 @@ _RECORDS = {
     "params": state.PARAMS,
     "message": state.MESSAGE,
     "event": state.EVENT,
+    "observation": intents.OBSERVATION,
 }
+
+#: Members of a decide(o, i) observation the decision reads but never writes.
+_READ_ONLY_MEMBERS = frozenset({"me", "params"})
 
 #: Members of the View whose arrays belong to the engine (an algorithm's are memory and shared).
 _ENGINE_MEMBERS = frozenset(state.View._fields) - {"memory", "shared"}
@@ -98,6 +102,8 @@ def _record_kind(typ: types.Type) -> str | None:
 def _field_breach(kind: str, field: str, writes: bool) -> str | None:
     """What reading (or writing) ``field`` of an engine record of ``kind`` breaches, or None."""
     if writes:
+        if kind == "observation":
+            return f"writes observation.{field} (read-only)"
         if kind != "robot" or field in ENGINE_ROBOT_FIELDS:
             return f"writes {kind}.{field} (the engine's)"
         return None
@@ -132,14 +138,20 @@ class _Function:
     def _breach(self, stmt: ir.Stmt) -> str | None:
         if isinstance(stmt, ir.SetAttr):
             kind = _record_kind(self.typemap[stmt.target.name])
-            return _field_breach(kind, stmt.attr, writes=True) if kind else None
+            if kind:
+                return _field_breach(kind, stmt.attr, writes=True)
+            owner = self.owner.get(stmt.target.name)
+            if owner and owner[0] == "o":  # o.params.x = ...
+                return f"writes {owner[1]}.{stmt.attr} (read-only)"
+            return None
         if isinstance(stmt, ir.SetItem | ir.StaticSetItem):
             kind = _record_kind(self.typemap[stmt.target.name])
             if kind and isinstance(stmt, ir.StaticSetItem) and isinstance(stmt.index, str):
                 return _field_breach(kind, stmt.index, writes=True)  # rob["x"] = ...
             owner = self.owner.get(stmt.target.name)
             if owner:
-                return f"writes {owner[0]}.{owner[1]} (the engine's)"
+                whose = "read-only" if owner[0] in ("observation", "o") else "the engine's"
+                return f"writes {owner[0]}.{owner[1]} ({whose})"
             return None
         if not isinstance(stmt, ir.Assign):
             return None
@@ -158,6 +170,9 @@ class _Function:
             if isinstance(source, BaseNamedTuple) and field in _ENGINE_MEMBERS:
                 if list(source.fields) == list(state.View._fields):
                     self.owner[stmt.target.name] = ("view", field)
+            if isinstance(source, BaseNamedTuple) and field in _READ_ONLY_MEMBERS:
+                if list(source.fields) == list(intents.Observation._fields):
+                    self.owner[stmt.target.name] = ("o", field)
         if value.op in ("getitem", "static_getitem") and value.value.name in self.owner:
             if self.owner[value.value.name] == ("view", "target_grid"):
                 return "reads view.target_grid (the world's truth)"
@@ -187,6 +202,10 @@ def _entry_points(module, scenario: Scenario):
         for name in state.View._fields
     )
     p, ap, c = world.params[0], world.algorithm_params[0], world.counters[0]
+    if intents.takes_intent(module):
+        o = intents.Observation(world.observation[0], ap, world.memory[0], world.shared)
+        yield module.decide, (o, world.intents[0])
+        return
     n = np.int64(0)
     yield module.decide, (p, ap, c, view, n, n, n, n)
     yield module.start, (p, ap, world.robots, world.waypoints, world.memory, world.shared)
