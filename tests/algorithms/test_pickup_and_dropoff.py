@@ -13,7 +13,7 @@ import pytest
 from forage import Scenario, simulate
 from forage.algorithms import contract, ddsa, mmdf
 from forage.algorithms.registry import algorithm_names
-from forage.engine import behaviours, codes, loop, rules, sensors
+from forage.engine import behaviours, codes, dispatch, intents, loop, rules, sensors
 from forage.engine.state import grown
 from forage.running.conformance import check_algorithm
 from forage.world.layouts import Layout
@@ -40,17 +40,30 @@ def carrying_world(pose, algorithm, **overrides):
     rob.wp_next = rob.wp_end
     rob.mode = ddsa.RETURN if algorithm == "ddsa" else mmdf.GO_TO_HOME
     behaviours.head_home(p, rob)
+    if algorithm == "ddsa":  # decide(o, i): its standing order is bringing the cargo home
+        order(world, ddsa.RETURN, intents.HOME, target=codes.DROP_PASS_OVER)
     return world
+
+
+def order(world, mode, motion, x=0.0, y=0.0, target=0, robot=0):
+    """Give robot ``robot`` of a ``decide(o, i)`` algorithm's World the standing order ``motion``
+    (``engine.intents``) in ``mode``, as if its decision had given it and the engine begun it."""
+    i = world.intents
+    i.mode[robot], i.motion[robot], i.x[robot], i.y[robot] = mode, motion, x, y
+    i.target[robot], i.fresh[robot] = target, False
+    i.role[robot] = world.robots.role[robot]
 
 
 def trace(world, steps, robot=0):
     """Step the World one step at a time; per step the robot's (x, y, theta, v, action, sees home
-    tags, targets delivered so far)."""
+    tags, targets delivered so far). A ``decide(o, i)`` algorithm's first decision (step 0) is its
+    start, which a World set up by hand has had: its steps begin at 1."""
     p = world.params[0]
     message_room = 16 if len(world.messages) else 0  # DDSA runs have no message log
+    first = 1 if intents.takes_intent(dispatch.algorithm_of(world)) else 0
     rows = []
     with np.errstate(over="ignore"):
-        for step in range(steps):
+        for step in range(first, first + steps):
             _, status = loop.run_steps(world, step, step + 1, message_room, 16)
             assert status != codes.NEEDS_SPACE
             rob = world.robots[robot]
@@ -189,6 +202,8 @@ def test_the_final_approach_is_slow_and_the_grasp_stands_still(algorithm):
         rob.role[0], rob.mode[0] = contract.ROLE_COLLECTOR, mmdf.NEED_TARGET
     rob.wp_next[0] = rob.wp_end[0]
     rob.goal_x[0], rob.goal_y[0], rob.motion[0] = 6.0, 2.0, codes.DRIVE
+    if algorithm == "ddsa":
+        order(world, ddsa.SEARCH, intents.GOAL, 6.0, 2.0)
     rows = trace(world, 200)
     grasp = np.flatnonzero(rows[:, 4] == codes.PICKING)
     assert len(grasp) == p.pickup_steps  # from the step it begins, standing
@@ -213,6 +228,7 @@ def test_a_robot_not_carrying_drives_around_the_nest(nest_is_obstacle, enters):
     rob.mode[0] = ddsa.SEARCH
     rob.wp_next[0] = rob.wp_end[0]  # no spiral: just this goal
     rob.goal_x[0], rob.goal_y[0], rob.motion[0] = -2.5, 0.1, codes.DRIVE
+    order(world, ddsa.SEARCH, intents.GOAL, -2.5, 0.1)
     rows = trace(world, 600)
     inside = (np.abs(rows[:, 0]) < 0.508) & (np.abs(rows[:, 1]) < 0.508)
     assert bool(inside.any()) is enters
