@@ -58,8 +58,11 @@ APPROACHING = behaviours.APPROACHING
 NOT_THERE = behaviours.NOT_THERE
 
 # ------------------------------------------------------------ following the plan, parking (DDSA's)
-# Orders and observation fields for an algorithm that follows its planned waypoints
-# (``Plan.waypoints``, the robot's waypoint stack) and parks when done: DDSA's needs.
+# Orders and fields for an algorithm that follows its planned waypoints (``Plan.waypoints``, the
+# robot's waypoint stack), parks when done, and resumes what it was doing when an approach finds
+# nothing: DDSA's needs. Their checks come after the step's obstacle handling, where DDSA's
+# engine-level decision made them. Hooks elsewhere: observe (the PLAN_FIELDS), carry_out (the
+# fallback of an approach, a step of FOLLOW), _new_order (FOLLOW, PARK), approach (else_motion).
 FOLLOW = 6  # follow its planned waypoints: turn in place to face the next, then drive to it; on
 # arrival (within controller.goal_tolerance, m) or give-up (avoidance.give_up_after obstacle
 # episodes), checked after the step's obstacle handling, that waypoint is done with and the next
