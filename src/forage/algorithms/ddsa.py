@@ -105,6 +105,7 @@ MEMORY = np.dtype(
         ("pickup_y", np.float64),
         ("before_approach", np.int8),
         ("lead_mode", np.int8),  # the mode whose drive (to the nest, back) leads to the spiral
+        ("ending", np.bool_),  # it named the end of its spiral, its last corner reached
     ],
     align=True,
 )
@@ -267,7 +268,7 @@ def _resume(o, i, mode):
         o.memory.lead_mode = mode
         follow_from(i, o.me.nest_x, o.me.nest_y)
     elif mode == SEARCH:
-        if o.me.plan_exhausted:
+        if o.me.waypoints_left == 0:
             _finish(o, i)
         else:
             follow(i)  # the engine pivots to each corner, and is done with it on arrival or give-up
@@ -276,6 +277,35 @@ def _resume(o, i, mode):
         follow_from(i, o.memory.pickup_x, o.memory.pickup_y)
     elif mode == FINISH:
         _finish(o, i)
+
+
+@jit
+def _spiral_done(o, i):
+    """Its spiral is done (FOLLOW parks it): cargo goes home, else it is finishing."""
+    if o.me.n_carried > 0:
+        _finish(o, i)
+    else:
+        i.mode = FINISH
+
+
+@jit
+def _ending(o, i):
+    """Its spiral ends in this step, after the obstacle handling (the engine's FOLLOW): name the
+    mode it ends in (DDSA's old decision set it then); its order follows next step if need be."""
+    o.memory.ending = True
+    i.mode = RETURN if o.me.n_carried > 0 else FINISH
+
+
+@jit
+def _searching(o, i, handed_over):
+    """The spiral begins (the engine hands over after this step's obstacle handling, or did last
+    step): searching, or, with no waypoint left, what the end of the spiral brings."""
+    if o.me.waypoints_left > 0:
+        i.mode = SEARCH
+    elif handed_over:
+        _spiral_done(o, i)
+    else:
+        _ending(o, i)
 
 
 @jit
@@ -320,15 +350,19 @@ def decide(o, i):
 
     if i.mode == STOPPED:
         return
-    if i.mode == SEARCH and me.lead_in and not i.fresh:  # an obstacle episode held the handover
-        i.mode = mem.lead_mode
+    # It named the mode a handover or its last corner would bring; if an obstacle episode held
+    # them back, back to the mode it was in.
+    ended = mem.ending
+    mem.ending = False
+    if not i.fresh and (i.mode == SEARCH or ended):
+        if me.lead_in:
+            i.mode = mem.lead_mode
+        elif ended and me.waypoints_left > 0:
+            i.mode = SEARCH
     if i.mode == APPROACH and mem.before_approach == GO_TO_NEST:  # should the target not be there
         lead_in_done(i, _at_nest(me))
-    if i.mode == SEARCH and me.plan_exhausted and not i.fresh:
-        if me.n_carried > 0:
-            _finish(o, i)
-        else:
-            i.mode = FINISH  # the FOLLOW order parks once the plan is exhausted
+    if (i.mode == SEARCH or ended) and not i.fresh and not me.lead_in and me.waypoints_left == 0:
+        _spiral_done(o, i)  # the FOLLOW order parks once the plan is exhausted
     # A target in view and room to carry it: go for the nearest one.
     mode = i.mode
     if me.n_seen > 0 and me.n_carried < me.capacity and mode != APPROACH and mode != RETURN:
@@ -347,11 +381,14 @@ def decide(o, i):
         there = _at_nest(me)
         lead_in_done(i, there)
         if handed_over or done or ((i.fresh or not me.avoiding) and there):
-            i.mode = SEARCH
+            _searching(o, i, handed_over)
     elif mode == GO_BACK:  # back at the pick-up point (perhaps already as it sets out)
         there = math.hypot(mem.pickup_x - me.x, mem.pickup_y - me.y) < o.params.goal_tolerance
         if handed_over or done or (i.fresh and there):
-            i.mode = SEARCH
+            _searching(o, i, handed_over)
+    elif mode == SEARCH:  # its last corner reached: the spiral ends (FOLLOW then parks)
+        if done and me.waypoints_left == 1 and not me.lead_in:
+            _ending(o, i)
     elif mode == FINISH:
         if settled and me.goal_reached:
             i.mode = STOPPED

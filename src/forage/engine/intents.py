@@ -66,7 +66,7 @@ NOT_THERE = behaviours.NOT_THERE
 FOLLOW = 6  # follow its planned waypoints: turn in place to face the next, then drive to it; on
 # arrival (within controller.goal_tolerance, m) or give-up (avoidance.give_up_after obstacle
 # episodes), checked after the step's obstacle handling, that waypoint is done with and the next
-# follows in the same step; with none left it parks (as PARK): OBSERVATION.plan_exhausted says so.
+# follows in the same step; with none left (OBSERVATION.waypoints_left is 0) it parks (as PARK).
 # With a lead-in (follow_from) it first drives to (x, y), m, and the waypoints begin after the
 # obstacle handling of the step it is there or gives up, or, once the algorithm says it is there
 # by a rule of its own (lead_in_done), of the first step no obstacle episode takes
@@ -76,7 +76,7 @@ ARRIVED = 2  # INTENT.target of a FOLLOW order whose lead-in is over: the waypoi
 
 PLAN_FIELDS = [
     ("gave_up", np.bool_),  # obstacles interrupted its goal avoidance.give_up_after times
-    ("plan_exhausted", np.bool_),  # no planned waypoint is left to follow
+    ("waypoints_left", np.int64),  # planned waypoints not done with, its goal's included (0: none)
     ("lead_in", np.bool_),  # its FOLLOW order has not yet begun on the waypoints
 ]
 # What an approach ordered by approach_or_resume falls back on, in the INTENT: the mode and the
@@ -152,7 +152,7 @@ def park(i):
 def _observe_plan(p, rob, me, i):
     """The PLAN_FIELDS of robot ``rob``'s observation ``me`` (``i``: its intent)."""
     me.gave_up = behaviours.gave_up_goal(p, rob)
-    me.plan_exhausted = rob.wp_next >= rob.wp_end
+    me.waypoints_left = max(0, rob.wp_end - rob.wp_next)
     me.lead_in = i.motion == FOLLOW and i.target != 0
 
 
