@@ -299,10 +299,7 @@ def test_no_algorithm_runs_the_engine_s_timed_actions():
         *(package / "env").rglob("*.py"),
         *EXAMPLE.rglob("*.py"),
     ]
-    found = {
-        str(path.relative_to(ROOT)): sorted(_names_in(path) & ENGINE_ONLY)
-        for path in modules
-    }
+    found = {str(path.relative_to(ROOT)): sorted(_names_in(path) & ENGINE_ONLY) for path in modules}
     assert {path: names for path, names in found.items() if names} == {}
     assert _names_in(package / "engine" / "behaviours.py") & ENGINE_ONLY == set()
 
