@@ -28,7 +28,6 @@ corners, bringing cargo home, parking).
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 from typing import TYPE_CHECKING, ClassVar
 
@@ -92,19 +91,14 @@ class Params(Section):
         check_search_passes("ddsa.gap", self.gap, scenario.arena.size)
 
 
-# Its drop-off style (engine.codes DROP_*), obstacle response (AVOID_*), and the distance (m)
-# within which a goal is reached (controller.goal_tolerance: a goal it has just set may be).
-PARAMS = np.dtype(
-    [("dropoff", np.int64), ("obstacle_response", np.int64), ("goal_tolerance", np.float64)],
-    align=True,
-)
+# Its drop-off style (engine.codes DROP_*) and obstacle response (AVOID_*).
+PARAMS = np.dtype([("dropoff", np.int64), ("obstacle_response", np.int64)], align=True)
 # Per-robot memory: the pick-up point it returns to, the mode an approach interrupted.
 MEMORY = np.dtype(
     [
         ("pickup_x", np.float64),
         ("pickup_y", np.float64),
         ("before_approach", np.int8),
-        ("lead_mode", np.int8),  # the mode whose drive (to the nest, back) leads to the spiral
         ("ending", np.bool_),  # it named the end of its spiral, its last corner reached
     ],
     align=True,
@@ -238,7 +232,6 @@ def parameters(scenario: Scenario) -> np.recarray:
         PARAMS,
         dropoff=DROPOFF_NAMES.index(s.dropoff),
         obstacle_response=AVOID_NAMES.index(s.obstacle_response),
-        goal_tolerance=scenario.controller.goal_tolerance,
     )
 
 
@@ -260,21 +253,29 @@ def _finish(o, i):
 
 
 @jit
+def _after_lead_in(o):
+    """The mode it follows the spiral in, after a drive to the nest or back (the engine names it
+    at the handover): searching, or finishing if no corner is left (the spiral exhausted, FOLLOW
+    parks it; carrying, it finds that out the step after and goes home)."""
+    if o.me.waypoints_left > 0 or o.me.n_carried > 0:
+        return SEARCH
+    return FINISH
+
+
+@jit
 def _resume(o, i, mode):
     """Enter navigation mode ``mode`` (a mode code, int64: callers widen ``memory``'s int8 field,
     so that one compilation serves them all) with its order."""
     i.mode = mode
     if mode == GO_TO_NEST:  # its nest's centre, where its spiral starts (see decide)
-        o.memory.lead_mode = mode
-        follow_from(i, o.me.nest_x, o.me.nest_y)
+        follow_from(i, o.me.nest_x, o.me.nest_y, _after_lead_in(o))
     elif mode == SEARCH:
         if o.me.waypoints_left == 0:
             _finish(o, i)
         else:
             follow(i)  # the engine pivots to each corner, and is done with it on arrival or give-up
     elif mode == GO_BACK:  # the engine drives back to the pick-up point, then follows the spiral
-        o.memory.lead_mode = mode
-        follow_from(i, o.memory.pickup_x, o.memory.pickup_y)
+        follow_from(i, o.memory.pickup_x, o.memory.pickup_y, _after_lead_in(o))
     elif mode == FINISH:
         _finish(o, i)
 
@@ -294,18 +295,6 @@ def _ending(o, i):
     mode it ends in (DDSA's old decision set it then); its order follows next step if need be."""
     o.memory.ending = True
     i.mode = RETURN if o.me.n_carried > 0 else FINISH
-
-
-@jit
-def _searching(o, i, handed_over):
-    """The spiral begins (the engine hands over after this step's obstacle handling, or did last
-    step): searching, or, with no waypoint left, what the end of the spiral brings."""
-    if o.me.waypoints_left > 0:
-        i.mode = SEARCH
-    elif handed_over:
-        _spiral_done(o, i)
-    else:
-        _ending(o, i)
 
 
 @jit
@@ -350,15 +339,12 @@ def decide(o, i):
 
     if i.mode == STOPPED:
         return
-    # It named the mode a handover or its last corner would bring; if an obstacle episode held
-    # them back, back to the mode it was in.
+    # It named the end of its spiral a step ago: if an obstacle episode held its last corner back,
+    # it is still searching.
     ended = mem.ending
     mem.ending = False
-    if not i.fresh and (i.mode == SEARCH or ended):
-        if me.lead_in:
-            i.mode = mem.lead_mode
-        elif ended and me.waypoints_left > 0:
-            i.mode = SEARCH
+    if ended and not i.fresh and me.waypoints_left > 0:
+        i.mode = SEARCH
     if i.mode == APPROACH and mem.before_approach == GO_TO_NEST:  # should the target not be there
         lead_in_done(i, _at_nest(me))
     if (i.mode == SEARCH or ended) and not i.fresh and not me.lead_in and me.waypoints_left == 0:
@@ -370,22 +356,12 @@ def decide(o, i):
         approach_or_resume(i, 0)  # if it is not there, the engine resumes what it was doing
         i.mode = APPROACH
         return
-    # Arrivals, where the spiral begins. The engine hands over from the lead-in (to the nest, or
-    # back to the pick-up point) after the step's obstacle handling, when no obstacle episode takes
-    # the step; the mode follows: at once when no episode lasts, else the step after the handover.
-    # A goal given this step cannot have been reached yet.
+    # Arrivals. The engine hands over from the drive to the nest or back to the pick-up point
+    # (FOLLOW's lead-in) to the spiral, and names SEARCH, after the step's obstacle handling.
     settled = not i.fresh and not me.avoiding
-    handed_over = not i.fresh and not me.lead_in
     done = settled and (me.goal_reached or me.gave_up)
     if mode == GO_TO_NEST:  # the spiral starts from the nest: being at it is enough
-        there = _at_nest(me)
-        lead_in_done(i, there)
-        if handed_over or done or ((i.fresh or not me.avoiding) and there):
-            _searching(o, i, handed_over)
-    elif mode == GO_BACK:  # back at the pick-up point (perhaps already as it sets out)
-        there = math.hypot(mem.pickup_x - me.x, mem.pickup_y - me.y) < o.params.goal_tolerance
-        if handed_over or done or (i.fresh and there):
-            _searching(o, i, handed_over)
+        lead_in_done(i, _at_nest(me))
     elif mode == SEARCH:  # its last corner reached: the spiral ends (FOLLOW then parks)
         if done and me.waypoints_left == 1 and not me.lead_in:
             _ending(o, i)

@@ -79,9 +79,11 @@ PLAN_FIELDS = [
     ("waypoints_left", np.int64),  # planned waypoints not done with, its goal's included (0: none)
     ("lead_in", np.bool_),  # its FOLLOW order has not yet begun on the waypoints
 ]
-# What an approach ordered by approach_or_resume falls back on, in the INTENT: the mode and the
-# order (as INTENT's motion, x, y, target) it interrupted; else_motion is -1 for approach().
+# In the INTENT: the mode the engine names as a FOLLOW's lead-in hands over, and what an approach
+# ordered by approach_or_resume falls back on: the mode and the order (as INTENT's motion, x, y,
+# target) it interrupted; else_motion is -1 for approach().
 ELSE_FIELDS = [
+    ("then_mode", np.int8),  # the mode a FOLLOW's lead-in hands over in (follow_from; -1: none)
     ("else_mode", np.int8),
     ("else_motion", np.int8),
     ("else_x", np.float64),
@@ -96,17 +98,20 @@ def follow(i):
     none is left, park (see PARK)."""
     i.motion = FOLLOW
     i.target = 0
+    i.then_mode = -1
     i.fresh = True
 
 
 @jit
-def follow_from(i, x, y):
+def follow_from(i, x, y, mode):
     """Order: drive to (x, y), m, until there or given up (checked after the step's obstacle
-    handling, from this step on), then follow the planned waypoints (see FOLLOW)."""
+    handling, from this step on), then follow the planned waypoints (see FOLLOW) in ``mode``:
+    the engine names it as they begin (INTENT.then_mode)."""
     i.motion = FOLLOW
     i.target = LEAD_IN
     i.x = x
     i.y = y
+    i.then_mode = mode
     i.fresh = True
 
 
@@ -168,17 +173,22 @@ def _begin_plan_order(p, view, i, rob):
 @jit
 def _follow_step(p, view, i, rob):
     """A step of FOLLOW when no obstacle episode took it: its lead-in is over (ARRIVED, or its
-    goal reached or given up), or the waypoint reached or given up is done with; the next
-    waypoint becomes the goal (none left: park)."""
+    goal reached or given up: the mode becomes its then_mode), or the waypoint reached or given
+    up is done with; the next waypoint becomes the goal (none left: park)."""
     if i.target == 0:
         if rob.wp_next >= rob.wp_end:  # parking
             return
         if not (behaviours.goal_reached(p, rob) or behaviours.gave_up_goal(p, rob)):
             return
         behaviours.pop_waypoint(rob)
-    elif i.target == LEAD_IN:
-        if not (behaviours.goal_reached(p, rob) or behaviours.gave_up_goal(p, rob)):
+    else:
+        if i.target == LEAD_IN and not (
+            behaviours.goal_reached(p, rob) or behaviours.gave_up_goal(p, rob)
+        ):
             return
+        if i.then_mode >= 0:  # the handover: the mode it follows the waypoints in
+            i.mode = i.then_mode
+            rob.mode = i.mode
     i.target = 0
     if not behaviours.head_for_waypoint(p, rob, view.waypoints, PIVOT):
         behaviours.go_park(p, rob)
