@@ -310,14 +310,13 @@ def decide(o, i):
     uses neither the bus nor shared state.
 
     The engine carries the intent out after the decision (``engine.intents.carry_out``): the
-    approach, the obstacle episode, then the spiral (FOLLOW). DDSA's old decision checked its
-    arrivals after the step's obstacle handling; here the engine does: a corner reached or given
-    up is done with, and the drive to the nest or back to the pick-up point (FOLLOW's lead-in)
-    hands over to the spiral, after the obstacle handling of that step, and an approach that finds
-    nothing resumes what it interrupted in its step (``approach_or_resume``). The decision only
-    names the mode, predicting the handover from the observation; where an obstacle episode
-    decides otherwise (it begins in the step of arrival, or the handover comes as it ends) the
-    mode follows a step late (docs/behaviour.md, DDSA)."""
+    approach, the obstacle episode, then the spiral (FOLLOW). DDSA's engine-level decision
+    checked its arrivals after the step's obstacle handling; the engine's orders now do, at that
+    point of the step: a corner reached or given up is done with, the drive to the nest or back to
+    the pick-up point (FOLLOW's lead-in) hands over to the spiral and names its mode, and an
+    approach that finds nothing resumes what it interrupted (``approach_or_resume``). The end of
+    the spiral the decision names itself, predicting it from the observation (docs/behaviour.md,
+    DDSA)."""
     me = o.me
     mem = o.memory
     if me.step == 0:  # the start: drive to the nest

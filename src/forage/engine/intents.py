@@ -67,9 +67,10 @@ FOLLOW = 6  # follow its planned waypoints: turn in place to face the next, then
 # arrival (within controller.goal_tolerance, m) or give-up (avoidance.give_up_after obstacle
 # episodes), checked after the step's obstacle handling, that waypoint is done with and the next
 # follows in the same step; with none left (OBSERVATION.waypoints_left is 0) it parks (as PARK).
-# With a lead-in (follow_from) it first drives to (x, y), m, and the waypoints begin after the
-# obstacle handling of the step it is there or gives up, or, once the algorithm says it is there
-# by a rule of its own (lead_in_done), of the first step no obstacle episode takes
+# With a lead-in (follow_from) it first drives to (x, y), m, and the waypoints begin, in the mode
+# the order named (INTENT.then_mode), after the obstacle handling of the step it is there or gives
+# up, or, once the algorithm says it is there by a rule of its own (lead_in_done), of the first
+# step no obstacle episode takes
 PARK = 7  # drive to its parking place (its start position beside its nest, m) and stay there
 LEAD_IN = 1  # INTENT.target of a FOLLOW order driving to (x, y) first (0: on the waypoints)
 ARRIVED = 2  # INTENT.target of a FOLLOW order whose lead-in is over: the waypoints begin
