@@ -29,7 +29,7 @@ from numba.extending import overload
 from . import behaviours
 from .arena import nearest_nest, nest_at
 from .bus import send, visible
-from .codes import AVOID_SIDESTEP, DRIVE, GRASPED, STOP, VELOCITY
+from .codes import AVOID_SIDESTEP, DRIVE, GRASPED, PIVOT, STOP, VELOCITY
 from .geometry import clamp
 from .jit import jit
 from .rng import normal_pair, uniform
@@ -59,6 +59,157 @@ RELEASE_OVER_NEST = 4  # open it only with the gripper over a nest
 NOT_APPROACHING = -1
 APPROACHING = behaviours.APPROACHING
 NOT_THERE = behaviours.NOT_THERE
+
+# ------------------------------------------------------------ following the plan, parking (DDSA's)
+# Orders and fields for an algorithm that follows its planned waypoints (``Plan.waypoints``, the
+# robot's waypoint stack), parks when done, and resumes what it was doing when an approach finds
+# nothing: DDSA's needs. Their checks come after the step's obstacle handling, where DDSA's
+# engine-level decision made them. Hooks elsewhere: observe (the PLAN_FIELDS), carry_out (the
+# fallback of an approach, a step of FOLLOW), _new_order (FOLLOW, PARK), approach (else_motion).
+FOLLOW = 6  # follow its planned waypoints: turn in place to face the next, then drive to it; on
+# arrival (within controller.goal_tolerance, m) or give-up (avoidance.give_up_after obstacle
+# episodes), checked after the step's obstacle handling, that waypoint is done with and the next
+# follows in the same step; with none left (OBSERVATION.waypoints_left is 0) it parks (as PARK).
+# With a lead-in (follow_from) it first drives to (x, y), m, and the waypoints begin, in the mode
+# the order named (INTENT.then_mode), after the obstacle handling of the step it is there or gives
+# up, or, once the algorithm says it is there by a rule of its own (lead_in_done), of the first
+# step no obstacle episode takes
+PARK = 7  # drive to its parking place (its start position beside its nest, m) and stay there
+LEAD_IN = 1  # INTENT.target of a FOLLOW order driving to (x, y) first (0: on the waypoints)
+ARRIVED = 2  # INTENT.target of a FOLLOW order whose lead-in is over: the waypoints begin
+
+PLAN_FIELDS = [
+    ("gave_up", np.bool_),  # obstacles interrupted its goal avoidance.give_up_after times
+    ("waypoints_left", np.int64),  # planned waypoints not done with, its goal's included (0: none)
+    ("lead_in", np.bool_),  # its FOLLOW order has not yet begun on the waypoints
+]
+# In the INTENT: the mode the engine names as a FOLLOW's lead-in hands over, and what an approach
+# ordered by approach_or_resume falls back on: the mode and the order (as INTENT's motion, x, y,
+# target) it interrupted; else_motion is -1 for approach().
+ELSE_FIELDS = [
+    ("then_mode", np.int8),  # the mode a FOLLOW's lead-in hands over in (follow_from; -1: none)
+    ("else_mode", np.int8),
+    ("else_motion", np.int8),
+    ("else_x", np.float64),
+    ("else_y", np.float64),
+    ("else_target", np.int64),
+]
+
+
+@jit
+def follow(i):
+    """Order: follow the planned waypoints from the next one not yet done with (see FOLLOW); once
+    none is left, park (see PARK)."""
+    i.motion = FOLLOW
+    i.target = 0
+    i.then_mode = -1
+    i.fresh = True
+
+
+@jit
+def follow_from(i, x, y, mode):
+    """Order: drive to (x, y), m, until there or given up (checked after the step's obstacle
+    handling, from this step on), then follow the planned waypoints (see FOLLOW) in ``mode``:
+    the engine names it as they begin (INTENT.then_mode)."""
+    i.motion = FOLLOW
+    i.target = LEAD_IN
+    i.x = x
+    i.y = y
+    i.then_mode = mode
+    i.fresh = True
+
+
+@jit
+def lead_in_done(i, done):
+    """For a FOLLOW order still leading in (or one an approach falls back on): whether the robot
+    counts as there by the algorithm's own rule (``done``: the waypoints begin after this step's
+    obstacle handling, when no obstacle episode takes it), or not (it leads in on). No new order:
+    an obstacle episode goes on."""
+    if i.motion == FOLLOW and (i.target == LEAD_IN or i.target == ARRIVED):
+        i.target = ARRIVED if done else LEAD_IN
+    elif i.motion == APPROACH and i.else_motion == FOLLOW and i.else_target != 0:
+        i.else_target = ARRIVED if done else LEAD_IN
+
+
+@jit
+def approach_or_resume(i, k):
+    """Order: approach detection ``k`` of the observation and pick it up, as :func:`approach`;
+    if the target is not there (the approach gives up), the engine resumes in that step, before
+    the step's obstacle handling, the mode and the order the intent held when this was called,
+    as a new order (its observation's approach then reads NOT_APPROACHING)."""
+    mode = i.mode
+    motion = i.motion
+    x = i.x
+    y = i.y
+    target = i.target
+    approach(i, k)
+    i.else_mode = mode
+    i.else_motion = motion
+    i.else_x = x
+    i.else_y = y
+    i.else_target = target
+
+
+@jit
+def park(i):
+    """Order: drive to its parking place (its start position, beside its nest) and stay there."""
+    i.motion = PARK
+    i.fresh = True
+
+
+@jit
+def _observe_plan(p, rob, me, i):
+    """The PLAN_FIELDS of robot ``rob``'s observation ``me`` (``i``: its intent)."""
+    me.gave_up = behaviours.gave_up_goal(p, rob)
+    me.waypoints_left = max(0, rob.wp_end - rob.wp_next)
+    me.lead_in = i.motion == FOLLOW and i.target != 0
+
+
+@jit
+def _begin_plan_order(p, view, i, rob):
+    """Begin a FOLLOW (its lead-in, or its next waypoint) or PARK order."""
+    if i.motion == FOLLOW and i.target != 0:
+        behaviours.set_goal(p, rob, i.x, i.y, DRIVE)
+    elif i.motion == PARK or not behaviours.head_for_waypoint(p, rob, view.waypoints, PIVOT):
+        behaviours.go_park(p, rob)
+
+
+@jit
+def _follow_step(p, view, i, rob):
+    """A step of FOLLOW when no obstacle episode took it: its lead-in is over (ARRIVED, or its
+    goal reached or given up: the mode becomes its then_mode), or the waypoint reached or given
+    up is done with; the next waypoint becomes the goal (none left: park)."""
+    if i.target == 0:
+        if rob.wp_next >= rob.wp_end:  # parking
+            return
+        if not (behaviours.goal_reached(p, rob) or behaviours.gave_up_goal(p, rob)):
+            return
+        behaviours.pop_waypoint(rob)
+    else:
+        if i.target == LEAD_IN and not (
+            behaviours.goal_reached(p, rob) or behaviours.gave_up_goal(p, rob)
+        ):
+            return
+        if i.then_mode >= 0:  # the handover: the mode it follows the waypoints in
+            i.mode = i.then_mode
+            rob.mode = i.mode
+    i.target = 0
+    if not behaviours.head_for_waypoint(p, rob, view.waypoints, PIVOT):
+        behaviours.go_park(p, rob)
+
+
+@jit
+def _fall_back(p, view, me, i, rob):
+    """The approach gave up: resume the mode and order it interrupted (approach_or_resume)."""
+    i.mode = i.else_mode
+    rob.mode = i.mode
+    i.motion = i.else_motion
+    i.x = i.else_x
+    i.y = i.else_y
+    i.target = i.else_target
+    i.else_motion = -1
+    _new_order(p, view, me, i, rob)
+
 
 _f8, _i8, _i1, _b1 = np.float64, np.int64, np.int8, np.bool_
 
@@ -94,6 +245,7 @@ OBSERVATION = np.dtype(
         ("heard_y", _f8, (HEARD,)),  # m: the message's place
         ("mode", _i1),
         ("role", _i1),  # as the last intent set them
+        *PLAN_FIELDS,
     ],
     align=True,
 )
@@ -102,7 +254,7 @@ INTENT = np.dtype(
     [
         ("mode", _i1),
         ("role", _i1),
-        ("motion", _i1),  # HALT .. HOME: the standing order
+        ("motion", _i1),  # HALT .. HOME, FOLLOW, PARK: the standing order
         ("fresh", _b1),  # the order is new this step (the helpers set it)
         ("x", _f8),
         ("y", _f8),  # the order's numbers (see the motion orders)
@@ -115,6 +267,7 @@ INTENT = np.dtype(
         ("rng", np.uint64, (4,)),  # the robot's own random stream, lent for the decision
         ("done", _b1),  # it will never act again
         ("nearest_nest", _b1),  # HOME: first make the nest nearest to it its nest (go_home_nearest)
+        *ELSE_FIELDS,
     ],
     align=True,
 )
@@ -192,6 +345,7 @@ def approach(i, k):
     """Order: approach detection ``k`` of the observation (0: the nearest) and pick it up."""
     i.motion = APPROACH
     i.target = k
+    i.else_motion = -1
     i.fresh = True
 
 
@@ -359,6 +513,7 @@ def observe(p, c, view, me, i, r, step, n_seen, completed, hears):
         _hear(p, c, view.messages, me, r, step)
     me.mode = rob.mode
     me.role = rob.role
+    _observe_plan(p, rob, me, i)
     for k in range(4):
         i.rng[k] = rob.rng[k]
 
@@ -386,7 +541,7 @@ def _hear(p, c, messages, me, r, step):
 def carry_out(p, c, view, me, i, r, step, avoidance):
     """Carry out robot ``r``'s intent ``i`` after its decision on observation ``me``: its mode,
     role and messages, a new motion order, the grip, then one step of the standing order (the
-    approach, the obstacle episodes ``avoidance``, bringing cargo home)."""
+    approach, the obstacle episodes ``avoidance``, bringing cargo home, following the plan)."""
     rob = view.robots[r]
     for k in range(4):
         rob.rng[k] = i.rng[k]
@@ -427,10 +582,14 @@ def carry_out(p, c, view, me, i, r, step, avoidance):
         )
         if picked == behaviours.PICKED:
             return
+        if picked == behaviours.NOT_THERE and i.else_motion >= 0:
+            _fall_back(p, view, me, i, rob)
     if behaviours.handle_obstacles_sensed(p, rob, me.sonar, me.sonar_range, avoidance):
         return
     if i.motion == HOME and rob.n_carried > 0:
         behaviours.bring_home(p, rob, i.target)
+    elif i.motion == FOLLOW:
+        _follow_step(p, view, i, rob)
 
 
 @jit
@@ -451,6 +610,8 @@ def _new_order(p, view, me, i, rob):
             rob.nest = nearest_nest(p, rob.est_x, rob.est_y)
         i.nearest_nest = False
         behaviours.head_home(p, rob)
+    elif i.motion == FOLLOW or i.motion == PARK:
+        _begin_plan_order(p, view, i, rob)
 
 
 @jit
