@@ -11,7 +11,7 @@ from scipy import stats
 
 from forage import Scenario, simulate
 from forage.algorithms import cpfa
-from forage.engine import bus, codes, intents, loop
+from forage.engine import bus, codes, execution, intents, loop
 from forage.engine.state import View, grown
 from support.worlds import placed_world
 
@@ -62,11 +62,11 @@ def next_trip(world, r, step):
         for name in View._fields
     )
     me, i = world.observation[0], world.intents[r]
-    intents.observe(p, c, view, me, i, r, step, 0, codes.NOTHING_ENDED, True)
+    execution.observe(p, c, view, me, i, r, step, 0, codes.NOTHING_ENDED, True)
     bus_view = intents.Bus(p, c, world.messages)
     o = intents.Observation(me, ap, world.memory[r], world.shared, bus_view)
     cpfa._next_trip(o, i, world.memory[r])
-    intents.carry_out(p, c, view, me, i, r, step, ap.obstacle_response)
+    execution.carry_out(p, c, view, me, i, r, step, ap.obstacle_response)
 
 
 def test_the_defaults_are_the_evolved_parameters():

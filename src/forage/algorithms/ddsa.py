@@ -309,7 +309,7 @@ def decide(o, i):
     """One DDSA decision (see the module docstring): sensors in (``o``), intent out (``i``). DDSA
     uses neither the bus nor shared state.
 
-    The engine carries the intent out after the decision (``engine.intents.carry_out``): the
+    The engine carries the intent out after the decision (``engine.execution.carry_out``): the
     approach, the obstacle episode, then the spiral (FOLLOW). DDSA's engine-level decision
     checked its arrivals after the step's obstacle handling; the engine's orders now do, at that
     point of the step: a corner reached or given up is done with, the drive to the nest or back to

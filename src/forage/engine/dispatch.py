@@ -16,7 +16,8 @@ import importlib
 from numba.core import types
 from numba.extending import overload
 
-from .intents import Bus, Observation, avoidance_of, carry_out, observe, takes_intent
+from .execution import avoidance_of, carry_out, observe
+from .intents import Bus, Observation, takes_intent
 from .jit import copy_of, inlined
 from .state import module_of_tag
 
