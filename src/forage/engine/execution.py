@@ -37,7 +37,7 @@ from .intents import (
     TAKE,
     TURN,
 )
-from .jit import jit
+from .jit import inlined, jit
 from .rules import backing_away, begin_drop_off, gripper_position, take_target, target_in_reach
 from .sensors import believed_position, sees_home, sonar
 
@@ -60,7 +60,7 @@ def _begin_plan_order(p, view, i, rob):
 
 
 @jit
-def _follow_step(p, view, i, rob):
+def _follow_step(p, waypoints, i, rob):
     """A step of FOLLOW when no obstacle episode took it: its lead-in is over (ARRIVED, or its
     goal reached or given up: the mode becomes its then_mode), or the waypoint reached or given
     up is done with; the next waypoint becomes the goal (none left: park)."""
@@ -79,7 +79,7 @@ def _follow_step(p, view, i, rob):
             i.mode = i.then_mode
             rob.mode = i.mode
     i.target = 0
-    if not behaviours.head_for_waypoint(p, rob, view.waypoints, PIVOT):
+    if not behaviours.head_for_waypoint(p, rob, waypoints, PIVOT):
         behaviours.go_park(p, rob)
 
 
@@ -96,7 +96,7 @@ def _fall_back(p, view, me, i, rob):
     _new_order(p, view, me, i, rob)
 
 
-@jit
+@inlined
 def observe(p, c, view, me, i, r, step, n_seen, completed, hears):
     """Fill ``me`` (an OBSERVATION record) with what robot ``r`` senses this step, and lend the
     robot's random stream to its intent ``i``. ``hears``: fill the messages received."""
@@ -155,7 +155,7 @@ def _hear(p, c, messages, me, r, step):
     me.n_heard = n
 
 
-@jit
+@inlined
 def carry_out(p, c, view, me, i, r, step, avoidance):
     """Carry out robot ``r``'s intent ``i`` after its decision on observation ``me``: its mode,
     role and messages, a new motion order, the grip, then one step of the standing order (the
@@ -175,7 +175,7 @@ def carry_out(p, c, view, me, i, r, step, avoidance):
         _new_order(p, view, me, i, rob)
     bits = i.grip
     i.grip = 0
-    if _grip(p, c, view, rob, r, step, bits):
+    if bits != 0 and _grip(p, c, view, rob, r, step, bits):
         return
     if i.motion == SPEED:
         rob.motion = VELOCITY
@@ -207,7 +207,7 @@ def carry_out(p, c, view, me, i, r, step, avoidance):
     if i.motion == HOME and rob.n_carried > 0:
         behaviours.bring_home(p, rob, i.target)
     elif i.motion == FOLLOW:
-        _follow_step(p, view, i, rob)
+        _follow_step(p, view.waypoints, i, rob)
 
 
 @jit
