@@ -255,3 +255,23 @@ def test_two_threads_give_the_same_run_as_one():
 def test_threads_beyond_the_cpus_are_refused():
     with pytest.raises(ConfigError, match="threads must be between 1 and"):
         simulate(Scenario().replace(SHORT), threads=0)
+
+
+@pytest.mark.parametrize("algorithm", algorithm_names())
+def test_the_algorithm_s_own_loop_and_the_generic_loop_agree(algorithm):
+    """``loop.steps_for`` (the decision inlined, what a run uses) and ``loop.run_steps`` (the
+    decision called through ``engine.dispatch``, what tools and the learning interface use) run
+    a World alike: Numba's typed inlining once dropped a decide(o, i)'s observation writes in the
+    latter (its detections), so that robots acted on what they had not seen."""
+    scenario = Scenario().replace({"algorithm": algorithm, "duration": 900.0, "seed": 4})
+    robots = []
+    for own in (True, False):
+        world = assemble(scenario).world
+        steps = loop.steps_for(dispatch.algorithm_of(world)) if own else loop.run_steps
+        with np.errstate(over="ignore"):
+            loop.prepare(world)
+            steps(world, 0, int(world.params[0].n_steps), *loop.rooms(world))
+        robots.append(world.robots.copy())
+        assert world.counters[0].delivered > 0
+    differ = [f for f in robots[0].dtype.names if not np.array_equal(robots[0][f], robots[1][f])]
+    assert differ == []

@@ -18,7 +18,7 @@ from numba.extending import overload
 
 from .execution import avoidance_of, carry_out, observe
 from .intents import Bus, Observation, takes_intent
-from .jit import copy_of, inlined
+from .jit import copy_of, inlined, jit
 from .state import module_of_tag
 
 
@@ -66,24 +66,42 @@ def _by_intent(w, p, c, view, r, step, n_seen, completed):
 
 
 @functools.cache
-def _decision_of(module, decide=None):
+def _decision_of(module, inline=False):
     """Robot r's decision for one step, the way algorithm ``module`` takes it, as a function of
     (w, p, c, view, r, step, n_seen, completed) (``completed``: what ended, ``codes.*``; ``view``:
-    the engine's ``state.View`` of the World), calling ``decide`` (default: the module's). A
-    ``decide(o, i)`` gets the message log in ``o.bus``, for the bus queries
-    (``intents.received``, ...)."""
-    decide = module.decide if decide is None else decide
-    suffix = module.__name__.replace(".", "_")
+    the engine's ``state.View`` of the World). A ``decide(o, i)`` gets the message log in
+    ``o.bus``, for the bus queries (``intents.received``, ...).
+
+    ``inline``: the decision, the algorithm's ``decide`` and the engine's side of an intent
+    inlined at Numba's IR level, for a loop of the algorithm's own (``loop.steps_for``). Else the
+    function the overloads below inline, with Numba's typed inlining, into ``loop.run_steps``:
+    that inlining's dead-code elimination drops writes to arrays of a NamedTuple built in the
+    caller (the View), so there everything that writes is called, not inlined."""
+    suffix = module.__name__.replace(".", "_") + ("_inlined" if inline else "")
+    decide = inlined(copy_of(module.decide, "inlined")) if inline else module.decide
     if not takes_intent(module):
-        return copy_of(_engine_level, suffix, _decide=decide)
-    return copy_of(_by_intent, suffix, _decide=decide, _hears=bool(module.USES_BUS))
+        decision = copy_of(_engine_level, suffix, _decide=decide)
+    else:
+        engine_side = (observe, carry_out) if inline else (_OBSERVE_CALLED, _CARRY_OUT_CALLED)
+        decision = copy_of(
+            _by_intent,
+            suffix,
+            _decide=decide,
+            _hears=bool(module.USES_BUS),
+            observe=engine_side[0],
+            carry_out=engine_side[1],
+        )
+    return inlined(decision) if inline else decision
+
+
+_OBSERVE_CALLED = jit(copy_of(observe, "called"))
+_CARRY_OUT_CALLED = jit(copy_of(carry_out, "called"))
 
 
 def inlined_decision(module):
-    """The decision of ``module`` (:func:`_decision_of`) with its ``decide`` inlined at Numba's
-    IR level, itself to be inlined into a loop of the algorithm's own (``loop.steps_for``)."""
-    decide = inlined(copy_of(module.decide, "inlined"))
-    return inlined(copy_of(_decision_of(module, decide), "inlined"))
+    """The decision of ``module``, all of it inlined (see :func:`_decision_of`), itself to be
+    inlined into a loop of the algorithm's own (``loop.steps_for``)."""
+    return _decision_of(module, inline=True)
 
 
 def _start_of(module):
