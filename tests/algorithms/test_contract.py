@@ -182,6 +182,8 @@ def _intent_decide_swapped(i, o):
         ({"parameters": None}, "PARAMS is set, so parameters"),
         ({"plan": None}, "plan(scenario) is missing"),
         ({"USES_BUS": "no"}, "USES_BUS must be a bool"),
+        ({"HEARS": "yes"}, "HEARS must be a bool"),
+        ({"HEARS": True}, "HEARS is True, so USES_BUS must be True"),
         ({"TOPICS": ("found",)}, "TOPICS must be a tuple of forage.algorithms.contract.Topic"),
         ({"TOPICS": (Topic("found", "place"),)}, "TOPICS are declared, so USES_BUS must be True"),
         ({"TOPICS": (Topic("claimed", "target"),), "USES_BUS": True}, "is the engine's"),

@@ -11,6 +11,8 @@ An algorithm is one module (or package) that owns everything of its own. Its att
                     its unit, range and meaning; its ``check(scenario)`` may refuse values
                     that depend on other sections (``forage.configuration.limits.check_search_passes``)
 ``USES_BUS``        whether it publishes messages (if not, its runs get no message log)
+``HEARS``           optional (``decide(o, i)``): its observations list the messages received
+                    this step (``o.me.heard_*``; default False)
 ``TOPICS``          optional: its own message topics, a tuple of :class:`Topic` (the engine's
                     are the paper's: detected, claimed, unclaimed, picked_up, dropped_off); the
                     i-th is published with code :func:`topic_codes` ``[i]``
@@ -367,6 +369,11 @@ def _check_topics(module: ModuleType, fail: Any) -> None:
             )
     if topics and not module.USES_BUS:
         fail("TOPICS are declared, so USES_BUS must be True")
+    hears = getattr(module, "HEARS", False)
+    if not isinstance(hears, bool):
+        fail("HEARS must be a bool")
+    if hears and not module.USES_BUS:
+        fail("HEARS is True, so USES_BUS must be True")
 
 
 def check_module(name: str, module: ModuleType) -> None:

@@ -49,6 +49,13 @@ def _algorithm_of_compiled(w):
     return lambda w: module  # a compile-time constant: calls through it are direct calls
 
 
+def hears_messages(module):
+    """Whether a ``decide(o, i)`` algorithm's observations list the messages received
+    (``o.me.heard_*``): its ``HEARS`` (default False; filling them scans the step's new messages
+    for every robot, a cost that grows with the swarm)."""
+    return bool(getattr(module, "HEARS", False))
+
+
 def _engine_level(w, p, c, view, r, step, n_seen, completed):
     """One engine-level decision (a copy's global ``_decide`` is the algorithm's)."""
     _decide(p, w.algorithm_params[0], c, view, r, step, n_seen, completed)  # noqa: F821
@@ -87,7 +94,7 @@ def _decision_of(module, inline=False):
             _by_intent,
             suffix,
             _decide=decide,
-            _hears=bool(module.USES_BUS),
+            _hears=hears_messages(module),
             observe=engine_side[0],
             carry_out=engine_side[1],
         )

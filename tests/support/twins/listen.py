@@ -9,7 +9,7 @@ from forage.algorithms.contract import Topic, finish, halt, jit, publish, record
 from . import spin
 
 NAME = "twin-listen"
-SUMMARY, USES_BUS = "a test twin: stands, speaks, listens", True
+SUMMARY, USES_BUS, HEARS = "a test twin: stands, speaks, listens", True, True
 TOPICS = (Topic("hello", "place", "a robot says hello"),)
 (HELLO,) = topic_codes(TOPICS)
 PARAMS = spin.PARAMS

@@ -25,6 +25,7 @@ from forage.configuration.params import Section, param
 NAME = "random-walk"
 SUMMARY = "Random walk (an example written outside forage): turn at random, collect on sight"
 USES_BUS = True
+HEARS = True  # its observations list the messages received (a find heard of)
 TOPICS = (fc.Topic("found", "place", "a target was picked up at (x, y)"),)
 (FOUND,) = fc.topic_codes(TOPICS)
 
