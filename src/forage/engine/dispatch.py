@@ -61,7 +61,8 @@ def _by_intent(w, p, c, view, r, step, n_seen, completed):
     me = view.observation[0]
     i = view.intents[r]
     observe(p, c, view, me, i, r, step, n_seen, completed, _hears)  # noqa: F821
-    _decide(Observation(me, ap, w.memory[r], w.shared, Bus(p, c, view.messages)), i)  # noqa: F821
+    bus = Bus(p, c, view.messages, view.targets, view.robots)
+    _decide(Observation(me, ap, w.memory[r], w.shared, bus), i)  # noqa: F821
     carry_out(p, c, view, me, i, r, step, avoidance_of(ap))
 
 

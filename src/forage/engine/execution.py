@@ -4,8 +4,9 @@ before its decision and carrying out its intent after it, as ``engine.dispatch``
 Carrying out, in this order: the mode and role; the messages; a new motion order; the grip; one
 step of the approach (its fallback if it gives up); the obstacle episode (the algorithm's
 response, on the observation's sonar reading); one step of bringing cargo home, of following the
-plan or of parking. The decision's checks that a plan's waypoint or lead-in is over are made
-here, after the step's obstacle handling, where an engine-level decision makes them.
+plan or of parking, or of a random search about a point (a new goal on arrival). The
+decision's checks that a plan's waypoint or lead-in is over are made here, after the step's
+obstacle handling, where an engine-level decision makes them.
 """
 
 from __future__ import annotations
@@ -20,6 +21,7 @@ from .codes import AVOID_SIDESTEP, DRIVE, GRASPED, PIVOT, STOP, VELOCITY
 from .geometry import clamp
 from .intents import (
     APPROACH,
+    APPROACH_KNOWN,
     APPROACHING,
     FOLLOW,
     GOAL,
@@ -32,6 +34,7 @@ from .intents import (
     PARK,
     RELEASE,
     RELEASE_OVER_NEST,
+    SEARCH_NEAR,
     SEEN,
     SPEED,
     TAKE,
@@ -116,7 +119,7 @@ def observe(p, c, view, me, i, r, step, n_seen, completed, hears):
     me.completed = completed
     me.backing_away = backing_away(rob)
     me.approach = NOT_APPROACHING
-    if i.motion == APPROACH:
+    if i.motion == APPROACH or i.motion == APPROACH_KNOWN:
         me.approach = APPROACHING if rob.approach_target >= 0 or completed == GRASPED else NOT_THERE
     me.avoiding = rob.avoiding
     me.goal_reached = behaviours.goal_reached(p, rob)
@@ -125,7 +128,9 @@ def observe(p, c, view, me, i, r, step, n_seen, completed, hears):
     n = min(n_seen, SEEN)
     for k in range(n):
         me.seen_x[k], me.seen_y[k] = believed_position(rob, view.targets[view.seen[k]])
+        me.seen_target[k] = view.seen[k]
     me.n_seen = n
+    me.nest = rob.nest
     me.n_heard = 0
     if hears:
         _hear(p, c, view.messages, me, r, step)
@@ -151,6 +156,7 @@ def _hear(p, c, messages, me, r, step):
         me.heard_sender[n] = msg.sender
         me.heard_x[n] = msg.x
         me.heard_y[n] = msg.y
+        me.heard_target[n] = msg.target
         n += 1
     me.n_heard = n
 
@@ -168,7 +174,8 @@ def carry_out(p, c, view, me, i, r, step, avoidance):
     if backing_away(rob):  # the drop-off's end is the engine's
         return
     for k in range(i.n_publish):
-        send(p, c, view, i.publish_topic[k], r, -1, i.publish_x[k], i.publish_y[k], step)
+        t = i.publish_target[k]
+        send(p, c, view, i.publish_topic[k], r, t, i.publish_x[k], i.publish_y[k], step)
     i.n_publish = 0
     if i.fresh:
         i.fresh = False
@@ -184,7 +191,7 @@ def carry_out(p, c, view, me, i, r, step, avoidance):
         return
     if i.motion == HALT:
         return
-    if i.motion == APPROACH and rob.approach_target >= 0:
+    if (i.motion == APPROACH or i.motion == APPROACH_KNOWN) and rob.approach_target >= 0:
         picked = behaviours.approach(
             p,
             c,
@@ -208,6 +215,8 @@ def carry_out(p, c, view, me, i, r, step, avoidance):
         behaviours.bring_home(p, rob, i.target)
     elif i.motion == FOLLOW:
         _follow_step(p, view.waypoints, i, rob)
+    elif i.motion == SEARCH_NEAR and behaviours.goal_reached(p, rob):
+        behaviours.random_goal_near(p, rob, i.x, i.y, i.radius)
 
 
 @jit
@@ -223,6 +232,10 @@ def _new_order(p, view, me, i, rob):
         rob.approach_target = -1
         if 0 <= i.target < me.n_seen:
             behaviours.approach_in_view(p, rob, view.targets, view.seen[i.target])
+    elif i.motion == APPROACH_KNOWN:
+        behaviours.begin_approach(p, rob, i.target, i.x, i.y)
+    elif i.motion == SEARCH_NEAR:
+        behaviours.random_goal_near(p, rob, i.x, i.y, i.radius)
     elif i.motion == HOME:
         if i.nearest_nest and p.n_nests > 1:
             rob.nest = nearest_nest(p, rob.est_x, rob.est_y)

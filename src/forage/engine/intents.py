@@ -27,7 +27,8 @@ import numpy as np
 
 from . import behaviours
 from .arena import nearest_nest
-from .bus import visible
+from .bus import known, target_view, visible
+from .heartbeats import presumed_dead
 from .jit import jit
 from .rng import normal_pair, uniform
 
@@ -44,6 +45,11 @@ APPROACH = (
     4  # approach detection `target` of the observation and pick it up (the pick-up controller)
 )
 HOME = 5  # bring the cargo home and drop it off in style `target` (codes.DROP_*)
+APPROACH_KNOWN = 8  # approach target `target`, believed at (x, y), m (known by message, not in
+# view), and pick it up (the pick-up controller, as APPROACH)
+SEARCH_NEAR = 9  # search randomly about (x, y), m: drive to a point drawn uniformly in the disc of
+# radius INTENT.radius, m, about it, and on arrival (checked after the step's obstacle handling)
+# to the next one, until told otherwise
 
 # Grip orders (INTENT.grip, bits; one step each).
 TAKE = 1  # take a target within reach of the gripper, if there is one
@@ -177,6 +183,7 @@ OBSERVATION = np.dtype(
         ("sonar", _i1),  # rays nearer than the trigger distance (codes.SONAR_* bits)
         ("sonar_range", _f8),  # m, the nearest ray's range
         ("n_seen", _i8),  # detections this frame (at most SEEN)
+        ("seen_target", _i8, (SEEN,)),  # each detection's target id (its tag, as messages name it)
         ("seen_x", _f8, (SEEN,)),
         ("seen_y", _f8, (SEEN,)),  # m, where it believes each detection is, nearest first
         ("n_heard", _i8),  # messages received for the first time this step (at most HEARD)
@@ -184,6 +191,8 @@ OBSERVATION = np.dtype(
         ("heard_sender", _i8, (HEARD,)),
         ("heard_x", _f8, (HEARD,)),
         ("heard_y", _f8, (HEARD,)),  # m: the message's place
+        ("heard_target", _i8, (HEARD,)),  # the target the message is about (-1: none)
+        ("nest", _i8),  # its nest's index (as nest_of names other robots')
         ("mode", _i1),
         ("role", _i1),  # as the last intent set them
         *PLAN_FIELDS,
@@ -205,6 +214,8 @@ INTENT = np.dtype(
         ("publish_topic", _i8, (PUBLISH,)),
         ("publish_x", _f8, (PUBLISH,)),
         ("publish_y", _f8, (PUBLISH,)),
+        ("publish_target", _i8, (PUBLISH,)),  # the target each is about (-1: none; publish_about)
+        ("radius", _f8),  # m: SEARCH_NEAR's disc
         ("rng", np.uint64, (4,)),  # the robot's own random stream, lent for the decision
         ("done", _b1),  # it will never act again
         ("nearest_nest", _b1),  # HOME: first make the nest nearest to it its nest (go_home_nearest)
@@ -215,12 +226,15 @@ INTENT = np.dtype(
 
 
 class Bus(NamedTuple):
-    """What the bus queries (:func:`received`, :func:`message_x`, ...) read: the engine's records,
-    which a decision never reads itself (``running.audit`` refuses a read of any member)."""
+    """What the bus queries (:func:`received`, :func:`message_x`, :func:`target_entry`,
+    :func:`presumed_dead_robot`, ...) read: the engine's records, which a decision never reads
+    itself (``running.audit`` refuses a read of any member)."""
 
     params: np.record  # the engine's PARAMS (latency, loss, blackouts, nests)
     counters: np.record  # the engine's COUNTERS (the log's length)
     messages: np.recarray  # (K,) MESSAGE: the bus log
+    targets: np.recarray  # (M,) TARGET: for the target-table queries (each target's messages)
+    robots: np.recarray  # (N,) ROBOT: for the heartbeat and nest queries
 
 
 class Observation(NamedTuple):
@@ -310,10 +324,19 @@ def grip(i, bits):
 def publish(i, topic, x, y):
     """Publish a message of ``topic`` about the place (x, y), m; False if this step's PUBLISH
     messages are taken."""
+    return publish_about(i, topic, -1, x, y)
+
+
+@jit
+def publish_about(i, topic, t, x, y):
+    """:func:`publish`, about target ``t`` (an id as messages and OBSERVATION.seen_target name
+    targets; -1: none), e.g. a report of a target in view; False if this step's PUBLISH messages
+    are taken."""
     k = i.n_publish
     if k >= PUBLISH:
         return False
     i.publish_topic[k] = topic
+    i.publish_target[k] = t
     i.publish_x[k] = x
     i.publish_y[k] = y
     i.n_publish = k + 1
@@ -381,10 +404,16 @@ def publish_message(o, i, topic, x, y):
     """:func:`publish`, returning the index message will have in the log (for the queries above),
     or -1 if it is not queued: this step's PUBLISH messages are taken, or the robot is backing away
     (nothing is published then). It is in the log from this step's carry_out on."""
+    return publish_message_about(o, i, topic, -1, x, y)
+
+
+@jit
+def publish_message_about(o, i, topic, t, x, y):
+    """:func:`publish_message`, about target ``t`` (:func:`publish_about`)."""
     if o.me.backing_away:
         return -1
     k = i.n_publish
-    if not publish(i, topic, x, y):
+    if not publish_about(i, topic, t, x, y):
         return -1
     return o.bus.counters.messages + k
 
@@ -415,3 +444,62 @@ def my_nest_nearest(o, x, y):
 def normal(i):
     """A standard normal draw from the robot's own random stream."""
     return normal_pair(i.rng)[0]
+
+
+# ------------------------------------------------- orders and queries of targets known by message
+@jit
+def approach_known(i, t, x, y):
+    """Order: approach target ``t``, believed at (x, y), m (known by message: it need not be in
+    view), and pick it up (APPROACH_KNOWN); the observation's approach tells what became of it,
+    as for :func:`approach`."""
+    i.motion = APPROACH_KNOWN
+    i.target = t
+    i.x = x
+    i.y = y
+    i.else_motion = -1
+    i.fresh = True
+
+
+@jit
+def search_near(i, x, y, radius):
+    """Order: search randomly about (x, y), m, within ``radius``, m (SEARCH_NEAR): the goal is a
+    point drawn uniformly in that disc (from the robot's own random stream), and a new one each time
+    the robot gets there (checked after the step's obstacle handling)."""
+    i.motion = SEARCH_NEAR
+    i.x = x
+    i.y = y
+    i.radius = radius
+    i.fresh = True
+
+
+@jit
+def target_entry(o, t):
+    """The robot's table entry of target ``t`` as the messages it has received make it (SPEC's
+    target table): (state codes.T_*, believed x, believed y (m; NaN if UNKNOWN), defining report
+    (the message index of its first detection or claim received; -1: none), holder (the robot whose
+    claim stands or who carries it; -1: none)). Claims are ordered by publication step, then robot
+    id: the earliest stands."""
+    bus = o.bus
+    return target_view(bus.params, bus.messages, bus.targets, t, o.me.robot, o.me.step)
+
+
+@jit
+def target_known(o, t):
+    """True if the robot's table has target ``t`` as anything but UNKNOWN (the same answer as
+    ``target_entry(o, t)[0] != T_UNKNOWN``, sooner)."""
+    bus = o.bus
+    return known(bus.params, bus.messages, bus.targets, t, o.me.robot, o.me.step)
+
+
+@jit
+def presumed_dead_robot(o, j):
+    """True if the robot has heard no heartbeat from robot ``j`` for ``failures.heartbeat_timeout``
+    (never itself)."""
+    bus = o.bus
+    return presumed_dead(bus.params, bus.robots, j, o.me.robot, o.me.step)
+
+
+@jit
+def nest_of(o, j):
+    """The index of robot ``j``'s nest (robots know one another's nests: each announces it)."""
+    return o.bus.robots[j].nest
