@@ -61,7 +61,7 @@ def _by_intent(w, p, c, view, r, step, n_seen, completed):
     me = view.observation[0]
     i = view.intents[r]
     observe(p, c, view, me, i, r, step, n_seen, completed, _hears)  # noqa: F821
-    bus = Bus(p, c, view.messages, view.targets, view.robots)
+    bus = Bus(p, c, view.messages, view.targets, view.robots, view.cargo)
     _decide(Observation(me, ap, w.memory[r], w.shared, bus), i)  # noqa: F821
     carry_out(p, c, view, me, i, r, step, avoidance_of(ap))
 

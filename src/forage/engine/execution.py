@@ -37,10 +37,12 @@ from .intents import (
     SEARCH_NEAR,
     SEEN,
     SPEED,
+    SWEEP,
     TAKE,
     TURN,
 )
 from .jit import inlined, jit
+from .recording import log_event
 from .rules import backing_away, begin_drop_off, gripper_position, take_target, target_in_reach
 from .sensors import believed_position, sees_home, sonar
 
@@ -112,6 +114,7 @@ def observe(p, c, view, me, i, r, step, n_seen, completed, hears):
     me.theta = rob.est_theta
     me.odometer = rob.distance
     me.n_carried = rob.n_carried
+    me.n_released = rob.n_released
     me.capacity = p.capacity
     me.nest_x = p.nests[rob.nest, 0]
     me.nest_y = p.nests[rob.nest, 1]
@@ -176,7 +179,11 @@ def carry_out(p, c, view, me, i, r, step, avoidance):
     for k in range(i.n_publish):
         t = i.publish_target[k]
         send(p, c, view, i.publish_topic[k], r, t, i.publish_x[k], i.publish_y[k], step)
+        if i.publish_event[k] >= 0:
+            log_event(c, view.events, step, t, i.publish_event[k], r)
     i.n_publish = 0
+    c.takeovers += i.takeovers
+    i.takeovers = 0
     if i.fresh:
         i.fresh = False
         _new_order(p, view, me, i, rob)
@@ -215,6 +222,8 @@ def carry_out(p, c, view, me, i, r, step, avoidance):
         behaviours.bring_home(p, rob, i.target)
     elif i.motion == FOLLOW:
         _follow_step(p, view.waypoints, i, rob)
+    elif i.motion == SWEEP:
+        behaviours.sweep_on(p, rob, view.waypoints, me.avoiding)
     elif i.motion == SEARCH_NEAR and behaviours.goal_reached(p, rob):
         behaviours.random_goal_near(p, rob, i.x, i.y, i.radius)
 
@@ -236,6 +245,12 @@ def _new_order(p, view, me, i, rob):
         behaviours.begin_approach(p, rob, i.target, i.x, i.y)
     elif i.motion == SEARCH_NEAR:
         behaviours.random_goal_near(p, rob, i.x, i.y, i.radius)
+    elif i.motion == SWEEP:
+        if i.target >= 0:
+            j = view.robots[i.target]
+            behaviours.begin_traversal(p, rob, view.waypoints, j.wp_begin, j.wp_plan_end, DRIVE)
+        else:
+            behaviours.head_for_waypoint(p, rob, view.waypoints, DRIVE)
     elif i.motion == HOME:
         if i.nearest_nest and p.n_nests > 1:
             rob.nest = nearest_nest(p, rob.est_x, rob.est_y)

@@ -50,6 +50,11 @@ APPROACH_KNOWN = 8  # approach target `target`, believed at (x, y), m (known by 
 SEARCH_NEAR = 9  # search randomly about (x, y), m: drive to a point drawn uniformly in the disc of
 # radius INTENT.radius, m, about it, and on arrival (checked after the step's obstacle handling)
 # to the next one, until told otherwise
+SWEEP = 10  # sweep the waypoint stack as a search path, leaving no part of a leg unseen: after an
+# obstacle episode back to where the camera stopped covering the leg, a goal given up passed by a
+# camera depth (behaviours.sweep_on); INTENT.target: the robot whose planned waypoints it sweeps,
+# all of them (-1: its own stack, from the next waypoint); with none left it stands
+# (OBSERVATION.waypoints_left is 0 from the next step on)
 
 # Grip orders (INTENT.grip, bits; one step each).
 TAKE = 1  # take a target within reach of the gripper, if there is one
@@ -170,6 +175,7 @@ OBSERVATION = np.dtype(
         ("theta", _f8),  # rad, its believed heading
         ("odometer", _f8),  # m driven
         ("n_carried", _i8),
+        ("n_released", _i8),  # targets its last release let go (released_target names them)
         ("capacity", _i8),  # targets it can carry
         ("nest_x", _f8),
         ("nest_y", _f8),
@@ -215,6 +221,8 @@ INTENT = np.dtype(
         ("publish_x", _f8, (PUBLISH,)),
         ("publish_y", _f8, (PUBLISH,)),
         ("publish_target", _i8, (PUBLISH,)),  # the target each is about (-1: none; publish_about)
+        ("publish_event", _i8, (PUBLISH,)),  # the event (codes.EV_*) each notes (-1: none)
+        ("takeovers", _i8),  # takeovers of a dead robot's work to count this step (count_takeover)
         ("radius", _f8),  # m: SEARCH_NEAR's disc
         ("rng", np.uint64, (4,)),  # the robot's own random stream, lent for the decision
         ("done", _b1),  # it will never act again
@@ -234,7 +242,8 @@ class Bus(NamedTuple):
     counters: np.record  # the engine's COUNTERS (the log's length)
     messages: np.recarray  # (K,) MESSAGE: the bus log
     targets: np.recarray  # (M,) TARGET: for the target-table queries (each target's messages)
-    robots: np.recarray  # (N,) ROBOT: for the heartbeat and nest queries
+    robots: np.recarray  # (N,) ROBOT: for the heartbeat, nest and plan queries
+    cargo: np.ndarray  # (N, capacity) int64: for released_target
 
 
 class Observation(NamedTuple):
@@ -337,6 +346,7 @@ def publish_about(i, topic, t, x, y):
         return False
     i.publish_topic[k] = topic
     i.publish_target[k] = t
+    i.publish_event[k] = -1
     i.publish_x[k] = x
     i.publish_y[k] = y
     i.n_publish = k + 1
@@ -503,3 +513,53 @@ def presumed_dead_robot(o, j):
 def nest_of(o, j):
     """The index of robot ``j``'s nest (robots know one another's nests: each announces it)."""
     return o.bus.robots[j].nest
+
+
+@jit
+def note_event(i, kind):
+    """The message this intent published last (:func:`publish_about`) also notes event ``kind``
+    (codes.EV_*: a claim, a release, a target marked lost) about its target in the run's target
+    event log, as it is sent. False if it has published nothing this step."""
+    k = i.n_publish
+    if k == 0:
+        return False
+    i.publish_event[k - 1] = kind
+    return True
+
+
+@jit
+def released_target(o, k):
+    """The id of the k-th target (0 .. o.me.n_released - 1) the robot's last release let go."""
+    return o.bus.cargo[o.me.robot, k]
+
+
+# ------------------------------------------------------ sweeping a plan, taking over a robot's work
+@jit
+def sweep(i):
+    """Order: sweep the waypoint stack from its next waypoint on as a search path (SWEEP), heading
+    for that waypoint first."""
+    i.motion = SWEEP
+    i.target = -1
+    i.fresh = True
+
+
+@jit
+def sweep_plan_of(i, j):
+    """Order: sweep robot ``j``'s planned waypoints, all of them, as a search path (SWEEP): they
+    become the robot's stack (e.g. a dead robot's region, where it stopped being unknown)."""
+    i.motion = SWEEP
+    i.target = j
+    i.fresh = True
+
+
+@jit
+def plan_size(o, j):
+    """How many waypoints the plan gave robot ``j`` (0: none)."""
+    rob = o.bus.robots[j]
+    return max(0, rob.wp_plan_end - rob.wp_begin)
+
+
+@jit
+def count_takeover(i):
+    """Count, in the run's metrics, that the robot took over the work of one it presumes dead."""
+    i.takeovers += 1

@@ -223,7 +223,7 @@ def _entry_points(module, scenario: Scenario):
     )
     p, ap, c = world.params[0], world.algorithm_params[0], world.counters[0]
     if intents.takes_intent(module):
-        bus = intents.Bus(p, c, world.messages, world.targets, world.robots)
+        bus = intents.Bus(p, c, world.messages, world.targets, world.robots, world.cargo)
         o = intents.Observation(world.observation[0], ap, world.memory[0], world.shared, bus)
         yield module.decide, (o, world.intents[0])
         return
