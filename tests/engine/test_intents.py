@@ -100,6 +100,8 @@ def test_the_orders_and_queries_of_known_targets_sweeps_and_takeovers(orders):
     heard = memory[1]
     assert (heard.state, heard.report, heard.holder, heard.x) == (T_DETECTED, 0, -1, twin.REPORT_X)
     assert heard.known and not heard.dead and heard.nest == 0
+    p = world.params[0]
+    assert heard.heard_at == max(1, int(p.latency_steps))  # once, in the step's window
     assert memory[0].plan == 2
     assert memory[0].approached > 0
     assert world.targets[0].picked_step >= 0 and world.targets[0].picked_by == 0

@@ -106,6 +106,7 @@ from ..engine.intents import (
     lead_in_done,
     message_sender,
     message_step,
+    message_target,
     message_topic,
     message_x,
     message_y,

@@ -135,6 +135,8 @@ def observe(p, c, view, me, i, r, step, n_seen, completed, hears):
     me.n_seen = n
     me.nest = rob.nest
     me.n_heard = 0
+    me.heard_first = c.window_lo
+    me.heard_end = c.window_hi
     if hears:
         _hear(p, c, view.messages, me, r, step)
     me.mode = rob.mode

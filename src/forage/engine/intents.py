@@ -198,6 +198,11 @@ OBSERVATION = np.dtype(
         ("heard_x", _f8, (HEARD,)),
         ("heard_y", _f8, (HEARD,)),  # m: the message's place
         ("heard_target", _i8, (HEARD,)),  # the target the message is about (-1: none)
+        # The log indices heard_first .. heard_end - 1: the messages that reach robots for the
+        # first time this step (the bus's window, its own and those lost to it included: read them
+        # with received and the message_* queries, beyond HEARD)
+        ("heard_first", _i8),
+        ("heard_end", _i8),
         ("nest", _i8),  # its nest's index (as nest_of names other robots')
         ("mode", _i1),
         ("role", _i1),  # as the last intent set them
@@ -401,6 +406,13 @@ def message_x(o, m):
 def message_y(o, m):
     """The place of message ``m`` (y, m), if the robot has received it (else NaN)."""
     return o.bus.messages[m].y if received(o, m) else math.nan
+
+
+@jit
+def message_target(o, m):
+    """The target message ``m`` is about, if the robot has received it (else -1; -1 also for a
+    message about no target)."""
+    return o.bus.messages[m].target if received(o, m) else -1
 
 
 @jit

@@ -14,11 +14,13 @@ from forage.algorithms.contract import (
     count_takeover,
     halt,
     jit,
+    message_target,
     nest_of,
     note_event,
     plan_size,
     presumed_dead_robot,
     publish_about,
+    received,
     records,
     search_near,
     sweep,
@@ -46,6 +48,7 @@ MEMORY = np.dtype(
         ("plan", np.int64),  # plan_size(o, 1)
         ("swept_at", np.int64),  # the step robot 1 found its stack swept
         ("approached", np.int64),  # steps robot 0's observation read an approach going on
+        ("heard_at", np.int64),  # the step the report reached robot 1 (heard_first .. heard_end)
     ],
     align=True,
 )
@@ -64,7 +67,7 @@ def parameters(scenario):
 
 
 def memory(scenario, plan):
-    return records(scenario.robots.count, MEMORY, state=-1, swept_at=-1, plan=-1)
+    return records(scenario.robots.count, MEMORY, state=-1, swept_at=-1, plan=-1, heard_at=-1)
 
 
 @jit
@@ -82,6 +85,9 @@ def decide(o, i):
         elif me.approach != NOT_APPROACHING:
             mem.approached += 1
         return
+    for m in range(me.heard_first, me.heard_end):
+        if received(o, m) and message_target(o, m) == 3:
+            mem.heard_at = me.step
     if me.step == 0:
         sweep(i)
     elif me.waypoints_left == 0 and mem.swept_at < 0:
