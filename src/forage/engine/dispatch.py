@@ -16,8 +16,8 @@ import importlib
 from numba.core import types
 from numba.extending import overload
 
-from .execution import avoidance_of, carry_out, observe
-from .intents import Bus, Observation, takes_intent
+from .execution import avoidance_of, carry_out_from, observe, observe_again
+from .intents import DECIDING, Bus, Observation, takes_intent
 from .jit import copy_of, inlined
 from .state import module_of_tag
 
@@ -61,9 +61,16 @@ def _by_intent(w, p, c, view, r, step, n_seen, completed):
     me = view.observation[0]
     i = view.intents[r]
     observe(p, c, view, me, i, r, step, n_seen, completed, _hears)  # noqa: F821
-    bus = Bus(p, c, view.messages, view.targets, view.robots, view.cargo)
-    _decide(Observation(me, ap, w.memory[r], w.shared, bus), i)  # noqa: F821
-    carry_out(p, c, view, me, i, r, step, avoidance_of(ap))
+    bus = Bus(p, c, view.messages, view.targets, view.robots, view.cargo, view.reports, view.events)
+    o = Observation(me, ap, w.memory[r], w.shared, bus)
+    phase = DECIDING
+    while True:  # one call of each: a call-back comes round again
+        if phase != DECIDING:
+            observe_again(p, view, me, i, r, phase)
+        _decide(o, i)  # noqa: F821
+        phase = carry_out_from(p, c, view, me, i, r, step, avoidance_of(ap), phase)
+        if phase == DECIDING:
+            break
 
 
 @functools.cache

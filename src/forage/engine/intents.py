@@ -28,11 +28,13 @@ import numpy as np
 from . import behaviours
 from .arena import nearest_nest
 from .bus import known, target_view, visible
+from .bus import publish as bus_publish
 from .heartbeats import presumed_dead
 from .jit import jit
+from .recording import log_event
 from .rng import normal_pair, uniform
 
-SEEN = 16  # detections in an observation, nearest first
+SEEN = 64  # detections in an observation, nearest first (camera.max_targets by default)
 HEARD = 16  # messages in an observation (first received this step), in the log's order
 PUBLISH = 4  # messages one intent may publish
 
@@ -65,6 +67,23 @@ RELEASE_OVER_NEST = 4  # open it only with the gripper over a nest
 NOT_APPROACHING = -1
 APPROACHING = behaviours.APPROACHING
 NOT_THERE = behaviours.NOT_THERE
+PICKED = 3  # (only in a decision called back after the approach: it picked the target up)
+
+# Call-backs (INTENT.call_back bits, this step only) and the phase a decision is made in
+# (OBSERVATION.phase). A decision may ask the engine to call it again within the step, at a point
+# of its carrying out where an engine-level decision makes rules of its own: after the approach
+# step, if the approach picked up or gave up (OBSERVATION.approach says which, approached_* what);
+# after the obstacle handling, if it lets the robot navigate (before the standing order's step);
+# once a SWEEP is over. Called back, its mode, messages and new order are carried out, and the
+# step goes on from that point (after a pick-up it is over; after a sweep the new order meets the
+# obstacle handling). begin_only(i): a new order is begun, and nothing more is done this step.
+DECIDING = 0  # the step's decision
+CALL_AFTER_APPROACH = 1
+CALL_AFTER_OBSTACLES = 2
+CALL_WHEN_SWEPT = 4
+AFTER_APPROACH = CALL_AFTER_APPROACH
+AFTER_OBSTACLES = CALL_AFTER_OBSTACLES
+SWEPT = CALL_WHEN_SWEPT
 
 # ------------------------------------------------------------------- following the plan, parking
 # Orders and fields for an algorithm that follows its planned waypoints (``Plan.waypoints``, the
@@ -206,6 +225,10 @@ OBSERVATION = np.dtype(
         ("nest", _i8),  # its nest's index (as nest_of names other robots')
         ("mode", _i1),
         ("role", _i1),  # as the last intent set them
+        ("phase", _i1),  # DECIDING, or the call-back this decision is made in (AFTER_APPROACH ...)
+        ("approached_target", _i8),  # AFTER_APPROACH: the target picked up or given up
+        ("approached_x", _f8),
+        ("approached_y", _f8),  # m: where the robot believes it is
         *PLAN_FIELDS,
     ],
     align=True,
@@ -229,6 +252,9 @@ INTENT = np.dtype(
         ("publish_event", _i8, (PUBLISH,)),  # the event (codes.EV_*) each notes (-1: none)
         ("takeovers", _i8),  # takeovers of a dead robot's work to count this step (count_takeover)
         ("radius", _f8),  # m: SEARCH_NEAR's disc
+        ("call_back", _i1),  # CALL_* bits: where to call the decision again this step
+        ("begin_only", _b1),  # the new order is begun, nothing more this step (begin_only)
+        ("clear_plan", _b1),  # done with the waypoint stack (clear_waypoints)
         ("rng", np.uint64, (4,)),  # the robot's own random stream, lent for the decision
         ("done", _b1),  # it will never act again
         ("nearest_nest", _b1),  # HOME: first make the nest nearest to it its nest (go_home_nearest)
@@ -249,6 +275,8 @@ class Bus(NamedTuple):
     targets: np.recarray  # (M,) TARGET: for the target-table queries (each target's messages)
     robots: np.recarray  # (N,) ROBOT: for the heartbeat, nest and plan queries
     cargo: np.ndarray  # (N, capacity) int64: for released_target
+    reports: tuple  # (report_heads, report_rings): the polar index of reports (publish_now)
+    events: np.recarray  # (E,) EVENT: the target event log (note_now)
 
 
 class Observation(NamedTuple):
@@ -575,3 +603,56 @@ def plan_size(o, j):
 def count_takeover(i):
     """Count, in the run's metrics, that the robot took over the work of one it presumes dead."""
     i.takeovers += 1
+
+
+# ------------------------------------------------------------------ call-backs, publishing at once
+@jit
+def call_back(i, bits):
+    """Ask to be called again this step at the points ``bits`` name (CALL_AFTER_APPROACH,
+    CALL_AFTER_OBSTACLES, CALL_WHEN_SWEPT): the call-backs of the decision being made; a decision
+    called back asks again for what it wants next."""
+    i.call_back = bits
+
+
+@jit
+def begin_only(i):
+    """The new order is begun, and nothing more is done this step (no obstacle handling, no step
+    of the order)."""
+    i.begin_only = True
+
+
+@jit
+def publish_now(o, i, topic, t, x, y):
+    """Publish a message of ``topic`` about target ``t`` (-1: none) and the place (x, y), m, at
+    once: it is in the log (and the robot's own table) when this returns, its index returned, as
+    an engine-level decision's messages are; others receive it as any message. Sent even while the
+    robot backs away (a release's report)."""
+    bus = o.bus
+    return bus_publish(
+        bus.params,
+        bus.counters,
+        bus.messages,
+        bus.targets,
+        bus.robots,
+        bus.reports,
+        topic,
+        o.me.robot,
+        t,
+        x,
+        y,
+        o.me.step,
+    )
+
+
+@jit
+def note_now(o, t, kind):
+    """Note event ``kind`` (codes.EV_*) about target ``t`` in the run's target event log, at once."""
+    bus = o.bus
+    log_event(bus.counters, bus.events, o.me.step, t, kind, o.me.robot)
+
+
+@jit
+def clear_waypoints(i):
+    """The robot is done with its waypoint stack (what is left of it is dropped:
+    OBSERVATION.waypoints_left reads 0), as the intent is carried out."""
+    i.clear_plan = True

@@ -44,14 +44,25 @@ from __future__ import annotations
 
 import math
 
-from ...engine import behaviours
-from ...engine.bus import known
-from ...engine.codes import DETECTED, DRIVE
-from ...engine.jit import inlined, jit
-from ...engine.sensors import believed_position
-from ..contract import ROLE_COLLECTOR, ROLE_SEARCHER
+from ..contract import (
+    AFTER_APPROACH,
+    AFTER_OBSTACLES,
+    BACKED_AWAY,
+    DECIDING,
+    DELIVERED_CARGO,
+    DETECTED,
+    DROPPED_CARGO,
+    DROPPED_OFF,
+    GRASPED,
+    ROLE_COLLECTOR,
+    ROLE_SEARCHER,
+    jit,
+    publish_now,
+    released_target,
+    target_known,
+)
 from .camera import camera_swath, inner_corner_inset
-from .collector import broadcast, collect_step, end_action
+from .collector import after_approach, after_obstacles, collect_step, drop_route, head_home
 from .planning import (
     partition_sides,
     pass_half_widths,
@@ -59,7 +70,7 @@ from .planning import (
     spiral_through,
     turning_waypoints,
 )
-from .searcher import search_step
+from .searcher import finish_search, look_for_orphans, search_step
 from .state import (
     APPROACH,
     DECIDED,
@@ -77,7 +88,6 @@ from .state import (
     SEARCH_TARGET,
     TOPICS,
     WAIT,
-    Board,
     Params,
     memory,
     parameters,
@@ -122,7 +132,6 @@ __all__ = [
     "Params",
     "camera_swath",
     "decide",
-    "finished",
     "inner_corner_inset",
     "memory",
     "parameters",
@@ -133,65 +142,90 @@ __all__ = [
     "sector_half_angle",
     "shared",
     "spiral_through",
-    "start",
     "turning_waypoints",
 ]
 
 
 @jit
-def start(p, ap, robots, waypoints, memory, shared):
-    for r in range(robots.shape[0]):
-        rob = robots[r]
-        rob.role = ROLE_SEARCHER
-        rob.mode = SEARCH
-        if not behaviours.head_for_waypoint(p, rob, waypoints, DRIVE):
-            rob.role = ROLE_COLLECTOR  # an empty region: collect straight away
-            rob.mode = NEED_TARGET
-
-
-@inlined
-def report_in_view(p, c, board, view, r, step, n_seen):
-    """Algorithm 1, lines 1-3: robot ``r`` reports every target in view its table has UNKNOWN."""
-    robots, targets, messages, seen = view.robots, view.targets, view.messages, view.seen
-    rob = robots[r]
-    mem = view.memory[r]
-    for k in range(n_seen):
-        t = seen[k]
-        if not known(p, messages, targets, t, r, step):
-            x, y = believed_position(rob, targets[t])
-            broadcast(p, c, board, targets, robots, DETECTED, r, t, x, y, step)
-            mem.reported_at = step
+def begin(o, i):
+    """The first decision: a searcher of its region, or with an empty region a collector at once."""
+    i.role = ROLE_SEARCHER
+    i.mode = SEARCH
+    if o.me.waypoints_left == 0:
+        i.role = ROLE_COLLECTOR
+        i.mode = NEED_TARGET
 
 
 @jit
-def decide(p, ap, c, view, r, step, n_seen, completed):
-    """One MMDF decision of robot ``r`` at ``step`` (see the module docstring; the arguments are
-    the contract's, ``contract.DECIDE_ARGUMENTS``): the end of a timed action, the reports of
-    what it sees, then its searcher's step and, unless that made the decision, its collector's."""
-    shared = view.shared
-    board = Board(
-        view.messages,
-        view.reports,
-        shared.claimers,
-        shared.sectors,
-        shared.listed,
-        shared.locked,
-        shared.arcs,
-        shared.best,
-        shared.tally,
-        shared.route,
-        shared.route_xy,
-        shared.route_seen,
-    )
-    if not end_action(p, ap, c, board, view, r, step, completed):
+def end_action(o, i):
+    """What the robot does as a timed action ends (``o.me.completed``): after the grasp, claim
+    again or (full) head home, its claims left going; after the release (the engine has opened the
+    gripper and backs the robot away), report what it let fall; after backing away, claim again.
+    False while it still backs away (its decision for this step is then made)."""
+    me = o.me
+    mem = o.memory
+    completed = me.completed
+    if completed == GRASPED:
+        mem.claimed = -1
+        if me.n_carried < me.capacity:
+            i.mode = NEED_TARGET
+        else:
+            drop_route(o, i, mem)  # full: the claims left go
+            head_home(o, i)
+    elif completed == DELIVERED_CARGO or completed == DROPPED_CARGO:
+        for k in range(me.n_released):
+            publish_now(o, i, DROPPED_OFF, released_target(o, k), 0.0, 0.0)
+        mem.route_len = 0  # the route, if any, is done
+        mem.route_pos = 0
+        if me.backing_away:
+            return False  # still GO_TO_HOME until it has backed away
+        i.mode = NEED_TARGET
+    elif completed == BACKED_AWAY:
+        i.mode = NEED_TARGET
+    return True
+
+
+@jit
+def report_in_view(o, i):
+    """Algorithm 1, lines 1-3: the robot reports every target in view its table has UNKNOWN."""
+    me = o.me
+    for k in range(me.n_seen):
+        t = me.seen_target[k]
+        if not target_known(o, t):
+            publish_now(o, i, DETECTED, t, me.seen_x[k], me.seen_y[k])
+            o.memory.reported_at = me.step
+
+
+@jit
+def swept(o, i):
+    """Called back once its sweep is over: the searcher becomes a collector, takes over a dead
+    searcher's region or claims, in that step."""
+    finish_search(o, i)
+    if look_for_orphans(o, i, NEED_TARGET) != DECIDED:
+        collect_step(o, i, NEED_TARGET)
+
+
+@jit
+def decide(o, i):
+    """One MMDF decision (see the module docstring): the end of a timed action, the reports of what
+    it sees, then its searcher's step and, unless that made the decision, its collector's; the
+    collector's rules after the engine's approach step and obstacle handling, and the searcher's
+    once its sweep is over, are made when the engine calls it back (``o.me.phase``)."""
+    phase = o.me.phase
+    if phase == AFTER_APPROACH:
+        after_approach(o, i)
         return
-    report_in_view(p, c, board, view, r, step, n_seen)
-    mode = search_step(p, ap, c, board, view, r, step, view.robots[r].mode)
+    if phase == AFTER_OBSTACLES:
+        after_obstacles(o, i)
+        return
+    if phase != DECIDING:
+        swept(o, i)
+        return
+    if o.me.step == 0:
+        begin(o, i)
+    if not end_action(o, i):
+        return
+    report_in_view(o, i)
+    mode = search_step(o, i, i.mode)
     if mode != DECIDED:
-        collect_step(p, ap, c, board, view, r, step, n_seen, mode)
-
-
-@jit
-def finished(rob):
-    """MMDF robots never finish for good: an idle collector may be woken by new reports."""
-    return False
+        collect_step(o, i, mode)
