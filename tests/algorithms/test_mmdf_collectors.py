@@ -10,8 +10,8 @@ import pytest
 
 from forage import Scenario, simulate
 from forage.algorithms import contract, mmdf
-from forage.algorithms.mmdf import sectors
 from forage.engine import bus, codes, loop
+from forage.engine import claims as sectors
 from forage.engine.state import grown
 from support.worlds import placed_world, publish
 

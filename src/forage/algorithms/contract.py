@@ -371,6 +371,7 @@ def parts_of(module: ModuleType, scenario: Any, plan: Plan) -> Parts:
     params = module.parameters(scenario) if module.PARAMS is not None else records(1, NO_RECORD)
     memory = module.memory(scenario, plan) if module.MEMORY is not None else records(n, NO_RECORD)
     shared = module.shared(scenario, plan) if hasattr(module, "shared") else ()
+    initial = module.initial_state(scenario, plan) if hasattr(module, "initial_state") else None
     topic_about = np.full(MAX_TOPICS, -1, dtype=np.int8)
     for code, topic in zip(topic_codes(topics_of(module)), topics_of(module), strict=True):
         topic_about[code] = topic.about_code
@@ -381,6 +382,7 @@ def parts_of(module: ModuleType, scenario: Any, plan: Plan) -> Parts:
         shared=shared,
         uses_bus=module.USES_BUS,
         topic_about=topic_about,
+        initial=initial,
     )
 
 

@@ -33,16 +33,24 @@ sector) withdraws it with ``unclaimed`` and claims again; so does a robot that l
 picked up by another. With latency or loss, robots act on what they have received, so conflicts are
 real and resolved only as fast as messages arrive.
 
+It decides by ``decide(o, i)`` (sensors in, intent out: docs/algorithms.md). Sector locking and
+the claim index read the bus's records, so they are the engine's claim queries
+(``engine.claims``); the collector's rules that follow the engine's approach step and obstacle
+handling, and the searcher's once its sweep is over, are made when the engine calls the decision
+back (``contract.call_back``), at the same point of the step as before (docs/mmdf.md, section 5).
+
 The package, by concern: ``state`` (its section, parameters, modes, memory, shared state),
-``planning`` (regions and spirals), ``sectors`` (sector locking), ``claims`` (the claim index),
-``collector`` (the collector protocol), ``routes`` (planned routes when carrying more than one
-target), ``searcher`` (the failure takeover); this module holds the
-contract's entry points and the decision that ties them together.
+``planning`` (regions and spirals), ``collector`` (the collector protocol), ``routes`` (planned
+routes when carrying more than one target), ``searcher`` (the searchers and the failure
+takeover); this module holds the contract's entry points and the decision that ties them
+together.
 """
 
 from __future__ import annotations
 
 import math
+
+import numpy as np
 
 from ..contract import (
     AFTER_APPROACH,
@@ -132,6 +140,7 @@ __all__ = [
     "Params",
     "camera_swath",
     "decide",
+    "initial_state",
     "inner_corner_inset",
     "memory",
     "parameters",
@@ -144,6 +153,15 @@ __all__ = [
     "spiral_through",
     "turning_waypoints",
 ]
+
+
+def initial_state(scenario, plan):
+    """The robots' mode and role before their first decision (``contract``: the step-0
+    trajectory sample): searchers of their regions, collectors where a region is empty."""
+    searching = np.array([len(w) > 0 for w in plan.waypoints], dtype=bool)
+    modes = np.where(searching, SEARCH, NEED_TARGET).astype(np.int8)
+    roles = np.where(searching, ROLE_SEARCHER, ROLE_COLLECTOR).astype(np.int8)
+    return modes, roles
 
 
 @jit
