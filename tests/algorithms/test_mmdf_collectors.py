@@ -10,7 +10,7 @@ import pytest
 
 from forage import Scenario, simulate
 from forage.algorithms import contract, mmdf
-from forage.engine import bus, codes, loop
+from forage.engine import bus, codes, intents, loop
 from forage.engine import claims as sectors
 from forage.engine.state import grown
 from support.worlds import placed_world, publish
@@ -43,7 +43,18 @@ def collector_world(poses, targets, reported=(), claims=(), **overrides):
         tally.claimers += 1
         rob.mode[robot] = mmdf.GO_TO_TARGET
         rob.goal_x[robot], rob.goal_y[robot], rob.motion[robot] = x, y, 1
+        i = world.intents  # decide(o, i): its standing order, as if its decision had given it
+        i.motion[robot], i.x[robot], i.y[robot] = intents.GOAL, x, y
+    world.intents.mode, world.intents.role = rob.mode, rob.role
     return world
+
+
+def stay_idle(world, robot):
+    """Robot ``robot`` stays put holding its claim, idle (its intent's mode and order)."""
+    world.robots.motion[robot] = 0
+    world.robots.mode[robot] = mmdf.IDLE
+    world.intents.motion[robot] = intents.HALT
+    world.intents.mode[robot] = mmdf.IDLE
 
 
 def advance(world, first, last):
@@ -112,8 +123,7 @@ def test_with_every_target_in_a_claimed_sector_claims_the_nearest_of_them_and_ke
         SECTOR_REPORTS[:2],
         claims=[(0, 0)],
     )
-    world.robots.motion[0] = 0  # robot 0 stays put holding its claim
-    world.robots.mode[0] = mmdf.IDLE
+    stay_idle(world, 0)  # robot 0 stays put holding its claim
     advance(world, 0, 1)
     assert world.memory.claimed[1] == 1 and world.memory.in_locked[1]
     advance(world, 1, 600)
@@ -131,8 +141,7 @@ def test_waits_outside_the_nest_while_every_target_is_in_a_claimed_sector_then_c
         claims=[(0, 0)],
         **{"mmdf.claim_retry_interval": 1.0, "mmdf.when_all_locked": "wait"},
     )
-    world.robots.motion[0] = 0  # robot 0 stays put holding its claim
-    world.robots.mode[0] = mmdf.IDLE
+    stay_idle(world, 0)  # robot 0 stays put holding its claim
     advance(world, 0, 30)
     assert world.robots.mode[1] == mmdf.WAIT and world.memory.claimed[1] == -1
     assert math.hypot(world.robots.x[1], world.robots.y[1]) >= 1.5 - 0.16  # out of the nest

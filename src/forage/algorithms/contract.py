@@ -27,6 +27,9 @@ An algorithm is one module (or package) that owns everything of its own. Its att
 ``shared``          optional ``(scenario, plan) -> tuple``: what its robots share (a NamedTuple
                     of arrays, allocated once before the run; default: nothing)
 ``plan``            ``(scenario) -> Plan``: every robot's waypoints (plain Python, before the run)
+``initial_state``   optional ``(scenario, plan) -> (modes, roles)``, (N,) int8 each: the robots'
+                    mode and role before their first decision (the step-0 trajectory sample);
+                    default 0 and 0
 ``start``           compiled ``(p, ap, robots, waypoints, memory, shared)``: initial modes, goals
 ``decide``          compiled, one robot's decision for one step (see :data:`DECIDE_ARGUMENTS`)
 ``finished``        compiled ``(rob) -> bool``: the robot will never act again

@@ -165,16 +165,6 @@ def initial_state(scenario, plan):
 
 
 @jit
-def begin(o, i):
-    """The first decision: a searcher of its region, or with an empty region a collector at once."""
-    i.role = ROLE_SEARCHER
-    i.mode = SEARCH
-    if o.me.waypoints_left == 0:
-        i.role = ROLE_COLLECTOR
-        i.mode = NEED_TARGET
-
-
-@jit
 def end_action(o, i):
     """What the robot does as a timed action ends (``o.me.completed``): after the grasp, claim
     again or (full) head home, its claims left going; after the release (the engine has opened the
@@ -239,8 +229,6 @@ def decide(o, i):
     if phase != DECIDING:
         swept(o, i)
         return
-    if o.me.step == 0:
-        begin(o, i)
     if not end_action(o, i):
         return
     report_in_view(o, i)
