@@ -58,11 +58,8 @@ def stay_idle(world, robot):
 
 
 def advance(world, first, last):
-    """Steps ``first`` .. ``last - 1`` by MMDF's own compiled loop, as the driver runs it (the
-    generic ``loop.run_steps``, which calls the decision rather than inlining it, loses the
-    observation's detections (seen_target, seen_x, ...) for a ``decide(o, i)``)."""
     with np.errstate(over="ignore"):
-        step, status = loop.steps_for(mmdf)(world, first, last, 200, 200)
+        step, status = loop.run_steps(world, first, last, 200, 200)
     assert status != codes.NEEDS_SPACE
     return step
 

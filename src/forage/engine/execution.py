@@ -141,9 +141,15 @@ def observe(p, c, view, me, i, r, step, n_seen, completed, hears):
     me.sees_home = sees_home(p, rob)
     me.sonar, me.sonar_range = sonar(p, view.robots, view.near, view.n_near, r)
     n = min(n_seen, SEEN)
+    # The detections are written through the observation's array (view.observation, whose one
+    # row ``me`` is): compiled with the decision called rather than inlined (loop.run_steps,
+    # env's scripted robots), writes through ``me``'s array fields were lost.
+    seen_x = view.observation.seen_x[0]
+    seen_y = view.observation.seen_y[0]
+    seen_target = view.observation.seen_target[0]
     for k in range(n):
-        me.seen_x[k], me.seen_y[k] = believed_position(rob, view.targets[view.seen[k]])
-        me.seen_target[k] = view.seen[k]
+        seen_x[k], seen_y[k] = believed_position(rob, view.targets[view.seen[k]])
+        seen_target[k] = view.seen[k]
     me.n_seen = n
     me.nest = rob.nest
     me.n_heard = 0
