@@ -186,8 +186,8 @@ def inlined(func: F) -> F:
     """Compile ``func`` like :func:`jit`, but inlined into each compiled caller at Numba's IR
     level: for the steps one decision is split into, which would otherwise pass their many arrays
     on every call (MMDF's decide split in four cost 15% of the paper run's CPU time; inlined, none).
-    Compiled callers only."""
-    return _njit(func, python_callable=False, inline="always")
+    Called from Python, it runs as :func:`jit`'s functions do."""
+    return _callable_from_python(_njit(func, python_callable=False, inline="always"), func)
 
 
 def entry(func: F) -> F:
@@ -295,7 +295,12 @@ def jit(func: F) -> F:
     machine-code entry called from Python would crash the interpreter); the disk cache only ever
     holds the wrapper-less one.
     """
-    dispatcher = _njit(func, python_callable=False)
+    return _callable_from_python(_njit(func, python_callable=False), func)
+
+
+def _callable_from_python(dispatcher: F, func: Callable[..., object]) -> F:
+    """``dispatcher`` (wrapper-less) with Python calls sent to a wrapped twin of ``func`` (see
+    :func:`jit`)."""
     if not isinstance(dispatcher, numba.core.dispatcher.Dispatcher):  # NUMBA_DISABLE_JIT=1
         return dispatcher
     wrapped: list[Callable[..., object]] = []
@@ -310,9 +315,9 @@ def jit(func: F) -> F:
     # and otherwise calls ``_compile_for_args`` for one and calls that: keeping the table empty
     # sends every Python call to the twin. (Both are private Numba methods, stable for years;
     # tests/engine/test_determinism.py fails if they change.) Compiled callers use ``overloads`` instead.
-    dispatcher._insert = lambda *args, **kwargs: None
-    dispatcher._compile_for_args = wrapped_twin
-    return dispatcher  # type: ignore[return-value]
+    dispatcher._insert = lambda *args, **kwargs: None  # type: ignore[attr-defined]
+    dispatcher._compile_for_args = wrapped_twin  # type: ignore[attr-defined]
+    return dispatcher
 
 
 def jit_disabled() -> bool:
