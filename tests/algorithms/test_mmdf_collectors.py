@@ -9,44 +9,10 @@ import numpy as np
 import pytest
 
 from forage import Scenario, simulate
-from forage.algorithms import contract, mmdf
+from forage.algorithms import mmdf
 from forage.engine import bus, codes, intents, loop
 from forage.engine import claims as sectors
-from forage.engine.state import grown
-from support.worlds import placed_world, publish
-
-ROOM = 5000
-
-
-def collector_world(poses, targets, reported=(), claims=(), **overrides):
-    """An MMDF World whose robots are all collectors needing a target, at ``poses``. ``reported``
-    are (target, x, y) reports every robot has received by step 0; ``claims`` (robot, target)
-    claims standing at step 0 (the robot heading for its target)."""
-    world = placed_world(poses, targets=targets, algorithm="mmdf", **overrides)
-    world = world._replace(
-        messages=grown(world.messages, 4 * ROOM), events=grown(world.events, 4 * ROOM)
-    )
-    rob = world.robots
-    rob.role = contract.ROLE_COLLECTOR
-    rob.mode = mmdf.NEED_TARGET
-    rob.wp_next = rob.wp_end
-    for target, x, y in reported:
-        publish(world, codes.DETECTED, 0, target, -5, x, y)
-    for robot, target in claims:
-        x, y = world.targets.x[target], world.targets.y[target]
-        publish(world, codes.CLAIMED, robot, target, -5, x, y)
-        mem = world.memory[robot]
-        mem.claimed, mem.claim_step, mem.claim_x, mem.claim_y = target, -5, x, y
-        mem.is_claimer = True
-        tally = world.shared.tally[0]
-        world.shared.claimers[tally.claimers] = robot
-        tally.claimers += 1
-        rob.mode[robot] = mmdf.GO_TO_TARGET
-        rob.goal_x[robot], rob.goal_y[robot], rob.motion[robot] = x, y, 1
-        i = world.intents  # decide(o, i): its standing order, as if its decision had given it
-        i.motion[robot], i.x[robot], i.y[robot] = intents.GOAL, x, y
-    world.intents.mode, world.intents.role = rob.mode, rob.role
-    return world
+from support.worlds import collector_world, publish
 
 
 def stay_idle(world, robot):

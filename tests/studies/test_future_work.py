@@ -27,7 +27,7 @@ from forage.world.arena import read_world_obstacles, shape_of, start_poses, targ
 from forage.world.layouts import Region, build_layout
 from forage.world.territory import territories
 from support.coverage import swept
-from support.worlds import placed_world, world_of
+from support.worlds import collector_world, placed_world, world_of
 
 SCENARIOS = shipped.SCENARIOS
 TWO_NESTS = [[-3.75, 0.0], [3.75, 0.0]]
@@ -135,8 +135,6 @@ def test_a_collector_locks_sectors_of_its_own_nest_only():
     """Robot 0 (nest 1) holds a claim on T0; T1 lies in that sector about nest 1 and is nearer to
     robots 1 and 2 than T2, outside it. Robot 2, of nest 1, leaves T1 alone; robot 1, of nest 2,
     whose paths to its own nest the sector does not protect, claims it."""
-    from test_mmdf_collectors import collector_world
-
     nests = [[-5.0, -5.0], [5.0, 5.0]]
     targets = [(1.0, -5.0), (-1.0, -4.9), (-1.0, -1.0)]
     robots = [(1.5, -5.5, 0.0), (-1.5, -3.6, 0.0), (-1.3, -3.0, 0.0)]

@@ -6,8 +6,10 @@ from __future__ import annotations
 import numpy as np
 
 import forage
+from forage.algorithms import contract, mmdf
 from forage.configuration.shipped import MAPS as MAPS_DIR
-from forage.engine import bus, loop
+from forage.engine import bus, codes, intents, loop
+from forage.engine.state import grown
 from forage.running.assembly import assemble
 
 MAPS = MAPS_DIR / "swarmathon2017"  # the Swarmathon 2017 maps shipped in the package
@@ -71,3 +73,37 @@ def drive_to(world, r, x, y):
     world.robots.goal_x[r] = x
     world.robots.goal_y[r] = y
     world.robots.motion[r] = 1
+
+
+ROOM = 5000  # rows of message and event log kept free for a hand-built MMDF world
+
+
+def collector_world(poses, targets, reported=(), claims=(), **overrides):
+    """An MMDF World whose robots are all collectors needing a target, at ``poses``. ``reported``
+    are (target, x, y) reports every robot has received by step 0; ``claims`` (robot, target)
+    claims standing at step 0 (the robot heading for its target)."""
+    world = placed_world(poses, targets=targets, algorithm="mmdf", **overrides)
+    world = world._replace(
+        messages=grown(world.messages, 4 * ROOM), events=grown(world.events, 4 * ROOM)
+    )
+    rob = world.robots
+    rob.role = contract.ROLE_COLLECTOR
+    rob.mode = mmdf.NEED_TARGET
+    rob.wp_next = rob.wp_end
+    for target, x, y in reported:
+        publish(world, codes.DETECTED, 0, target, -5, x, y)
+    for robot, target in claims:
+        x, y = world.targets.x[target], world.targets.y[target]
+        publish(world, codes.CLAIMED, robot, target, -5, x, y)
+        mem = world.memory[robot]
+        mem.claimed, mem.claim_step, mem.claim_x, mem.claim_y = target, -5, x, y
+        mem.is_claimer = True
+        tally = world.shared.tally[0]
+        world.shared.claimers[tally.claimers] = robot
+        tally.claimers += 1
+        rob.mode[robot] = mmdf.GO_TO_TARGET
+        rob.goal_x[robot], rob.goal_y[robot], rob.motion[robot] = x, y, 1
+        i = world.intents  # decide(o, i): its standing order, as if its decision had given it
+        i.motion[robot], i.x[robot], i.y[robot] = intents.GOAL, x, y
+    world.intents.mode, world.intents.role = rob.mode, rob.role
+    return world
