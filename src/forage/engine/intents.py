@@ -6,7 +6,7 @@ an :class:`Observation`), calls the algorithm's ``decide(o, i)``, and carries ou
 it leaves (robot r's :data:`INTENT` record, kept from step to step): its mode and role, the
 messages to publish, a motion order, a grip. The engine does the rest as for every robot alike:
 the pick-up controller's approach, bringing cargo home in the style ordered, the obstacle
-episodes (the algorithm's ``AVOIDANCE``), the timed grasp and drop-off, backing away.
+episodes (the algorithm's ``obstacle_response``), the timed grasp and drop-off, backing away.
 
 A decision cannot reach the world's truth: nothing in ``o`` leads to it. ``o.me`` and
 ``o.params`` are read-only (``running.audit`` refuses a write); the robot's own memory
