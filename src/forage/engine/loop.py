@@ -175,7 +175,7 @@ def _sense_and_decide(p, c, w, step):
 def _move(p, c, w, step):
     """Motion for all robots: controllers, kinematics, contacts, estimates, then the robot hash and
     neighbour lists for the next step, and the contacts that began. Every robot loop here but the
-    hash's counting sort runs on threads in ``run_steps_threaded``."""
+    hash's counting sort runs on threads in a threaded loop (``steps_for(module, threaded=True)``)."""
     robots = w.robots
     params = w.params  # loops on threads read the record in its array (see jit.phase)
     for r in prange(robots.shape[0]):
@@ -225,7 +225,6 @@ def _run_steps(w, first, last, message_room, event_room):
 
 
 run_steps = entry(_run_steps)
-run_steps_threaded = threaded_entry(_run_steps)  # the motion phase on Numba's threads
 
 
 def steps_for(module: ModuleType, threaded: bool = False) -> Callable:
