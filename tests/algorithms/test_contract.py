@@ -350,6 +350,12 @@ def test_cpfa_keeps_the_contract():
     assert audit(registry.get_algorithm("cpfa").load(), default_check_scenario("cpfa")) == []
 
 
+def test_mmdf_keeps_the_contract():
+    """MMDF (decide(o, i)) reads the message log, the reports' index and the other robots'
+    records through the bus and claim queries only, and writes none of the engine's records."""
+    assert audit(registry.get_algorithm("mmdf").load(), default_check_scenario("mmdf")) == []
+
+
 def test_the_twins_write_the_true_heading_and_the_audit_says_so(twins):
     """The spinning twins turn by writing their true heading (the controller bypassed): the
     audit sees the read and the write of robot.theta, and nothing else."""

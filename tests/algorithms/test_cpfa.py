@@ -63,7 +63,9 @@ def next_trip(world, r, step):
     )
     me, i = world.observation[0], world.intents[r]
     execution.observe(p, c, view, me, i, r, step, 0, codes.NOTHING_ENDED, True)
-    bus_view = intents.Bus(p, c, world.messages)
+    bus_view = intents.Bus(
+        p, c, world.messages, world.targets, world.robots, world.cargo, view.reports, world.events
+    )
     o = intents.Observation(me, ap, world.memory[r], world.shared, bus_view)
     cpfa._next_trip(o, i, world.memory[r])
     execution.carry_out(p, c, view, me, i, r, step, ap.obstacle_response)

@@ -10,9 +10,17 @@ import pytest
 
 from forage import Scenario, simulate
 from forage.algorithms import mmdf
-from forage.algorithms.mmdf import sectors
-from forage.engine import bus, codes, loop
+from forage.engine import bus, codes, intents, loop
+from forage.engine import claims as sectors
 from support.worlds import collector_world, publish
+
+
+def stay_idle(world, robot):
+    """Robot ``robot`` stays put holding its claim, idle (its intent's mode and order)."""
+    world.robots.motion[robot] = 0
+    world.robots.mode[robot] = mmdf.IDLE
+    world.intents.motion[robot] = intents.HALT
+    world.intents.mode[robot] = mmdf.IDLE
 
 
 def advance(world, first, last):
@@ -81,8 +89,7 @@ def test_with_every_target_in_a_claimed_sector_claims_the_nearest_of_them_and_ke
         SECTOR_REPORTS[:2],
         claims=[(0, 0)],
     )
-    world.robots.motion[0] = 0  # robot 0 stays put holding its claim
-    world.robots.mode[0] = mmdf.IDLE
+    stay_idle(world, 0)  # robot 0 stays put holding its claim
     advance(world, 0, 1)
     assert world.memory.claimed[1] == 1 and world.memory.in_locked[1]
     advance(world, 1, 600)
@@ -100,8 +107,7 @@ def test_waits_outside_the_nest_while_every_target_is_in_a_claimed_sector_then_c
         claims=[(0, 0)],
         **{"mmdf.claim_retry_interval": 1.0, "mmdf.when_all_locked": "wait"},
     )
-    world.robots.motion[0] = 0  # robot 0 stays put holding its claim
-    world.robots.mode[0] = mmdf.IDLE
+    stay_idle(world, 0)  # robot 0 stays put holding its claim
     advance(world, 0, 30)
     assert world.robots.mode[1] == mmdf.WAIT and world.memory.claimed[1] == -1
     assert math.hypot(world.robots.x[1], world.robots.y[1]) >= 1.5 - 0.16  # out of the nest

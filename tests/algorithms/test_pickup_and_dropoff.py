@@ -40,8 +40,11 @@ def carrying_world(pose, algorithm, **overrides):
     rob.wp_next = rob.wp_end
     rob.mode = ddsa.RETURN if algorithm == "ddsa" else mmdf.GO_TO_HOME
     behaviours.head_home(p, rob)
-    if algorithm == "ddsa":  # decide(o, i): its standing order is bringing the cargo home
+    # decide(o, i): its standing order is bringing the cargo home
+    if algorithm == "ddsa":
         order(world, ddsa.RETURN, intents.HOME, target=codes.DROP_PASS_OVER)
+    else:
+        order(world, mmdf.GO_TO_HOME, intents.HOME, target=int(world.algorithm_params[0].dropoff))
     return world
 
 
@@ -202,8 +205,7 @@ def test_the_final_approach_is_slow_and_the_grasp_stands_still(algorithm):
         rob.role[0], rob.mode[0] = contract.ROLE_COLLECTOR, mmdf.NEED_TARGET
     rob.wp_next[0] = rob.wp_end[0]
     rob.goal_x[0], rob.goal_y[0], rob.motion[0] = 6.0, 2.0, codes.DRIVE
-    if algorithm == "ddsa":
-        order(world, ddsa.SEARCH, intents.GOAL, 6.0, 2.0)
+    order(world, int(rob.mode[0]), intents.GOAL, 6.0, 2.0)
     rows = trace(world, 200)
     grasp = np.flatnonzero(rows[:, 4] == codes.PICKING)
     assert len(grasp) == p.pickup_steps  # from the step it begins, standing

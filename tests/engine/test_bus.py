@@ -7,9 +7,9 @@ import pytest
 from scipy import stats
 
 from forage import Scenario
-from forage.algorithms.mmdf.sectors import sector_view
 from forage.algorithms.mmdf.state import SEARCHED
 from forage.engine import bus, codes
+from forage.engine.claims import sector_view
 from forage.engine.state import empty_messages
 from support.worlds import publish, world_of
 

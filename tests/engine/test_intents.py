@@ -66,3 +66,45 @@ def test_a_message_the_bus_loses_for_a_robot_is_not_heard_by_it(listen):
 def test_a_run_ends_the_step_after_every_robot_said_it_finished(listen):
     outcome = _listened(0.0)
     assert outcome.steps == 31  # finish(i) at step 30; the duration is 100 steps
+
+
+@pytest.fixture
+def orders():
+    registry.register("twin-orders", "support.twins.orders")
+    yield
+    registry.unregister("twin-orders")
+
+
+def test_the_orders_and_queries_of_known_targets_sweeps_and_takeovers(orders):
+    """publish_about names the target and note_event logs its event; count_takeover counts;
+    robot 1's table holds the report (target_entry, target_known); approach_known drives to a
+    target not in view and picks it up; a sweep empties the stack, and search_near's goals lie in
+    its disc."""
+    from forage.engine.codes import DETECTED, EV_CLAIMED, T_DETECTED
+    from support.twins import orders as twin
+
+    scenario = Scenario().replace(
+        {"algorithm": "twin-orders", "robots.count": 2, "targets.count": 4, "duration": 120.0}
+    )
+    world = assemble(scenario).world
+    ap, t0 = world.algorithm_params[0], world.targets[0]
+    ap.target_x, ap.target_y = t0.x, t0.y  # robot 0 starts with no error: belief is truth
+    world = loop.run(world).world
+    message, memory = world.messages[0], world.memory
+    assert (message.topic, message.target, message.sender) == (DETECTED, 3, 0)
+    assert any(
+        e.kind == EV_CLAIMED and e.target == 3 and e.robot == 0
+        for e in world.events[: int(world.counters[0].events)]
+    )
+    assert int(world.counters[0].takeovers) == 1
+    heard = memory[1]
+    assert (heard.state, heard.report, heard.holder, heard.x) == (T_DETECTED, 0, -1, twin.REPORT_X)
+    assert heard.known and not heard.dead and heard.nest == 0
+    p = world.params[0]
+    assert heard.heard_at == max(1, int(p.latency_steps))  # once, in the step's window
+    assert memory[0].plan == 2
+    assert memory[0].approached > 0
+    assert world.targets[0].picked_step >= 0 and world.targets[0].picked_by == 0
+    assert heard.swept_at > 0
+    robot = world.robots[1]
+    assert (robot.goal_x**2 + robot.goal_y**2) ** 0.5 <= 1.0 + 1e-9

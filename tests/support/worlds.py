@@ -8,7 +8,7 @@ import numpy as np
 import forage
 from forage.algorithms import contract, mmdf
 from forage.configuration.shipped import MAPS as MAPS_DIR
-from forage.engine import bus, codes, loop
+from forage.engine import bus, codes, intents, loop
 from forage.engine.state import grown
 from forage.running.assembly import assemble
 
@@ -103,4 +103,7 @@ def collector_world(poses, targets, reported=(), claims=(), **overrides):
         tally.claimers += 1
         rob.mode[robot] = mmdf.GO_TO_TARGET
         rob.goal_x[robot], rob.goal_y[robot], rob.motion[robot] = x, y, 1
+        i = world.intents  # decide(o, i): its standing order, as if its decision had given it
+        i.motion[robot], i.x[robot], i.y[robot] = intents.GOAL, x, y
+    world.intents.mode, world.intents.role = rob.mode, rob.role
     return world

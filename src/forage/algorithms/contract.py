@@ -29,6 +29,9 @@ An algorithm is one module (or package) that owns everything of its own. Its att
 ``shared``          optional ``(scenario, plan) -> tuple``: what its robots share (a NamedTuple
                     of arrays, allocated once before the run; default: nothing)
 ``plan``            ``(scenario) -> Plan``: every robot's waypoints (plain Python, before the run)
+``initial_state``   optional ``(scenario, plan) -> (modes, roles)``, (N,) int8 each: the robots'
+                    mode and role before their first decision (the step-0 trajectory sample);
+                    default 0 and 0
 ``start``           compiled ``(p, ap, robots, waypoints, memory, shared)``: initial modes, goals
 ``decide``          compiled, one robot's decision for one step (see :data:`DECIDE_ARGUMENTS`)
 ``finished``        compiled ``(rob) -> bool``: the robot will never act again
@@ -58,6 +61,7 @@ from typing import Any, NoReturn, Protocol
 import numpy as np
 
 from ..configuration.params import Section, param
+from ..engine.claims import nearest_claimable_for, nearest_reported_since, news_since
 
 # What a ``decide(o, i)`` algorithm needs, in one place: the compiler, the codes it reads and
 # writes, and the intent's orders (``engine.intents``).
@@ -70,30 +74,59 @@ from ..engine.codes import (
     AVOID_ROTATE,
     AVOID_SIDESTEP,
     BACKED_AWAY,
+    CLAIMED,
     DELIVERED_CARGO,
+    DETECTED,
     DROP_AT_EDGE,
     DROP_ON_SIGHT,
     DROP_PASS_OVER,
     DROPOFF_NAMES,
     DROPPED_CARGO,
+    DROPPED_OFF,
+    EV_CLAIMED,
+    EV_MARKED_LOST,
+    EV_UNCLAIMED,
     FIRST_ALGORITHM_TOPIC,
     GRASPED,
+    MARK_LOST,
     MAX_TOPICS,
     N_ACTIVITIES,
     NOTHING_ENDED,
+    PICKED_UP,
+    T_CARRIED,
+    T_CLAIMED,
+    T_DELIVERED,
+    T_DETECTED,
+    T_LOST,
+    T_UNKNOWN,
     TOPIC_ABOUT_NAMES,
     TOPIC_NAMES,
+    UNCLAIMED,
 )
 from ..engine.geometry import wrap_angle
 from ..engine.intents import (
+    AFTER_APPROACH,
+    AFTER_OBSTACLES,
     APPROACHING,
+    CALL_AFTER_APPROACH,
+    CALL_AFTER_OBSTACLES,
+    CALL_WHEN_SWEPT,
+    DECIDING,
     NOT_APPROACHING,
     NOT_THERE,
+    PICKED,
     RELEASE,
     RELEASE_OVER_NEST,
+    SWEEP,
+    SWEPT,
     TAKE,
     approach,
+    approach_known,
     approach_or_resume,
+    begin_only,
+    call_back,
+    clear_waypoints,
+    count_takeover,
     drive,
     drive_to,
     finish,
@@ -106,17 +139,32 @@ from ..engine.intents import (
     lead_in_done,
     message_sender,
     message_step,
+    message_target,
     message_topic,
     message_x,
     message_y,
     my_nest_nearest,
+    nest_of,
     normal,
+    note_event,
+    note_now,
     park,
+    plan_size,
+    presumed_dead_robot,
     publish,
+    publish_about,
     publish_message,
+    publish_message_about,
+    publish_now,
     random,
     received,
+    released_target,
+    search_near,
+    sweep,
+    sweep_plan_of,
     takes_intent,
+    target_entry,
+    target_known,
     turn_to,
 )
 from ..engine.jit import jit
@@ -328,6 +376,7 @@ def parts_of(module: ModuleType, scenario: Any, plan: Plan) -> Parts:
     params = module.parameters(scenario) if module.PARAMS is not None else records(1, NO_RECORD)
     memory = module.memory(scenario, plan) if module.MEMORY is not None else records(n, NO_RECORD)
     shared = module.shared(scenario, plan) if hasattr(module, "shared") else ()
+    initial = module.initial_state(scenario, plan) if hasattr(module, "initial_state") else None
     topic_about = np.full(MAX_TOPICS, -1, dtype=np.int8)
     for code, topic in zip(topic_codes(topics_of(module)), topics_of(module), strict=True):
         topic_about[code] = topic.about_code
@@ -338,6 +387,7 @@ def parts_of(module: ModuleType, scenario: Any, plan: Plan) -> Parts:
         shared=shared,
         uses_bus=module.USES_BUS,
         topic_about=topic_about,
+        initial=initial,
     )
 
 

@@ -241,6 +241,14 @@ def sweep_waypoints(p, robots, r, near, n_near, response, waypoints):
     was_avoiding = rob.avoiding
     if handle_obstacles(p, robots, r, near, n_near, response):
         return True
+    return sweep_on(p, rob, waypoints, was_avoiding)
+
+
+@jit
+def sweep_on(p, rob, waypoints, was_avoiding):
+    """:func:`sweep_waypoints` after the step's obstacle handling let the robot navigate
+    (``was_avoiding``: an obstacle episode lasted as the step began): False once the stack is
+    empty, else True."""
     if rob.wp_next >= rob.wp_end:
         return False
     x0, y0, ux, uy, length = _leg(rob, waypoints)

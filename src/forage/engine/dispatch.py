@@ -16,8 +16,8 @@ import importlib
 from numba.core import types
 from numba.extending import overload
 
-from .execution import avoidance_of, carry_out, observe
-from .intents import Bus, Observation, takes_intent
+from .execution import avoidance_of, carry_out_from, observe, observe_again
+from .intents import DECIDING, Bus, Observation, takes_intent
 from .jit import copy_of, inlined, jit
 from .state import module_of_tag
 
@@ -68,8 +68,16 @@ def _by_intent(w, p, c, view, r, step, n_seen, completed):
     me = view.observation[0]
     i = view.intents[r]
     observe(p, c, view, me, i, r, step, n_seen, completed, _hears)  # noqa: F821
-    _decide(Observation(me, ap, w.memory[r], w.shared, Bus(p, c, view.messages)), i)  # noqa: F821
-    carry_out(p, c, view, me, i, r, step, avoidance_of(ap))
+    bus = Bus(p, c, view.messages, view.targets, view.robots, view.cargo, view.reports, view.events)
+    o = Observation(me, ap, w.memory[r], w.shared, bus)
+    phase = DECIDING
+    while True:  # one call of each: a call-back comes round again
+        if phase != DECIDING:
+            observe_again(p, view, me, i, r, phase)
+        _decide(o, i)  # noqa: F821
+        phase = carry_out_from(p, c, view, me, i, r, step, avoidance_of(ap), phase)
+        if phase == DECIDING:
+            break
 
 
 @functools.cache
@@ -89,20 +97,15 @@ def _decision_of(module, inline=False):
     if not takes_intent(module):
         decision = copy_of(_engine_level, suffix, _decide=decide)
     else:
-        engine_side = (observe, carry_out) if inline else (_OBSERVE_CALLED, _CARRY_OUT_CALLED)
+        called = {} if inline else {"observe": _OBSERVE_CALLED, "carry_out_from": _CARRY_OUT_CALLED}
         decision = copy_of(
-            _by_intent,
-            suffix,
-            _decide=decide,
-            _hears=hears_messages(module),
-            observe=engine_side[0],
-            carry_out=engine_side[1],
+            _by_intent, suffix, _decide=decide, _hears=hears_messages(module), **called
         )
     return inlined(decision) if inline else decision
 
 
 _OBSERVE_CALLED = jit(copy_of(observe, "called"))
-_CARRY_OUT_CALLED = jit(copy_of(carry_out, "called"))
+_CARRY_OUT_CALLED = jit(copy_of(carry_out_from, "called"))
 
 
 def inlined_decision(module):

@@ -27,11 +27,14 @@ import numpy as np
 
 from . import behaviours
 from .arena import nearest_nest
-from .bus import visible
+from .bus import known, target_view, visible
+from .bus import publish as bus_publish
+from .heartbeats import presumed_dead
 from .jit import jit
+from .recording import log_event
 from .rng import normal_pair, uniform
 
-SEEN = 16  # detections in an observation, nearest first
+SEEN = 64  # detections in an observation, nearest first (camera.max_targets by default)
 HEARD = 16  # messages in an observation (first received this step), in the log's order
 PUBLISH = 4  # messages one intent may publish
 
@@ -44,6 +47,16 @@ APPROACH = (
     4  # approach detection `target` of the observation and pick it up (the pick-up controller)
 )
 HOME = 5  # bring the cargo home and drop it off in style `target` (codes.DROP_*)
+APPROACH_KNOWN = 8  # approach target `target`, believed at (x, y), m (known by message, not in
+# view), and pick it up (the pick-up controller, as APPROACH)
+SEARCH_NEAR = 9  # search randomly about (x, y), m: drive to a point drawn uniformly in the disc of
+# radius INTENT.radius, m, about it, and on arrival (checked after the step's obstacle handling)
+# to the next one, until told otherwise
+SWEEP = 10  # sweep the waypoint stack as a search path, leaving no part of a leg unseen: after an
+# obstacle episode back to where the camera stopped covering the leg, a goal given up passed by a
+# camera depth (behaviours.sweep_on); INTENT.target: the robot whose planned waypoints it sweeps,
+# all of them (-1: its own stack, from the next waypoint); with none left it stands
+# (OBSERVATION.waypoints_left is 0 from the next step on)
 
 # Grip orders (INTENT.grip, bits; one step each).
 TAKE = 1  # take a target within reach of the gripper, if there is one
@@ -54,6 +67,23 @@ RELEASE_OVER_NEST = 4  # open it only with the gripper over a nest
 NOT_APPROACHING = -1
 APPROACHING = behaviours.APPROACHING
 NOT_THERE = behaviours.NOT_THERE
+PICKED = 3  # (only in a decision called back after the approach: it picked the target up)
+
+# Call-backs (INTENT.call_back bits, this step only) and the phase a decision is made in
+# (OBSERVATION.phase). A decision may ask the engine to call it again within the step, at a point
+# of its carrying out where an engine-level decision makes rules of its own: after the approach
+# step, if the approach picked up or gave up (OBSERVATION.approach says which, approached_* what);
+# after the obstacle handling, if it lets the robot navigate (before the standing order's step);
+# once a SWEEP is over. Called back, its mode, messages and new order are carried out, and the
+# step goes on from that point (after a pick-up it is over; after a sweep the new order meets the
+# obstacle handling). begin_only(i): a new order is begun, and nothing more is done this step.
+DECIDING = 0  # the step's decision
+CALL_AFTER_APPROACH = 1
+CALL_AFTER_OBSTACLES = 2
+CALL_WHEN_SWEPT = 4
+AFTER_APPROACH = CALL_AFTER_APPROACH
+AFTER_OBSTACLES = CALL_AFTER_OBSTACLES
+SWEPT = CALL_WHEN_SWEPT
 
 # ------------------------------------------------------------------- following the plan, parking
 # Orders and fields for an algorithm that follows its planned waypoints (``Plan.waypoints``, the
@@ -164,6 +194,7 @@ OBSERVATION = np.dtype(
         ("theta", _f8),  # rad, its believed heading
         ("odometer", _f8),  # m driven
         ("n_carried", _i8),
+        ("n_released", _i8),  # targets its last release let go (released_target names them)
         ("capacity", _i8),  # targets it can carry
         ("nest_x", _f8),
         ("nest_y", _f8),
@@ -177,6 +208,7 @@ OBSERVATION = np.dtype(
         ("sonar", _i1),  # rays nearer than the trigger distance (codes.SONAR_* bits)
         ("sonar_range", _f8),  # m, the nearest ray's range
         ("n_seen", _i8),  # detections this frame (at most SEEN)
+        ("seen_target", _i8, (SEEN,)),  # each detection's target id (its tag, as messages name it)
         ("seen_x", _f8, (SEEN,)),
         ("seen_y", _f8, (SEEN,)),  # m, where it believes each detection is, nearest first
         ("n_heard", _i8),  # messages received for the first time this step (at most HEARD)
@@ -184,8 +216,19 @@ OBSERVATION = np.dtype(
         ("heard_sender", _i8, (HEARD,)),
         ("heard_x", _f8, (HEARD,)),
         ("heard_y", _f8, (HEARD,)),  # m: the message's place
+        ("heard_target", _i8, (HEARD,)),  # the target the message is about (-1: none)
+        # The log indices heard_first .. heard_end - 1: the messages that reach robots for the
+        # first time this step (the bus's window, its own and those lost to it included: read them
+        # with received and the message_* queries, beyond HEARD)
+        ("heard_first", _i8),
+        ("heard_end", _i8),
+        ("nest", _i8),  # its nest's index (as nest_of names other robots')
         ("mode", _i1),
         ("role", _i1),  # as the last intent set them
+        ("phase", _i1),  # DECIDING, or the call-back this decision is made in (AFTER_APPROACH ...)
+        ("approached_target", _i8),  # AFTER_APPROACH: the target picked up or given up
+        ("approached_x", _f8),
+        ("approached_y", _f8),  # m: where the robot believes it is
         *PLAN_FIELDS,
     ],
     align=True,
@@ -205,6 +248,13 @@ INTENT = np.dtype(
         ("publish_topic", _i8, (PUBLISH,)),
         ("publish_x", _f8, (PUBLISH,)),
         ("publish_y", _f8, (PUBLISH,)),
+        ("publish_target", _i8, (PUBLISH,)),  # the target each is about (-1: none; publish_about)
+        ("publish_event", _i8, (PUBLISH,)),  # the event (codes.EV_*) each notes (-1: none)
+        ("takeovers", _i8),  # takeovers of a dead robot's work to count this step (count_takeover)
+        ("radius", _f8),  # m: SEARCH_NEAR's disc
+        ("call_back", _i1),  # CALL_* bits: where to call the decision again this step
+        ("begin_only", _b1),  # the new order is begun, nothing more this step (begin_only)
+        ("clear_plan", _b1),  # done with the waypoint stack (clear_waypoints)
         ("rng", np.uint64, (4,)),  # the robot's own random stream, lent for the decision
         ("done", _b1),  # it will never act again
         ("nearest_nest", _b1),  # HOME: first make the nest nearest to it its nest (go_home_nearest)
@@ -215,12 +265,18 @@ INTENT = np.dtype(
 
 
 class Bus(NamedTuple):
-    """What the bus queries (:func:`received`, :func:`message_x`, ...) read: the engine's records,
-    which a decision never reads itself (``running.audit`` refuses a read of any member)."""
+    """What the bus queries (:func:`received`, :func:`message_x`, :func:`target_entry`,
+    :func:`presumed_dead_robot`, ...) read: the engine's records, which a decision never reads
+    itself (``running.audit`` refuses a read of any member)."""
 
     params: np.record  # the engine's PARAMS (latency, loss, blackouts, nests)
     counters: np.record  # the engine's COUNTERS (the log's length)
     messages: np.recarray  # (K,) MESSAGE: the bus log
+    targets: np.recarray  # (M,) TARGET: for the target-table queries (each target's messages)
+    robots: np.recarray  # (N,) ROBOT: for the heartbeat, nest and plan queries
+    cargo: np.ndarray  # (N, capacity) int64: for released_target
+    reports: tuple  # (report_heads, report_rings): the polar index of reports (publish_now)
+    events: np.recarray  # (E,) EVENT: the target event log (note_now)
 
 
 class Observation(NamedTuple):
@@ -310,10 +366,20 @@ def grip(i, bits):
 def publish(i, topic, x, y):
     """Publish a message of ``topic`` about the place (x, y), m; False if this step's PUBLISH
     messages are taken."""
+    return publish_about(i, topic, -1, x, y)
+
+
+@jit
+def publish_about(i, topic, t, x, y):
+    """:func:`publish`, about target ``t`` (an id as messages and OBSERVATION.seen_target name
+    targets; -1: none), e.g. a report of a target in view; False if this step's PUBLISH messages
+    are taken."""
     k = i.n_publish
     if k >= PUBLISH:
         return False
     i.publish_topic[k] = topic
+    i.publish_target[k] = t
+    i.publish_event[k] = -1
     i.publish_x[k] = x
     i.publish_y[k] = y
     i.n_publish = k + 1
@@ -371,6 +437,13 @@ def message_y(o, m):
 
 
 @jit
+def message_target(o, m):
+    """The target message ``m`` is about, if the robot has received it (else -1; -1 also for a
+    message about no target)."""
+    return o.bus.messages[m].target if received(o, m) else -1
+
+
+@jit
 def message_step(o, m):
     """The step message ``m`` was published at, if the robot has received it (else -1)."""
     return o.bus.messages[m].step if received(o, m) else -1
@@ -381,10 +454,16 @@ def publish_message(o, i, topic, x, y):
     """:func:`publish`, returning the index message will have in the log (for the queries above),
     or -1 if it is not queued: this step's PUBLISH messages are taken, or the robot is backing away
     (nothing is published then). It is in the log from this step's carry_out on."""
+    return publish_message_about(o, i, topic, -1, x, y)
+
+
+@jit
+def publish_message_about(o, i, topic, t, x, y):
+    """:func:`publish_message`, about target ``t`` (:func:`publish_about`)."""
     if o.me.backing_away:
         return -1
     k = i.n_publish
-    if not publish(i, topic, x, y):
+    if not publish_about(i, topic, t, x, y):
         return -1
     return o.bus.counters.messages + k
 
@@ -415,3 +494,165 @@ def my_nest_nearest(o, x, y):
 def normal(i):
     """A standard normal draw from the robot's own random stream."""
     return normal_pair(i.rng)[0]
+
+
+# ------------------------------------------------- orders and queries of targets known by message
+@jit
+def approach_known(i, t, x, y):
+    """Order: approach target ``t``, believed at (x, y), m (known by message: it need not be in
+    view), and pick it up (APPROACH_KNOWN); the observation's approach tells what became of it,
+    as for :func:`approach`."""
+    i.motion = APPROACH_KNOWN
+    i.target = t
+    i.x = x
+    i.y = y
+    i.else_motion = -1
+    i.fresh = True
+
+
+@jit
+def search_near(i, x, y, radius):
+    """Order: search randomly about (x, y), m, within ``radius``, m (SEARCH_NEAR): the goal is a
+    point drawn uniformly in that disc (from the robot's own random stream), and a new one each time
+    the robot gets there (checked after the step's obstacle handling)."""
+    i.motion = SEARCH_NEAR
+    i.x = x
+    i.y = y
+    i.radius = radius
+    i.fresh = True
+
+
+@jit
+def target_entry(o, t):
+    """The robot's table entry of target ``t`` as the messages it has received make it (SPEC's
+    target table): (state codes.T_*, believed x, believed y (m; NaN if UNKNOWN), defining report
+    (the message index of its first detection or claim received; -1: none), holder (the robot whose
+    claim stands or who carries it; -1: none)). Claims are ordered by publication step, then robot
+    id: the earliest stands."""
+    bus = o.bus
+    return target_view(bus.params, bus.messages, bus.targets, t, o.me.robot, o.me.step)
+
+
+@jit
+def target_known(o, t):
+    """True if the robot's table has target ``t`` as anything but UNKNOWN (the same answer as
+    ``target_entry(o, t)[0] != T_UNKNOWN``, sooner)."""
+    bus = o.bus
+    return known(bus.params, bus.messages, bus.targets, t, o.me.robot, o.me.step)
+
+
+@jit
+def presumed_dead_robot(o, j):
+    """True if the robot has heard no heartbeat from robot ``j`` for ``failures.heartbeat_timeout``
+    (never itself)."""
+    bus = o.bus
+    return presumed_dead(bus.params, bus.robots, j, o.me.robot, o.me.step)
+
+
+@jit
+def nest_of(o, j):
+    """The index of robot ``j``'s nest (robots know one another's nests: each announces it)."""
+    return o.bus.robots[j].nest
+
+
+@jit
+def note_event(i, kind):
+    """The message this intent published last (:func:`publish_about`) also notes event ``kind``
+    (codes.EV_*: a claim, a release, a target marked lost) about its target in the run's target
+    event log, as it is sent. False if it has published nothing this step."""
+    k = i.n_publish
+    if k == 0:
+        return False
+    i.publish_event[k - 1] = kind
+    return True
+
+
+@jit
+def released_target(o, k):
+    """The id of the k-th target (0 .. o.me.n_released - 1) the robot's last release let go."""
+    return o.bus.cargo[o.me.robot, k]
+
+
+# ------------------------------------------------------ sweeping a plan, taking over a robot's work
+@jit
+def sweep(i):
+    """Order: sweep the waypoint stack from its next waypoint on as a search path (SWEEP), heading
+    for that waypoint first."""
+    i.motion = SWEEP
+    i.target = -1
+    i.fresh = True
+
+
+@jit
+def sweep_plan_of(i, j):
+    """Order: sweep robot ``j``'s planned waypoints, all of them, as a search path (SWEEP): they
+    become the robot's stack (e.g. a dead robot's region, where it stopped being unknown)."""
+    i.motion = SWEEP
+    i.target = j
+    i.fresh = True
+
+
+@jit
+def plan_size(o, j):
+    """How many waypoints the plan gave robot ``j`` (0: none)."""
+    rob = o.bus.robots[j]
+    return max(0, rob.wp_plan_end - rob.wp_begin)
+
+
+@jit
+def count_takeover(i):
+    """Count, in the run's metrics, that the robot took over the work of one it presumes dead."""
+    i.takeovers += 1
+
+
+# ------------------------------------------------------------------ call-backs, publishing at once
+@jit
+def call_back(i, bits):
+    """Ask to be called again this step at the points ``bits`` name (CALL_AFTER_APPROACH,
+    CALL_AFTER_OBSTACLES, CALL_WHEN_SWEPT): the call-backs of the decision being made; a decision
+    called back asks again for what it wants next."""
+    i.call_back = bits
+
+
+@jit
+def begin_only(i):
+    """The new order is begun, and nothing more is done this step (no obstacle handling, no step
+    of the order)."""
+    i.begin_only = True
+
+
+@jit
+def publish_now(o, i, topic, t, x, y):
+    """Publish a message of ``topic`` about target ``t`` (-1: none) and the place (x, y), m, at
+    once: it is in the log (and the robot's own table) when this returns, its index returned, as
+    an engine-level decision's messages are; others receive it as any message. Sent even while the
+    robot backs away (a release's report)."""
+    bus = o.bus
+    return bus_publish(
+        bus.params,
+        bus.counters,
+        bus.messages,
+        bus.targets,
+        bus.robots,
+        bus.reports,
+        topic,
+        o.me.robot,
+        t,
+        x,
+        y,
+        o.me.step,
+    )
+
+
+@jit
+def note_now(o, t, kind):
+    """Note event ``kind`` (codes.EV_*) about target ``t`` in the run's target event log, at once."""
+    bus = o.bus
+    log_event(bus.counters, bus.events, o.me.step, t, kind, o.me.robot)
+
+
+@jit
+def clear_waypoints(i):
+    """The robot is done with its waypoint stack (what is left of it is dropped:
+    OBSERVATION.waypoints_left reads 0), as the intent is carried out."""
+    i.clear_plan = True

@@ -379,6 +379,8 @@ class Parts:
         uses_bus: whether it publishes messages.
         topic_about: (MAX_TOPICS,) int8, what each topic code's target field names
             (engine.codes.TOPIC_ABOUT_*; -1 for codes that are no topic of the algorithm's own).
+        initial: (modes, roles), (N,) each, the robots' mode and role before their first
+            decision (the step-0 trajectory sample shows them), or None (0 and 0).
     """
 
     tag: np.ndarray
@@ -387,6 +389,7 @@ class Parts:
     shared: tuple
     uses_bus: bool
     topic_about: np.ndarray
+    initial: tuple[np.ndarray, np.ndarray] | None = None
 
 
 def algorithm_tag(module_name: str) -> np.dtype:

@@ -202,6 +202,7 @@ class WorldBatch:
             w.shared,
             len(w.messages) > 0,
             w.params[0].topic_about.copy(),
+            (w.robots.mode.copy(), w.robots.role.copy()),
         )
         parts = controlled.parts(self.options, inner, self.scenario.robots.count)
         return w._replace(

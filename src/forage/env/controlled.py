@@ -210,6 +210,7 @@ def parts(options: Params, inner: Parts, n_robots: int) -> Parts:
         shared=shared,
         uses_bus=inner.uses_bus,
         topic_about=inner.topic_about,
+        initial=inner.initial,
     )
 
 

@@ -223,7 +223,10 @@ def _entry_points(module, scenario: Scenario):
     )
     p, ap, c = world.params[0], world.algorithm_params[0], world.counters[0]
     if intents.takes_intent(module):
-        bus = intents.Bus(p, c, world.messages)
+        reports = (world.report_heads, world.report_rings)
+        bus = intents.Bus(
+            p, c, world.messages, world.targets, world.robots, world.cargo, reports, world.events
+        )
         o = intents.Observation(world.observation[0], ap, world.memory[0], world.shared, bus)
         yield module.decide, (o, world.intents[0])
         return

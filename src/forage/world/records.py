@@ -164,6 +164,10 @@ def initial_world(
     )
     robots.cruise = scenario.robots.speed
     robots.nest = robot_nests(n, int(p.n_nests))
+    intents = st.records(n, INTENT)
+    if algorithm.initial is not None:  # its robots' mode and role before their first decision
+        intents.mode = robots.mode = algorithm.initial[0]
+        intents.role = robots.role = algorithm.initial[1]
     targets, target_grid = st.allocate_targets(
         positions, float(p.arena_half), ghost_capacity(scenario)
     )
@@ -194,7 +198,7 @@ def initial_world(
         seen=np.zeros(cam_max, dtype=np.int64),
         seen_d2=np.zeros(cam_max),
         observation=st.records(1, OBSERVATION),
-        intents=st.records(n, INTENT),
+        intents=intents,
         near=np.zeros(
             (n, min(n, st.neighbour_capacity(float(p.radius), float(p.robot_cell)))), dtype=np.int64
         ),

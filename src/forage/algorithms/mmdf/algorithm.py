@@ -33,25 +33,44 @@ sector) withdraws it with ``unclaimed`` and claims again; so does a robot that l
 picked up by another. With latency or loss, robots act on what they have received, so conflicts are
 real and resolved only as fast as messages arrive.
 
+It decides by ``decide(o, i)`` (sensors in, intent out: docs/algorithms.md). Sector locking and
+the claim index read the bus's records, so they are the engine's claim queries
+(``engine.claims``); the collector's rules that follow the engine's approach step and obstacle
+handling, and the searcher's once its sweep is over, are made when the engine calls the decision
+back (``contract.call_back``), at the same point of the step as before (docs/mmdf.md, section 5).
+
 The package, by concern: ``state`` (its section, parameters, modes, memory, shared state),
-``planning`` (regions and spirals), ``sectors`` (sector locking), ``claims`` (the claim index),
-``collector`` (the collector protocol), ``routes`` (planned routes when carrying more than one
-target), ``searcher`` (the failure takeover); this module holds the
-contract's entry points and the decision that ties them together.
+``planning`` (regions and spirals), ``collector`` (the collector protocol), ``routes`` (planned
+routes when carrying more than one target), ``searcher`` (the searchers and the failure
+takeover); this module holds the contract's entry points and the decision that ties them
+together.
 """
 
 from __future__ import annotations
 
 import math
 
-from ...engine import behaviours
-from ...engine.bus import known
-from ...engine.codes import DETECTED, DRIVE
-from ...engine.jit import inlined, jit
-from ...engine.sensors import believed_position
-from ..contract import ROLE_COLLECTOR, ROLE_SEARCHER
+import numpy as np
+
+from ..contract import (
+    AFTER_APPROACH,
+    AFTER_OBSTACLES,
+    BACKED_AWAY,
+    DECIDING,
+    DELIVERED_CARGO,
+    DETECTED,
+    DROPPED_CARGO,
+    DROPPED_OFF,
+    GRASPED,
+    ROLE_COLLECTOR,
+    ROLE_SEARCHER,
+    jit,
+    publish_now,
+    released_target,
+    target_known,
+)
 from .camera import camera_swath, inner_corner_inset
-from .collector import broadcast, collect_step, end_action
+from .collector import after_approach, after_obstacles, collect_step, drop_route, head_home
 from .planning import (
     partition_sides,
     pass_half_widths,
@@ -59,7 +78,7 @@ from .planning import (
     spiral_through,
     turning_waypoints,
 )
-from .searcher import search_step
+from .searcher import finish_search, look_for_orphans, search_step
 from .state import (
     APPROACH,
     DECIDED,
@@ -77,7 +96,6 @@ from .state import (
     SEARCH_TARGET,
     TOPICS,
     WAIT,
-    Board,
     Params,
     memory,
     parameters,
@@ -122,7 +140,7 @@ __all__ = [
     "Params",
     "camera_swath",
     "decide",
-    "finished",
+    "initial_state",
     "inner_corner_inset",
     "memory",
     "parameters",
@@ -133,65 +151,87 @@ __all__ = [
     "sector_half_angle",
     "shared",
     "spiral_through",
-    "start",
     "turning_waypoints",
 ]
 
 
-@jit
-def start(p, ap, robots, waypoints, memory, shared):
-    for r in range(robots.shape[0]):
-        rob = robots[r]
-        rob.role = ROLE_SEARCHER
-        rob.mode = SEARCH
-        if not behaviours.head_for_waypoint(p, rob, waypoints, DRIVE):
-            rob.role = ROLE_COLLECTOR  # an empty region: collect straight away
-            rob.mode = NEED_TARGET
-
-
-@inlined
-def report_in_view(p, c, board, view, r, step, n_seen):
-    """Algorithm 1, lines 1-3: robot ``r`` reports every target in view its table has UNKNOWN."""
-    robots, targets, messages, seen = view.robots, view.targets, view.messages, view.seen
-    rob = robots[r]
-    mem = view.memory[r]
-    for k in range(n_seen):
-        t = seen[k]
-        if not known(p, messages, targets, t, r, step):
-            x, y = believed_position(rob, targets[t])
-            broadcast(p, c, board, targets, robots, DETECTED, r, t, x, y, step)
-            mem.reported_at = step
+def initial_state(scenario, plan):
+    """The robots' mode and role before their first decision (``contract``: the step-0
+    trajectory sample): searchers of their regions, collectors where a region is empty."""
+    searching = np.array([len(w) > 0 for w in plan.waypoints], dtype=bool)
+    modes = np.where(searching, SEARCH, NEED_TARGET).astype(np.int8)
+    roles = np.where(searching, ROLE_SEARCHER, ROLE_COLLECTOR).astype(np.int8)
+    return modes, roles
 
 
 @jit
-def decide(p, ap, c, view, r, step, n_seen, completed):
-    """One MMDF decision of robot ``r`` at ``step`` (see the module docstring; the arguments are
-    the contract's, ``contract.DECIDE_ARGUMENTS``): the end of a timed action, the reports of
-    what it sees, then its searcher's step and, unless that made the decision, its collector's."""
-    shared = view.shared
-    board = Board(
-        view.messages,
-        view.reports,
-        shared.claimers,
-        shared.sectors,
-        shared.listed,
-        shared.locked,
-        shared.arcs,
-        shared.best,
-        shared.tally,
-        shared.route,
-        shared.route_xy,
-        shared.route_seen,
-    )
-    if not end_action(p, ap, c, board, view, r, step, completed):
+def end_action(o, i):
+    """What the robot does as a timed action ends (``o.me.completed``): after the grasp, claim
+    again or (full) head home, its claims left going; after the release (the engine has opened the
+    gripper and backs the robot away), report what it let fall; after backing away, claim again.
+    False while it still backs away (its decision for this step is then made)."""
+    me = o.me
+    mem = o.memory
+    completed = me.completed
+    if completed == GRASPED:
+        mem.claimed = -1
+        if me.n_carried < me.capacity:
+            i.mode = NEED_TARGET
+        else:
+            drop_route(o, i, mem)  # full: the claims left go
+            head_home(o, i)
+    elif completed == DELIVERED_CARGO or completed == DROPPED_CARGO:
+        for k in range(me.n_released):
+            publish_now(o, i, DROPPED_OFF, released_target(o, k), 0.0, 0.0)
+        mem.route_len = 0  # the route, if any, is done
+        mem.route_pos = 0
+        if me.backing_away:
+            return False  # still GO_TO_HOME until it has backed away
+        i.mode = NEED_TARGET
+    elif completed == BACKED_AWAY:
+        i.mode = NEED_TARGET
+    return True
+
+
+@jit
+def report_in_view(o, i):
+    """Algorithm 1, lines 1-3: the robot reports every target in view its table has UNKNOWN."""
+    me = o.me
+    for k in range(me.n_seen):
+        t = me.seen_target[k]
+        if not target_known(o, t):
+            publish_now(o, i, DETECTED, t, me.seen_x[k], me.seen_y[k])
+            o.memory.reported_at = me.step
+
+
+@jit
+def swept(o, i):
+    """Called back once its sweep is over: the searcher becomes a collector, takes over a dead
+    searcher's region or claims, in that step."""
+    finish_search(o, i)
+    if look_for_orphans(o, i, NEED_TARGET) != DECIDED:
+        collect_step(o, i, NEED_TARGET)
+
+
+@jit
+def decide(o, i):
+    """One MMDF decision (see the module docstring): the end of a timed action, the reports of what
+    it sees, then its searcher's step and, unless that made the decision, its collector's; the
+    collector's rules after the engine's approach step and obstacle handling, and the searcher's
+    once its sweep is over, are made when the engine calls it back (``o.me.phase``)."""
+    phase = o.me.phase
+    if phase == AFTER_APPROACH:
+        after_approach(o, i)
         return
-    report_in_view(p, c, board, view, r, step, n_seen)
-    mode = search_step(p, ap, c, board, view, r, step, view.robots[r].mode)
+    if phase == AFTER_OBSTACLES:
+        after_obstacles(o, i)
+        return
+    if phase != DECIDING:
+        swept(o, i)
+        return
+    if not end_action(o, i):
+        return
+    report_in_view(o, i)
+    mode = search_step(o, i, i.mode)
     if mode != DECIDED:
-        collect_step(p, ap, c, board, view, r, step, n_seen, mode)
-
-
-@jit
-def finished(rob):
-    """MMDF robots never finish for good: an idle collector may be woken by new reports."""
-    return False
+        collect_step(o, i, mode)

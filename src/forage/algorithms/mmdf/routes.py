@@ -6,7 +6,7 @@ holds the geometry (the route's length, 2-opt); ``collector`` the protocol (``pl
 **The heuristic.** Nearest neighbour, then 2-opt: from where the collector is, it claims the
 claimable target nearest to it (the same rule, sector locking included, as a single claim), then
 the claimable target nearest to that one, and so on until it has ``capacity`` claims or none is
-left claimable; every claim is broadcast and locks its sector (``sectors.route_sectors``). The
+left claimable; every claim is broadcast and locks its sector (``engine.claims.route_sectors``). The
 path from the collector through the claims to its nest is then improved by 2-opt: any two of its
 legs whose swap (reversing the stretch between them) shortens the path are swapped, until no swap
 does. The route is thus never longer than the claims in the order they were made.

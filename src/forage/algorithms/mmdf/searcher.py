@@ -4,96 +4,119 @@ finishes a region says so (``searched``), and the first ``takeover`` of a region
 
 from __future__ import annotations
 
-from ...engine import behaviours
-from ...engine.bus import visible
-from ...engine.codes import DRIVE
-from ...engine.heartbeats import count_takeover, presumed_dead
-from ...engine.jit import inlined, jit
-from ..contract import ROLE_COLLECTOR, ROLE_SEARCHER
-from .collector import broadcast
+from ..contract import (
+    CALL_WHEN_SWEPT,
+    ROLE_COLLECTOR,
+    ROLE_SEARCHER,
+    SWEEP,
+    begin_only,
+    call_back,
+    clear_waypoints,
+    count_takeover,
+    jit,
+    message_sender,
+    plan_size,
+    presumed_dead_robot,
+    publish_now,
+    received,
+    sweep,
+    sweep_plan_of,
+)
 from .state import DECIDED, IDLE, NEED_TARGET, PARK, SEARCH, SEARCHED, TAKEOVER, WAIT
 
 
 @jit
-def orphan(p, messages, robots, memory, r, step):
-    """The region of a dead searcher that robot ``r`` should search: the first robot it presumes
-    dead whose region is neither finished nor taken over (as far as r has heard); -1 if none."""
-    for j in range(robots.shape[0]):
-        if j == r or robots[j].wp_begin >= robots[j].wp_plan_end:
+def orphan(o):
+    """The region of a dead searcher that the robot should search: the first robot it presumes
+    dead whose region is neither finished nor taken over (as far as it has heard); -1 if none."""
+    s = o.shared
+    r = o.me.robot
+    for j in range(s.searched_msg.shape[0]):
+        if j == r or plan_size(o, j) == 0:
             continue
-        m = memory[j].searched_msg
-        if m != -1 and visible(p, messages, m, r, step):
+        m = s.searched_msg[j]
+        if m != -1 and received(o, m):
             continue
-        m = memory[j].takeover_msg
-        if m != -1 and visible(p, messages, m, r, step):
+        m = s.takeover_msg[j]
+        if m != -1 and received(o, m):
             continue
-        if presumed_dead(p, robots, j, r, step):
+        if presumed_dead_robot(o, j):
             return j
     return -1
 
 
 @jit
-def take_over(p, c, board, targets, robots, waypoints, memory, r, j, step):
-    """Robot ``r`` searches dead robot ``j``'s region, all of it (where j stopped is not known)."""
-    rob = robots[r]
-    m = broadcast(p, c, board, targets, robots, TAKEOVER, r, j, 0.0, 0.0, step)
-    if memory[j].takeover_msg == -1:
-        memory[j].takeover_msg = m
-    count_takeover(c)
-    memory[r].covering = j
-    rob.role = ROLE_SEARCHER
-    rob.mode = SEARCH
-    behaviours.begin_traversal(p, rob, waypoints, robots[j].wp_begin, robots[j].wp_plan_end, DRIVE)
+def take_over(o, i, j):
+    """The robot searches dead robot ``j``'s region, all of it (where j stopped is not known)."""
+    s = o.shared
+    m = publish_now(o, i, TAKEOVER, j, 0.0, 0.0)
+    if s.takeover_msg[j] == -1:
+        s.takeover_msg[j] = m
+    count_takeover(i)
+    o.memory.covering = j
+    i.role = ROLE_SEARCHER
+    i.mode = SEARCH
+    sweep_plan_of(i, j)
+    begin_only(i)  # the traversal is begun: nothing more this step
 
 
 @jit
-def finish_search(p, ap, c, board, targets, robots, memory, r, step):
+def finish_search(o, i):
     """The waypoint stack is empty: the searcher becomes a collector (and, with the failure takeover
     on, tells the others the region it searched is done)."""
-    mem = memory[r]
-    if ap.takeover:
-        done = r if mem.covering < 0 else mem.covering
-        m = broadcast(p, c, board, targets, robots, SEARCHED, r, done, 0.0, 0.0, step)
-        if memory[done].searched_msg == -1:
-            memory[done].searched_msg = m
+    mem = o.memory
+    s = o.shared
+    if o.params.takeover:
+        done = o.me.robot if mem.covering < 0 else mem.covering
+        m = publish_now(o, i, SEARCHED, done, 0.0, 0.0)
+        if s.searched_msg[done] == -1:
+            s.searched_msg[done] = m
         mem.covering = -1
-    robots[r].role = ROLE_COLLECTOR
+    i.role = ROLE_COLLECTOR
 
 
-@inlined
-def search_step(p, ap, c, board, view, r, step, mode):
-    """The searcher's step of robot ``r`` in ``mode``: cover its region waypoint after waypoint
-    (or a dead searcher's, until another robot is found to cover it), then become a collector;
-    with ``failures.takeover``, a free robot takes over the region of a searcher it presumes
-    dead. Returns the mode the collector's step goes on in, or DECIDED when the robot's decision
-    for this step is made."""
-    robots, waypoints, targets = view.robots, view.waypoints, view.targets
-    messages, memory, near, n_near = view.messages, view.memory, view.near, view.n_near
-    rob = robots[r]
-    mem = memory[r]
+@jit
+def search_step(o, i, mode):
+    """The searcher's step in ``mode``: cover its region waypoint after waypoint (or a dead
+    searcher's, until another robot is found to cover it); the engine sweeps, and calls the
+    decision back once the sweep is over (:func:`swept`). With ``failures.takeover``, a free robot
+    takes over the region of a searcher it presumes dead. Returns the mode the collector's step
+    goes on in, or DECIDED when the robot's decision for this step is made."""
+    me = o.me
+    mem = o.memory
     if mode == SEARCH and mem.covering >= 0:  # covering for a dead robot: someone else got there?
-        first = memory[mem.covering].takeover_msg
-        if messages[first].sender != r and visible(p, messages, first, r, step):
+        first = o.shared.takeover_msg[mem.covering]
+        if received(o, first) and message_sender(o, first) != me.robot:
             mem.covering = -1
-            rob.role = ROLE_COLLECTOR
-            rob.wp_next = rob.wp_end
+            i.role = ROLE_COLLECTOR
+            clear_waypoints(i)
             mode = NEED_TARGET
     if mode == SEARCH:
-        response = ap.obstacle_response
-        if behaviours.sweep_waypoints(p, robots, r, near, n_near, response, waypoints):
-            return DECIDED
-        finish_search(p, ap, c, board, targets, robots, memory, r, step)
-        mode = NEED_TARGET
+        if i.motion != SWEEP:
+            sweep(i)
+        call_back(i, CALL_WHEN_SWEPT)
+        return DECIDED
+    return look_for_orphans(o, i, mode)
+
+
+@jit
+def look_for_orphans(o, i, mode):
+    """With the failure takeover on, a robot free to (needing a target, or waiting, parked or idle
+    at a heartbeat) takes over the region of a searcher it presumes dead: DECIDED, else ``mode``."""
+    me = o.me
+    ap = o.params
     if (
         ap.takeover
-        and rob.n_carried == 0
+        and me.n_carried == 0
         and (
             mode == NEED_TARGET
-            or ((mode == WAIT or mode == PARK or mode == IDLE) and step % p.heartbeat_steps == 0)
+            or (
+                (mode == WAIT or mode == PARK or mode == IDLE) and me.step % ap.heartbeat_steps == 0
+            )
         )
     ):
-        dead = orphan(p, messages, robots, memory, r, step)
+        dead = orphan(o)
         if dead >= 0:
-            take_over(p, c, board, targets, robots, waypoints, memory, r, dead, step)
+            take_over(o, i, dead)
             return DECIDED
     return mode

@@ -11,16 +11,19 @@ import numpy as np
 
 from ...configuration.limits import check_heartbeats, check_search_passes
 from ...configuration.params import Section, param
-from ...engine.codes import (
+from ..contract import (
     ACT_COLLECTING,
     ACT_IDLE,
     ACT_SEARCHING,
     ACT_WAITING,
     AVOID_NAMES,
     DROPOFF_NAMES,
+    Plan,
+    Topic,
+    obstacle_response_param,
+    records,
+    topic_codes,
 )
-from ...engine.state import records
-from ..contract import Plan, Topic, obstacle_response_param, topic_codes
 from .camera import camera_swath
 
 if TYPE_CHECKING:
@@ -99,6 +102,7 @@ PARAMS = np.dtype(
         ("obstacle_response", i8),  # engine.codes AVOID_*
         ("routes", b1),  # handling.capacity > 1: a collector plans a route through its claims
         ("share_views", b1),  # share per-step work between robots with the same view
+        ("heartbeat_steps", i8),  # failures.heartbeat_interval: the takeover looks this often
     ],
     align=True,
 )
@@ -117,8 +121,6 @@ MEMORY = np.dtype(
         # m from the nest centre: the inner edge of its region (>= wait_radius)
         ("wait_distance", f8),
         ("is_claimer", b1),  # has published sector messages (listed in ``claimers``)
-        ("searched_msg", i8),  # the "searched" message about its region (-1 = not yet)
-        ("takeover_msg", i8),  # the first "takeover" of its region by another robot (-1 = none)
         ("covering", i8),  # whose region it is searching in place of a dead robot (-1 = its own)
         # Its route (capacity > 1): targets shared.route[r, :route_len], the one it is after at
         # route_pos; the route's planned length (m) from where it was to its nest, and summed
@@ -213,23 +215,8 @@ class Shared(NamedTuple):
     route: np.ndarray  # (N, C) int64: each collector's route (its claimed targets, in order)
     route_xy: np.ndarray  # (N, C, 2) float64: where it believes they are
     route_seen: np.ndarray  # (8 C + 8,) int64 scratch: targets met reading a robot's claims
-
-
-class Board(NamedTuple):
-    """The bus and the shared state, passed down a decision's call tree as one argument."""
-
-    messages: np.recarray  # (K,) MESSAGE: the bus log
-    reports: tuple  # (report_heads, report_rings): the bus's polar index of located reports
-    claimers: np.ndarray
-    sectors: np.ndarray
-    listed: np.ndarray
-    locked: np.ndarray
-    arcs: np.ndarray
-    best: np.ndarray
-    tally: np.recarray  # (1,) TALLY
-    route: np.ndarray
-    route_xy: np.ndarray
-    route_seen: np.ndarray
+    searched_msg: np.ndarray  # (N,) int64: the "searched" message about each region (-1: not yet)
+    takeover_msg: np.ndarray  # (N,) int64: the first "takeover" of each region (-1: none)
 
 
 def parameters(scenario: Scenario) -> np.recarray:
@@ -249,6 +236,7 @@ def parameters(scenario: Scenario) -> np.recarray:
         obstacle_response=AVOID_NAMES.index(s.obstacle_response),
         routes=scenario.handling.capacity > 1,
         share_views=s.share_views,
+        heartbeat_steps=max(1, scenario.duration_steps(scenario.failures.heartbeat_interval)),
     )
 
 
@@ -262,8 +250,6 @@ def memory(scenario: Scenario, plan: Plan) -> np.recarray:
         claimed=-1,
         claim_step=-1,
         reported_at=-1,
-        searched_msg=-1,
-        takeover_msg=-1,
         covering=-1,
     )
     if plan.regions is not None:
@@ -319,4 +305,6 @@ def shared(scenario: Scenario, plan: Plan) -> Shared:
         route=np.full((n, capacity), -1, dtype=np.int64),
         route_xy=np.zeros((n, capacity, 2)),
         route_seen=np.zeros(8 * capacity + 8, dtype=np.int64),
+        searched_msg=np.full(n, -1, dtype=np.int64),
+        takeover_msg=np.full(n, -1, dtype=np.int64),
     )
