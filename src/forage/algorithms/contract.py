@@ -167,7 +167,7 @@ from ..engine.intents import (
     target_known,
     turn_to,
 )
-from ..engine.jit import jit
+from ..engine.jit import inlined, jit
 from ..engine.state import NO_RECORD, Parts, algorithm_tag, records
 from ..errors import ConfigError
 

@@ -64,6 +64,7 @@ from ..contract import (
     GRASPED,
     ROLE_COLLECTOR,
     ROLE_SEARCHER,
+    inlined,
     jit,
     publish_now,
     released_target,
@@ -164,7 +165,7 @@ def initial_state(scenario, plan):
     return modes, roles
 
 
-@jit
+@inlined
 def end_action(o, i):
     """What the robot does as a timed action ends (``o.me.completed``): after the grasp, claim
     again or (full) head home, its claims left going; after the release (the engine has opened the
@@ -193,7 +194,7 @@ def end_action(o, i):
     return True
 
 
-@jit
+@inlined
 def report_in_view(o, i):
     """Algorithm 1, lines 1-3: the robot reports every target in view its table has UNKNOWN."""
     me = o.me
@@ -204,7 +205,7 @@ def report_in_view(o, i):
             o.memory.reported_at = me.step
 
 
-@jit
+@inlined
 def swept(o, i):
     """Called back once its sweep is over: the searcher becomes a collector, takes over a dead
     searcher's region or claims, in that step."""
@@ -214,7 +215,7 @@ def swept(o, i):
 
 
 @jit
-def decide(o, i):
+def decision(o, i):
     """One MMDF decision (see the module docstring): the end of a timed action, the reports of what
     it sees, then its searcher's step and, unless that made the decision, its collector's; the
     collector's rules after the engine's approach step and obstacle handling, and the searcher's
@@ -235,3 +236,11 @@ def decide(o, i):
     mode = search_step(o, i, i.mode)
     if mode != DECIDED:
         collect_step(o, i, mode)
+
+
+@jit
+def decide(o, i):
+    """One MMDF decision (:func:`decision`). The engine inlines ``decide`` into its loop; the rules
+    are compiled apart, inlined into :func:`decision`, so that the loop's compile time does not
+    grow with them and a decision passes ``o`` to one call, not to each of its parts."""
+    decision(o, i)

@@ -28,6 +28,7 @@ from ..contract import (
     drive_to,
     go_home,
     halt,
+    inlined,
     jit,
     message_sender,
     message_step,
@@ -67,10 +68,10 @@ def angle_between(a, b):
 
 
 @jit
-def bearing_from_nest(o, x, y):
-    """Bearing (rad) of the point (x, y) from the centre of the robot's nest (the apex of the
-    sectors it claims and respects)."""
-    return math.atan2(y - o.me.nest_y, x - o.me.nest_x)
+def bearing_from_nest(me, x, y):
+    """Bearing (rad) of the point (x, y) from the centre of robot ``me``'s nest (``o.me``: the
+    apex of the sectors it claims and respects)."""
+    return math.atan2(y - me.nest_y, x - me.nest_x)
 
 
 @jit
@@ -211,14 +212,14 @@ def retry_claim(o, i, mem):
     mem.retry_at = step + ap.retry_steps
 
 
-@jit
+@inlined
 def claim_still_stands(o, mem):
     """False if a message reaching the robot now shows its unpicked claim must go: an earlier
     conflicting claim (the same target, or either target inside the other's sector), or the target
     picked up by someone else."""
     me = o.me
     r = me.robot
-    bearing = bearing_from_nest(o, mem.claim_x, mem.claim_y)
+    bearing = bearing_from_nest(me, mem.claim_x, mem.claim_y)
     for m in range(me.heard_first, me.heard_end):
         if not received(o, m):
             continue
@@ -240,7 +241,7 @@ def claim_still_stands(o, mem):
                 if target == mem.claimed or (
                     not mem.in_locked
                     and angle_between(
-                        bearing_from_nest(o, message_x(o, m), message_y(o, m)), bearing
+                        bearing_from_nest(me, message_x(o, m), message_y(o, m)), bearing
                     )
                     < o.params.sector_half
                 ):
@@ -248,7 +249,7 @@ def claim_still_stands(o, mem):
     return True
 
 
-@jit
+@inlined
 def news_for_idle(o):
     """True if a message reaching the robot now may have made a target claimable (a new report, or
     a claim released)."""
@@ -261,7 +262,7 @@ def news_for_idle(o):
     return False
 
 
-@jit
+@inlined
 def alternative_in_view(o, mem):
     """Algorithm 1, lines 9-14: the detection of the claimed target if in view, else of the nearest
     UNKNOWN or DETECTED target in view (to pick up instead), else -1."""
@@ -375,7 +376,7 @@ def drop_route(o, i, mem):
 
 
 # ------------------------------------------------------------------ the collector's step, in parts
-@jit
+@inlined
 def collect_step(o, i, mode):
     """The collector's step in ``mode`` (Algorithm 2) up to the engine's approach step: keep or
     drop its claim, take a target in view (approach it), claim the next. The rest follows in the
@@ -403,7 +404,7 @@ def collect_step(o, i, mode):
     call_back(i, CALL_AFTER_OBSTACLES)
 
 
-@jit
+@inlined
 def after_approach(o, i):
     """The approach step picked the target up (broadcast ``picked_up``; the step is over) or found
     it gone (taken from under its nose: release the claim and claim the next)."""
@@ -423,7 +424,7 @@ def after_approach(o, i):
     call_back(i, CALL_AFTER_OBSTACLES)
 
 
-@jit
+@inlined
 def after_obstacles(o, i):
     """After the step's obstacle handling let the robot navigate: search about a claimed target
     reached, give it up after ``search_timeout``, wait and retry, park or idle until news."""

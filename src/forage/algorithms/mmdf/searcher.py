@@ -13,6 +13,7 @@ from ..contract import (
     call_back,
     clear_waypoints,
     count_takeover,
+    inlined,
     jit,
     message_sender,
     plan_size,
@@ -75,7 +76,7 @@ def finish_search(o, i):
     i.role = ROLE_COLLECTOR
 
 
-@jit
+@inlined
 def search_step(o, i, mode):
     """The searcher's step in ``mode``: cover its region waypoint after waypoint (or a dead
     searcher's, until another robot is found to cover it); the engine sweeps, and calls the
@@ -99,7 +100,7 @@ def search_step(o, i, mode):
     return look_for_orphans(o, i, mode)
 
 
-@jit
+@inlined
 def look_for_orphans(o, i, mode):
     """With the failure takeover on, a robot free to (needing a target, or waiting, parked or idle
     at a heartbeat) takes over the region of a searcher it presumes dead: DECIDED, else ``mode``."""
