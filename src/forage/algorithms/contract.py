@@ -32,9 +32,13 @@ An algorithm is one module (or package) that owns everything of its own. Its att
 ``initial_state``   optional ``(scenario, plan) -> (modes, roles)``, (N,) int8 each: the robots'
                     mode and role before their first decision (the step-0 trajectory sample);
                     default 0 and 0
-``start``           compiled ``(p, ap, robots, waypoints, memory, shared)``: initial modes, goals
-``decide``          compiled, one robot's decision for one step (see :data:`DECIDE_ARGUMENTS`)
-``finished``        compiled ``(rob) -> bool``: the robot will never act again
+``decide``          compiled ``decide(o, i)``: robot r's decision for one step, from its
+                    observation ``o`` into its intent ``i`` (``engine.intents``); its first call
+                    is its start, ``finish(i)`` ends the robot
+``start``           an engine-level algorithm's (its ``decide`` takes :data:`DECIDE_ARGUMENTS`):
+                    compiled ``(p, ap, robots, waypoints, memory, shared)``, initial modes, goals
+``finished``        an engine-level algorithm's: compiled ``(rob) -> bool``, the robot will never
+                    act again
 ==================  ==========================================================================
 
 In the compiled functions ``p`` is the engine's parameter record (``engine.state.PARAMS``), ``ap``
