@@ -62,6 +62,7 @@ from ..contract import (
     DROPPED_CARGO,
     DROPPED_OFF,
     GRASPED,
+    NOTHING_ENDED,
     ROLE_COLLECTOR,
     ROLE_SEARCHER,
     inlined,
@@ -165,7 +166,7 @@ def initial_state(scenario, plan):
     return modes, roles
 
 
-@inlined
+@jit
 def end_action(o, i):
     """What the robot does as a timed action ends (``o.me.completed``): after the grasp, claim
     again or (full) head home, its claims left going; after the release (the engine has opened the
@@ -205,7 +206,7 @@ def report_in_view(o, i):
             o.memory.reported_at = me.step
 
 
-@inlined
+@jit
 def swept(o, i):
     """Called back once its sweep is over: the searcher becomes a collector, takes over a dead
     searcher's region or claims, in that step."""
@@ -215,11 +216,13 @@ def swept(o, i):
 
 
 @jit
-def decision(o, i):
+def decide(o, i):
     """One MMDF decision (see the module docstring): the end of a timed action, the reports of what
     it sees, then its searcher's step and, unless that made the decision, its collector's; the
     collector's rules after the engine's approach step and obstacle handling, and the searcher's
-    once its sweep is over, are made when the engine calls it back (``o.me.phase``)."""
+    once its sweep is over, are made when the engine calls it back (``o.me.phase``). The parts it
+    calls every step are inlined into it; the rare ones (a timed action's end, the approach's
+    outcome, a sweep's end) are called (docs/algorithms.md, "A decision in parts")."""
     phase = o.me.phase
     if phase == AFTER_APPROACH:
         after_approach(o, i)
@@ -230,17 +233,9 @@ def decision(o, i):
     if phase != DECIDING:
         swept(o, i)
         return
-    if not end_action(o, i):
+    if o.me.completed != NOTHING_ENDED and not end_action(o, i):
         return
     report_in_view(o, i)
     mode = search_step(o, i, i.mode)
     if mode != DECIDED:
         collect_step(o, i, mode)
-
-
-@jit
-def decide(o, i):
-    """One MMDF decision (:func:`decision`). The engine inlines ``decide`` into its loop; the rules
-    are compiled apart, inlined into :func:`decision`, so that the loop's compile time does not
-    grow with them and a decision passes ``o`` to one call, not to each of its parts."""
-    decision(o, i)

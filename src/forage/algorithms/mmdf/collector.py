@@ -404,7 +404,7 @@ def collect_step(o, i, mode):
     call_back(i, CALL_AFTER_OBSTACLES)
 
 
-@inlined
+@jit
 def after_approach(o, i):
     """The approach step picked the target up (broadcast ``picked_up``; the step is over) or found
     it gone (taken from under its nose: release the claim and claim the next)."""
