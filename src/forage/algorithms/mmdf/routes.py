@@ -22,7 +22,7 @@ from __future__ import annotations
 
 import math
 
-from ...engine.jit import jit
+from ..contract import jit
 
 
 @jit
