@@ -69,8 +69,8 @@ def angle_between(a, b):
 
 @jit
 def bearing_from_nest(me, x, y):
-    """Bearing (rad) of the point (x, y) from the centre of robot ``me``'s nest (``o.me``: the
-    apex of the sectors it claims and respects)."""
+    """Bearing (rad) of the point (x, y) from the centre of the nest of the robot observed in
+    ``me`` (``o.me``): the apex of the sectors it claims and respects."""
     return math.atan2(y - me.nest_y, x - me.nest_x)
 
 
