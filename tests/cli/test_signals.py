@@ -9,13 +9,16 @@ background job gets it: the child must still see the signal (support/processes.p
 from __future__ import annotations
 
 import contextlib
+import re
 import signal
 import subprocess
 import sys
 import time
+from pathlib import Path
 
 import pytest
 
+import forage
 from support.processes import forage_process, session_processes
 
 # Moments after the start, in s: before Python runs, while it imports, while the parser is
@@ -34,6 +37,14 @@ LONG_RUN = [
     "--quiet",
 ]  # minutes
 SAID = {signal.SIGINT: "error: interrupted", signal.SIGTERM: "error: terminated (SIGTERM)"}
+PACKAGE = Path(forage.__file__).resolve().parent
+
+
+def frames_of_forage(report: str) -> list[str]:
+    """The files of a traceback ``report`` that are forage's own (its package's modules; not the
+    console script, whose folder a user's clone may well name forage too)."""
+    files = re.findall(r'File "([^"]+)"', report)
+    return [f for f in files if Path(f).resolve().is_relative_to(PACKAGE)]
 
 
 @contextlib.contextmanager
@@ -63,7 +74,7 @@ def test_a_signal_at_any_moment_of_the_start_is_a_clean_stop(stop):
         if process.returncode == 128 + stop:  # forage's handling: one line
             assert err.strip().splitlines() == [SAID[stop]], (delay, err)
             continue
-        assert "/forage/" not in err, (delay, err)  # Python's own start-up: no frame of forage
+        assert frames_of_forage(err) == [], (delay, err)  # Python's own start-up
         if stop == signal.SIGTERM:
             assert (process.returncode, err) == (-stop, ""), (delay, err)
         else:
@@ -87,3 +98,13 @@ def test_the_process_table_reads_a_command_line_that_is_not_utf8():
     finally:
         sleeper.kill()
         sleeper.wait()
+
+
+def test_a_frame_of_forage_is_told_from_a_folder_named_forage():
+    """frames_of_forage, on which the test above relies: the console script in a clone named
+    forage is not forage's code; a module of the package is."""
+    script = 'File "/home/u/forage/.venv/bin/forage", line 3, in <module>'
+    run = PACKAGE / "cli" / "run.py"
+    module = f'File "{run}", line 9, in main'
+    assert frames_of_forage(f"Traceback:\n  {script}\n") == []
+    assert frames_of_forage(f"Traceback:\n  {script}\n  {module}\n") == [str(run)]
