@@ -63,6 +63,26 @@ def _observe_plan(p, rob, me, i):
     me.lead_in = i.motion == FOLLOW and i.target != 0
 
 
+@inlined
+def _observe_state(p, rob, me, i, phase):
+    """What carrying out an intent may change within a step, into robot ``rob``'s observation
+    ``me`` for its decision in ``phase`` (its cargo count, backing away, avoiding, goal and plan
+    progress, mode and role), and lend intent ``i`` the robot's random stream, no call-back
+    asked yet. :func:`observe` fills it at a step's beginning, :func:`observe_again` when the
+    decision is called back."""
+    me.phase = phase
+    me.n_carried = rob.n_carried
+    me.backing_away = backing_away(rob)
+    me.avoiding = rob.avoiding
+    me.goal_reached = behaviours.goal_reached(p, rob)
+    me.mode = rob.mode
+    me.role = rob.role
+    _observe_plan(p, rob, me, i)
+    i.call_back = 0
+    for k in range(4):
+        i.rng[k] = rob.rng[k]
+
+
 @jit
 def _begin_plan_order(p, view, i, rob):
     """Begin a FOLLOW (its lead-in, or its next waypoint) or PARK order."""
@@ -121,23 +141,17 @@ def observe(p, c, view, me, i, r, step, n_seen, completed, hears):
     me.y = rob.est_y
     me.theta = rob.est_theta
     me.odometer = rob.distance
-    me.n_carried = rob.n_carried
     me.n_released = rob.n_released
     me.capacity = p.capacity
     me.nest_x = p.nests[rob.nest, 0]
     me.nest_y = p.nests[rob.nest, 1]
     me.nest_half = p.nests[rob.nest, 2]
     me.completed = completed
-    me.backing_away = backing_away(rob)
-    me.phase = DECIDING
-    i.call_back = 0
     i.begin_only = False
     me.approach = NOT_APPROACHING
     me.approached_target = -1
     if i.motion == APPROACH or i.motion == APPROACH_KNOWN:
         me.approach = APPROACHING if rob.approach_target >= 0 or completed == GRASPED else NOT_THERE
-    me.avoiding = rob.avoiding
-    me.goal_reached = behaviours.goal_reached(p, rob)
     me.sees_home = sees_home(p, rob)
     me.sonar, me.sonar_range = sonar(p, view.robots, view.near, view.n_near, r)
     n = min(n_seen, SEEN)
@@ -157,11 +171,7 @@ def observe(p, c, view, me, i, r, step, n_seen, completed, hears):
     me.heard_end = c.window_hi
     if hears:
         _hear(p, c, view.messages, me, r, step)
-    me.mode = rob.mode
-    me.role = rob.role
-    _observe_plan(p, rob, me, i)
-    for k in range(4):
-        i.rng[k] = rob.rng[k]
+    _observe_state(p, rob, me, i, DECIDING)
 
 
 @jit
@@ -289,18 +299,7 @@ def carry_out_from(p, c, view, me, i, r, step, avoidance, phase):
 def observe_again(p, view, me, i, r, phase):
     """Refresh ``me`` for robot ``r``'s decision called back in ``phase`` (the approach's outcome
     and target, set by :func:`carry_out_from`, stay), and lend it its random stream again."""
-    rob = view.robots[r]
-    me.phase = phase
-    me.n_carried = rob.n_carried
-    me.backing_away = backing_away(rob)
-    me.avoiding = rob.avoiding
-    me.goal_reached = behaviours.goal_reached(p, rob)
-    me.mode = rob.mode
-    me.role = rob.role
-    _observe_plan(p, rob, me, i)
-    i.call_back = 0
-    for k in range(4):
-        i.rng[k] = rob.rng[k]
+    _observe_state(p, view.robots[r], me, i, phase)
 
 
 @jit
