@@ -10,10 +10,10 @@ import numpy as np
 import pytest
 
 from forage import Scenario, simulate
-from forage.engine import behaviours, codes, loop, sensors
+from forage.engine import codes, loop
 from forage.errors import ConfigError
 from forage.world.arena import start_poses
-from support.worlds import drive_to, placed_world, step_through, world_of
+from support.worlds import drive_to, obstacle_step, placed_world, sonar_of, step_through, world_of
 
 
 # ----------------------------------------------------------------------------------------- contacts
@@ -54,10 +54,10 @@ def _facing_an_obstacle(**overrides):
 
 def _decide_and_move(world, response, steps):
     """Obstacle handling and motion of robot 0 for ``steps`` steps; (avoiding?, w) each step."""
-    p, rob = world.params[0], world.robots
+    rob = world.robots
     seen = []
     for _ in range(steps):
-        busy = behaviours.handle_obstacles(p, rob, 0, world.near, world.n_near, response)
+        busy = obstacle_step(world, 0, response)
         loop.move(world)
         seen.append((busy, float(rob.w[0]), float(rob.v[0])))
     return seen
@@ -65,25 +65,25 @@ def _decide_and_move(world, response, steps):
 
 def test_the_rotate_response_turns_clockwise_in_place_until_clear_then_drives_ahead():
     world = _facing_an_obstacle(**{"robots.turn_rate": 1.0})
-    p, rob = world.params[0], world.robots
+    rob = world.robots
     trace = _decide_and_move(world, codes.AVOID_ROTATE, 8)
     assert all(busy for busy, _, _ in trace)
     assert all(v == 0.0 and w == pytest.approx(-1.0) for _, w, v in trace[:5])  # turning right
     assert rob.obstacle_events[0] == 1  # one episode
     # Keep going until the rays are clear for rotate_clear_time: then a waypoint 0.5 m ahead.
     for _ in range(200):
-        behaviours.handle_obstacles(p, rob, 0, world.near, world.n_near, codes.AVOID_ROTATE)
+        obstacle_step(world, 0, codes.AVOID_ROTATE)
         if not rob.rotating[0]:
             break
         loop.move(world)
     assert not rob.rotating[0] and rob.avoiding[0]
-    mask, _ = sensors.sonar(p, rob, world.near, world.n_near, 0)
+    mask, _ = sonar_of(world)
     assert mask == 0
     ahead = math.hypot(rob.goal_x[0] - rob.est_x[0], rob.goal_y[0] - rob.est_y[0])
     assert ahead == pytest.approx(0.5)
     # Reaching it ends the episode: the saved goal is resumed.
     for _ in range(100):
-        if not behaviours.handle_obstacles(p, rob, 0, world.near, world.n_near, codes.AVOID_ROTATE):
+        if not obstacle_step(world, 0, codes.AVOID_ROTATE):
             break
         loop.move(world)
     assert not rob.avoiding[0] and (rob.goal_x[0], rob.goal_y[0]) == (4.0, 3.0)
@@ -94,9 +94,9 @@ def test_the_rotate_response_with_no_forward_waypoint_resumes_once_clear():
     world = _facing_an_obstacle(
         **{"avoidance.rotate_forward": 0.0, "avoidance.rotate_clear_time": 0.0}
     )
-    p, rob = world.params[0], world.robots
+    rob = world.robots
     for _ in range(200):
-        if not behaviours.handle_obstacles(p, rob, 0, world.near, world.n_near, codes.AVOID_ROTATE):
+        if not obstacle_step(world, 0, codes.AVOID_ROTATE):
             break
         loop.move(world)
     assert not rob.avoiding[0] and (rob.goal_x[0], rob.goal_y[0]) == (4.0, 3.0)
@@ -105,8 +105,8 @@ def test_the_rotate_response_with_no_forward_waypoint_resumes_once_clear():
 
 def test_the_side_step_goes_to_the_right_and_is_the_default_response():
     world = _facing_an_obstacle()
-    p, rob = world.params[0], world.robots
-    assert behaviours.handle_obstacles(p, rob, 0, world.near, world.n_near) is True
+    rob = world.robots
+    assert obstacle_step(world) is True
     assert rob.goal_y[0] < 3.0 and rob.motion[0] == codes.DRIVE  # a side step, not a spin
     for algorithm in ("ddsa", "mmdf", "cpfa"):
         assert (
@@ -118,29 +118,29 @@ def test_the_side_step_goes_to_the_right_and_is_the_default_response():
 @pytest.mark.parametrize("during_dropoff", [True, False])
 def test_obstacle_handling_during_the_drop_off_is_a_parameter(during_dropoff):
     world = _facing_an_obstacle(**{"avoidance.during_dropoff": during_dropoff})
-    p, rob = world.params[0], world.robots
+    rob = world.robots
     rob.n_carried[0] = 1
     rob.home_phase[0] = codes.HOME_DRIVE_IN  # home tags seen: the drop-off has begun
-    fires = behaviours.handle_obstacles(p, rob, 0, world.near, world.n_near)
+    fires = obstacle_step(world)
     assert fires is during_dropoff
     # Before the tags are in view (driving home) the obstacle counts either way.
     rob.home_phase[0] = codes.HOME_DRIVE
-    assert behaviours.handle_obstacles(p, rob, 0, world.near, world.n_near) is True
+    assert obstacle_step(world) is True
 
 
 def test_after_a_pick_up_the_centre_ray_is_ignored_until_it_reads_clear():
     world = _facing_an_obstacle()
-    p, rob = world.params[0], world.robots
+    rob = world.robots
     rob.ignore_centre[0] = True  # as take_target leaves it
-    assert behaviours.handle_obstacles(p, rob, 0, world.near, world.n_near) is False
+    assert obstacle_step(world) is False
     assert rob.ignore_centre[0]  # still blocked: still ignored
     rob.x[1] = rob.start_x[1] = 3.0  # the robot ahead moves off
     loop.prepare_hash(world)
-    assert behaviours.handle_obstacles(p, rob, 0, world.near, world.n_near) is False
+    assert obstacle_step(world) is False
     assert not rob.ignore_centre[0]  # it read clear: in use again
     rob.x[1] = rob.start_x[1] = 0.55
     loop.prepare_hash(world)
-    assert behaviours.handle_obstacles(p, rob, 0, world.near, world.n_near) is True
+    assert obstacle_step(world) is True
 
 
 def test_a_pick_up_sets_the_centre_ray_aside_only_when_the_rule_is_on():

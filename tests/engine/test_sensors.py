@@ -7,8 +7,8 @@ import math
 import numpy as np
 import pytest
 
-from forage.engine import behaviours, sensors
-from support.worlds import placed_world
+from forage.engine import sensors
+from support.worlds import obstacle_step, placed_world, sonar_of
 
 
 def _in_footprint(pose, points):
@@ -19,6 +19,46 @@ def _in_footprint(pose, points):
     left = -rel[:, 0] * math.sin(theta) + rel[:, 1] * math.cos(theta)
     half = 0.2 + (ahead - 0.25) / 0.6 * 0.2
     return (ahead >= 0.25) & (ahead <= 0.85) & (np.abs(left) <= half)
+
+
+def _lattice(rng, spacing, count, centre, jitter):
+    """``count`` points of a square lattice about ``centre``, each moved up to ``jitter`` m."""
+    side = int(np.ceil(np.sqrt(count)))
+    grid = np.stack(np.meshgrid(np.arange(side), np.arange(side)), -1).reshape(-1, 2)
+    points = np.asarray(centre) + (grid[:count] - side / 2) * spacing
+    return points + rng.uniform(-jitter, jitter, points.shape)
+
+
+def _check_neighbour_lists(xy):
+    """sensors.find_neighbours against a brute force for robots at ``xy`` (N, 2): robot r's list
+    is every other robot within robot_cell of it, column by column (cx - 1 .. cx + 1), then cell
+    by cell, then by id. Returns how many list entries came from a column's run of buckets that
+    wraps round the table's end (sensors._bucket)."""
+    world = placed_world(np.column_stack([xy, np.zeros(len(xy))]), **{"arena.size": 40.0})
+    p = world.params[0]
+    side = float(p.robot_cell)
+    cells = np.floor(xy / side).astype(np.int64)
+    wrapped = 0
+    for r in range(len(xy)):
+        d2 = ((xy - xy[r]) ** 2).sum(axis=1)
+        near = [j for j in range(len(xy)) if j != r and d2[j] <= side * side]
+        near.sort(key=lambda j: (cells[j, 0] - cells[r, 0], cells[j, 1], j))
+        assert list(world.near[r, : world.n_near[r]]) == near, r
+        for j in near:
+            run = sensors._bucket(p, cells[j, 0], cells[r, 1] - 1)
+            wrapped += sensors._bucket(p, cells[j, 0], cells[j, 1]) < run
+    return wrapped
+
+
+def test_neighbour_lists_hold_every_robot_within_the_cell_side_in_scan_order():
+    rng = np.random.default_rng(4)
+    crowd = _lattice(rng, 0.36, 200, (3.0, -2.0), 0.008)  # robots 0.34 m wide, nearly touching
+    xy = rng.permutation(np.vstack([crowd, _lattice(rng, 1.2, 200, (-8.0, 6.0), 0.4)]))
+    _check_neighbour_lists(xy)  # 1,024 buckets
+    wrapped = 0
+    for centre in rng.uniform(-10.0, 10.0, (12, 2)):  # seven robots: 16 buckets, runs that wrap
+        wrapped += _check_neighbour_lists(_lattice(rng, 0.36, 7, centre, 0.008))
+    assert wrapped > 0
 
 
 @pytest.mark.parametrize(
@@ -76,7 +116,7 @@ def test_sonar_rays_name_the_side_that_is_blocked():
             0.0,
         )
         world = placed_world([pose, other])
-        return sensors.sonar(world.params[0], world.robots, world.near, world.n_near, 0)
+        return sonar_of(world)
 
     assert mask(0.0, 0.7)[0] == sensors.SONAR_CENTRE  # disc edge 0.53 m ahead
     assert mask(math.radians(25), 0.65)[0] & sensors.SONAR_LEFT
@@ -96,7 +136,7 @@ def test_an_obstacle_fires_an_event_only_if_nearer_than_the_goal():
     for goal, fires in (((7.3, 0.0), False), ((7.3, 3.0), True)):
         rob.goal_x[0], rob.goal_y[0], rob.motion[0], rob.avoiding[0] = *goal, 1, False
         events_before = int(rob.obstacle_events[0])
-        assert behaviours.handle_obstacles(p, rob, 0, world.near, world.n_near) is fires
+        assert obstacle_step(world) is fires
         assert rob.obstacle_events[0] - events_before == int(fires)
     # The side step goes right of the obstacle, and the goal it interrupted is kept to resume.
     assert (rob.resume_x[0], rob.resume_y[0]) == (7.3, 3.0) and rob.goal_y[0] < 0.0
@@ -109,15 +149,12 @@ def test_a_robot_ahead_is_an_obstacle_unless_the_goal_is_nearer():
     rob.v[0] = p.speed  # driving
     for goal_x, fires in ((0.4, False), (2.0, True)):
         rob.goal_x[0], rob.goal_y[0], rob.motion[0], rob.avoiding[0] = goal_x, 3.0, 1, False
-        assert behaviours.handle_obstacles(p, rob, 0, world.near, world.n_near) is fires
+        assert obstacle_step(world) is fires
 
 
 def test_a_standing_robot_has_no_obstacle_events():
     world = placed_world([(6.83, 0.0, 0.0)])
-    assert (
-        behaviours.handle_obstacles(world.params[0], world.robots, 0, world.near, world.n_near)
-        is False
-    )
+    assert obstacle_step(world) is False
 
 
 def test_a_robot_turning_in_place_has_no_obstacle_events():
@@ -128,7 +165,7 @@ def test_a_robot_turning_in_place_has_no_obstacle_events():
     p = world.params[0]
     rob.goal_x[0], rob.goal_y[0], rob.motion[0] = 6.95, -3.0, 2  # pivoting to face south
     rob.v[0] = 0.0
-    assert behaviours.handle_obstacles(p, rob, 0, world.near, world.n_near) is False
+    assert obstacle_step(world) is False
     rob.goal_x[0], rob.goal_y[0], rob.motion[0] = 7.3, 3.0, 1
     rob.v[0] = p.speed
-    assert behaviours.handle_obstacles(p, rob, 0, world.near, world.n_near) is True
+    assert obstacle_step(world) is True

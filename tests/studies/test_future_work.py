@@ -27,7 +27,7 @@ from forage.world.arena import read_world_obstacles, shape_of, start_poses, targ
 from forage.world.layouts import Region, build_layout
 from forage.world.territory import territories
 from support.coverage import swept
-from support.worlds import collector_world, placed_world, world_of
+from support.worlds import collector_world, placed_world, sonar_of, world_of
 
 SCENARIOS = shipped.SCENARIOS
 TWO_NESTS = [[-3.75, 0.0], [3.75, 0.0]]
@@ -358,19 +358,19 @@ def test_no_robot_leaves_a_polygonal_boundary():
 
 
 def test_the_sonar_sees_obstacles():
-    from forage.engine.sensors import SONAR_CENTRE, sonar
+    from forage.engine.sensors import SONAR_CENTRE
 
     # The box x in [-4, -3], y in [-1, 1]: 1.8 m away to the north-west, nothing fires.
     world = placed_world([(-2.0, -2.5, math.pi / 2)], **{"arena.obstacles": BOXES})
-    mask, _ = sonar(world.params[0], world.robots, world.near, world.n_near, 0)
+    mask, _ = sonar_of(world)
     assert mask == 0
     # Facing west 0.5 m from its east face: every ray is interrupted, the centre one at 0.5 m.
     world = placed_world([(-2.5, 0.0, math.pi)], **{"arena.obstacles": BOXES})
-    mask, nearest = sonar(world.params[0], world.robots, world.near, world.n_near, 0)
+    mask, nearest = sonar_of(world)
     assert mask & SONAR_CENTRE and nearest == pytest.approx(0.5)
     # Without the obstacle, the same robot senses nothing.
     world = placed_world([(-2.5, 0.0, math.pi)])
-    assert sonar(world.params[0], world.robots, world.near, world.n_near, 0)[0] == 0
+    assert sonar_of(world)[0] == 0
 
 
 def test_targets_are_never_inside_obstacles_nor_outside_the_boundary():

@@ -8,7 +8,7 @@ import numpy as np
 import forage
 from forage.algorithms import contract, mmdf
 from forage.configuration.shipped import MAPS as MAPS_DIR
-from forage.engine import bus, codes, intents, loop
+from forage.engine import behaviours, bus, codes, intents, loop, sensors
 from forage.engine.state import grown
 from forage.running.assembly import assemble
 
@@ -107,3 +107,20 @@ def collector_world(poses, targets, reported=(), claims=(), **overrides):
         i.motion[robot], i.x[robot], i.y[robot] = intents.GOAL, x, y
     world.intents.mode, world.intents.role = rob.mode, rob.role
     return world
+
+
+def sonar_of(world, r=0):
+    """Robot ``r``'s sonar reading now (side bits, nearest range in m): ``sensors.sonar`` on the
+    neighbour lists of the world's last hash build."""
+    return sensors.sonar(
+        world.params[0], world.robots, world.hashed_xy, world.near, world.n_near, r
+    )
+
+
+def obstacle_step(world, r=0, response=codes.AVOID_SIDESTEP):
+    """One step of robot ``r``'s obstacle handling on its sonar reading now, as the engine's
+    carrying out of an intent makes it: True while an obstacle episode lasts."""
+    mask, nearest = sonar_of(world, r)
+    return behaviours.handle_obstacles_sensed(
+        world.params[0], world.robots[r], mask, nearest, response
+    )

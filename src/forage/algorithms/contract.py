@@ -256,7 +256,7 @@ def layers_of(module: ModuleType) -> frozenset[str]:
 
 
 def obstacle_response_param(default: str, source: str) -> Any:
-    """An algorithm's ``obstacle_response`` parameter (``behaviours.handle_obstacles``): the
+    """An algorithm's ``obstacle_response`` parameter (``behaviours.handle_obstacles_sensed``): the
     paper's side step or the Swarmathon base code's rotation, ``default`` as ``source`` reads."""
     return param(
         default,

@@ -24,7 +24,6 @@ import numpy as np
 from .arena import free_point, nest_at, nest_distance
 from .codes import (
     AVOID_ROTATE,
-    AVOID_SIDESTEP,
     DRIVE,
     DROP_AT_EDGE,
     DROP_ON_SIGHT,
@@ -45,7 +44,6 @@ from .sensors import (
     SONAR_RIGHT,
     believed_position,
     home_in_view,
-    sonar,
 )
 
 # Outcomes of one step of approaching a target.
@@ -225,30 +223,19 @@ def _advance(p, rob, waypoints):
 
 
 @jit
-def sweep_waypoints(p, robots, r, near, n_near, response, waypoints):
-    """One step of robot ``r`` sweeping its waypoint stack as a search path, leaving no part of a
-    leg unseen (``mmdf``'s searchers): False once the stack is empty, else True (the step is
-    spent).
-
-    Obstacles are handled as :func:`handle_obstacles` does, with ``response``. An obstacle episode
-    takes the robot off its leg, so when it ends the robot drives back to the point of the leg up
-    to which its camera had covered it (``leg_seen`` less the footprint's near edge) and turns to
-    face the waypoint there, rather than cutting across to the waypoint. A goal given up after
-    ``give_up_after`` episodes (the waypoint, or the point it was driving back to) is passed by one
-    camera depth further along the leg (:func:`_advance`), which leaves nothing unseen the first
-    time; what a blockage that lasts makes the robot pass over is added to ``rob.skipped`` (m)."""
-    rob = robots[r]
-    was_avoiding = rob.avoiding
-    if handle_obstacles(p, robots, r, near, n_near, response):
-        return True
-    return sweep_on(p, rob, waypoints, was_avoiding)
-
-
-@jit
 def sweep_on(p, rob, waypoints, was_avoiding):
-    """:func:`sweep_waypoints` after the step's obstacle handling let the robot navigate
+    """One step of robot ``rob`` sweeping its waypoint stack as a search path, leaving no part of a
+    leg unseen (``mmdf``'s searchers), once the step's obstacle handling let it navigate
     (``was_avoiding``: an obstacle episode lasted as the step began): False once the stack is
-    empty, else True."""
+    empty, else True (the step is spent).
+
+    An obstacle episode takes the robot off its leg, so when it ends the robot drives back to the
+    point of the leg up to which its camera had covered it (``leg_seen`` less the footprint's near
+    edge) and turns to face the waypoint there, rather than cutting across to the waypoint. A goal
+    given up after ``give_up_after`` episodes (the waypoint, or the point it was driving back to)
+    is passed by one camera depth further along the leg (:func:`_advance`), which leaves nothing
+    unseen the first time; what a blockage that lasts makes the robot pass over is added to
+    ``rob.skipped`` (m)."""
     if rob.wp_next >= rob.wp_end:
         return False
     x0, y0, ux, uy, length = _leg(rob, waypoints)
@@ -298,9 +285,11 @@ def in_drop_off(rob):
 
 
 @jit
-def handle_obstacles(p, robots, r, near, n_near, response=AVOID_SIDESTEP):
-    """Obstacle handling for one step of robot ``r``: True while an obstacle episode lasts (the
-    algorithm's own navigation is then suspended), False when it may navigate.
+def handle_obstacles_sensed(p, rob, mask, nearest, response):
+    """Obstacle handling for one step of robot ``rob`` on the sonar reading it took this step
+    (``sensors.sonar``: side bits, nearest range in m; ``engine.intents``: its observation's):
+    True while an obstacle episode lasts (the algorithm's own navigation is then suspended),
+    False when it may navigate.
 
     An Obstacle Detection event needs a robot driving to a goal (not turning in place: a robot
     pivoting at a corner by a wall drives into nothing), a sonar ray interrupted nearer than the
@@ -315,19 +304,8 @@ def handle_obstacles(p, robots, r, near, n_near, response=AVOID_SIDESTEP):
     ``response`` is the algorithm's (``codes.AVOID_*``): the paper's side step
     (:func:`_side_step`) or the base code's rotation (:func:`_rotate_away`). An episode's first
     event is counted (and, within ``nest_area_radius`` of the nest centre, counted as a nest-area
-    event). ``near``, ``n_near`` are the neighbour lists the sonar looks at.
+    event).
     """
-    rob = robots[r]
-    if not _may_meet_obstacles(p, rob):
-        return False
-    mask, nearest = sonar(p, robots, near, n_near, r)
-    return _respond(p, rob, mask, nearest, response)
-
-
-@jit
-def handle_obstacles_sensed(p, rob, mask, nearest, response):
-    """:func:`handle_obstacles` on the sonar reading (``sensors.sonar``: side bits, nearest
-    range in m) the robot took this step (``engine.intents``: its observation's)."""
     if not _may_meet_obstacles(p, rob):
         return False
     return _respond(p, rob, np.int64(mask), nearest, response)
@@ -349,7 +327,7 @@ def _may_meet_obstacles(p, rob):
 
 @jit
 def _respond(p, rob, mask, nearest, response):
-    """The obstacle response to this step's sonar reading (see :func:`handle_obstacles`)."""
+    """The obstacle response to this step's sonar reading (see :func:`handle_obstacles_sensed`)."""
     mask, nearest, nest = _obstacle_reading(p, rob, mask, nearest)
     if response == AVOID_ROTATE:
         return _rotate_away(p, rob, mask, nearest, nest)

@@ -153,7 +153,7 @@ def observe(p, c, view, me, i, r, step, n_seen, completed, hears):
     if i.motion == APPROACH or i.motion == APPROACH_KNOWN:
         me.approach = APPROACHING if rob.approach_target >= 0 or completed == GRASPED else NOT_THERE
     me.sees_home = sees_home(p, rob)
-    me.sonar, me.sonar_range = sonar(p, view.robots, view.near, view.n_near, r)
+    me.sonar, me.sonar_range = sonar(p, view.robots, view.hashed_xy, view.near, view.n_near, r)
     n = min(n_seen, SEEN)
     # The detections are written through the observation's array (view.observation, whose one
     # row ``me`` is): compiled with the decision called rather than inlined (loop.run_steps,

@@ -140,6 +140,7 @@ def _sense_and_decide(p, c, w, step):
         w.seen,
         w.near,
         w.n_near,
+        w.hashed_xy,
         w.observation,
         w.intents,
     )
@@ -249,7 +250,9 @@ _LOOPS: dict[tuple[str, bool], Callable] = {}  # steps_for's, by module name and
 def prepare_hash(w):
     """Build the robot hash and neighbour lists from the robots' current positions."""
     p = w.params[0]
-    build_robot_grid(p, w.robots, w.robot_buckets, w.robot_order, w.slot_xy, w.slot_cells)
+    build_robot_grid(
+        p, w.robots, w.robot_buckets, w.robot_order, w.slot_xy, w.slot_cells, w.hashed_xy
+    )
     find_neighbours(
         w.params, w.robot_buckets, w.robot_order, w.slot_xy, w.slot_cells, w.near, w.n_near
     )

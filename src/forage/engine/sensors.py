@@ -29,20 +29,28 @@ SONAR_RIGHT = 4
 # ------------------------------------------------------------------------------- robot spatial hash
 @jit
 def _bucket(p, cx, cy):
-    return ((cx * 73856093) ^ (cy * 19349663)) & p.robot_mask
+    """The robot hash's bucket of cell (cx, cy): column cx's place by Fibonacci hashing (the top
+    log2(buckets) of the low 32 bits of cx x 2^32 / golden ratio, which spreads neighbouring
+    columns over the whole table for any table size), plus cy. The cells of a column follow each
+    other, so that a cell's column of three neighbours is one run of buckets."""
+    column = ((cx * 2654435769) & 0xFFFFFFFF) >> p.robot_shift
+    return (column + cy) & p.robot_mask
 
 
 @jit
-def build_robot_grid(p, robots, buckets, order, slot_xy, slot_cells):
+def build_robot_grid(p, robots, buckets, order, slot_xy, slot_cells, hashed_xy):
     """Counting sort of the robots (by true position) into the hash ``buckets`` (B + 1,), robot ids
     sorted by bucket into ``order`` (N,); each robot's cell is stored in its record. The slots of
     the sort also get compact copies of each robot's position, ``slot_xy`` (N, 2) float64 (m), and
     cell, ``slot_cells`` (N, 2) int64, so that scanning a bucket reads contiguous memory rather
-    than whole robot records."""
+    than whole robot records; ``hashed_xy`` (N, 2) float64 gets the positions by robot id, for the
+    sensors that look at a robot's neighbours (:func:`sonar`)."""
     n = robots.shape[0]
     buckets[:] = 0
     for r in range(n):
         rob = robots[r]
+        hashed_xy[r, 0] = rob.x
+        hashed_xy[r, 1] = rob.y
         rob.cell_x = int(math.floor(rob.x / p.robot_cell))
         rob.cell_y = int(math.floor(rob.y / p.robot_cell))
         buckets[_bucket(p, rob.cell_x, rob.cell_y)] += 1
@@ -74,27 +82,34 @@ def find_neighbours(params, buckets, order, slot_xy, slot_cells, near, n_near):
     large enough for the densest packing of discs (see ``state.neighbour_capacity``).
 
     ``params``: the engine's (1,) PARAMS. Robots are taken in the hash's order, so that robots of
-    one cell, which scan the same nine buckets, follow each other (the buckets stay in cache); each
-    list is in the order of the scan.
+    one cell, which scan the same buckets, follow each other (the buckets stay in cache). Each
+    column of three neighbouring cells is one run of slots (see :func:`_bucket`); each list is in
+    the order of the scan (column by column, cell by cell, robot ids rising).
     """
     cell2 = params[0].robot_cell * params[0].robot_cell
+    table = params[0].robot_mask + 1  # buckets
     for slot in prange(order.shape[0]):
         r = order[slot]
         x = slot_xy[slot, 0]
         y = slot_xy[slot, 1]
+        cy = slot_cells[slot, 1]
         count = 0
         for dx in range(-1, 2):
-            for dy in range(-1, 2):
-                cx = slot_cells[slot, 0] + dx
-                cy = slot_cells[slot, 1] + dy
-                b = _bucket(params[0], cx, cy)
-                for k in range(buckets[b], buckets[b + 1]):
-                    if slot_cells[k, 0] == cx and slot_cells[k, 1] == cy:
-                        if (slot_xy[k, 0] - x) ** 2 + (slot_xy[k, 1] - y) ** 2 <= cell2:
-                            j = order[k]
-                            if j != r:
-                                near[r, count] = j
-                                count += 1
+            cx = slot_cells[slot, 0] + dx
+            b = _bucket(params[0], cx, cy - 1)
+            # The column's run of three buckets; where it wraps round the table's end, its rest
+            # is at the table's beginning (else that part is empty: buckets[0] is 0).
+            for part in range(2):
+                first = buckets[b] if part == 0 else 0
+                end = buckets[min(b + 3, table)] if part == 0 else buckets[max(0, b + 3 - table)]
+                for k in range(first, end):
+                    if slot_cells[k, 0] != cx or abs(slot_cells[k, 1] - cy) > 1:
+                        continue
+                    if (slot_xy[k, 0] - x) ** 2 + (slot_xy[k, 1] - y) ** 2 <= cell2:
+                        j = order[k]
+                        if j != r:
+                            near[r, count] = j
+                            count += 1
         n_near[r] = count
 
 
@@ -233,10 +248,12 @@ def _wall_range(p, x, y, dx, dy):
 
 
 @jit
-def sonar(p, robots, near, n_near, r):
+def sonar(p, robots, hashed_xy, near, n_near, r):
     """The three sonar rays of robot ``r``: (bitmask of rays nearer than the trigger distance,
     nearest range over the rays in m). Rays start at the robot centre and stop at walls and at the
-    discs of the robot's neighbours (``near``, ``n_near``: see :func:`find_neighbours`).
+    discs of the robot's neighbours (``near``, ``n_near``: see :func:`find_neighbours`; their
+    positions read in ``hashed_xy``, (N, 2) m, see :func:`build_robot_grid`: robots have not
+    moved since, and a whole record read per neighbour missed the cache in crowds).
 
     Each ray's range is the nearest of its wall range (the square's, the boundary's or an
     obstacle's, at most ``sonar_range``) and its hits on the neighbours' discs. The three rays go
@@ -259,8 +276,8 @@ def sonar(p, robots, near, n_near, r):
     right = _wall_range(p, x, y, right_x, right_y)
     for i in range(n_near[r]):
         j = near[r, i]
-        cx = robots[j].x
-        cy = robots[j].y
+        cx = hashed_xy[j, 0]
+        cy = hashed_xy[j, 1]
         hit = ray_hits_disc(x, y, left_x, left_y, cx, cy, p.radius)
         if 0.0 <= hit < left:
             left = hit

@@ -88,7 +88,8 @@ PARAMS = np.dtype(
         ("grid_size", f8),
         ("grid_n", i8),  # target grid: cell side (m), cells per side
         ("robot_cell", f8),
-        ("robot_mask", i8),  # robot hash: cell side (m), buckets - 1
+        ("robot_mask", i8),  # robot hash: cell side (m), buckets - 1,
+        ("robot_shift", i8),  # and 32 - log2(buckets) (sensors._bucket)
         ("ring_width", f8),
         ("n_rings", i8),  # polar index of reports (see report_rings)
         # real targets: rows n_real.. of ``targets`` are false detections ("ghosts")
@@ -213,7 +214,7 @@ ROBOT = np.dtype(
         ("activity_steps", i8, (codes.N_ACTIVITIES,)),
         ("budget", i1),  # what its last step went on (codes.BUDGET_*)
         ("budget_steps", i8, (codes.N_BUDGET,)),  # the time budget (codes.BUDGET_*), in steps
-        # Sweeping a search leg (behaviours.sweep_waypoints): the first waypoint of the stack's
+        # Sweeping a search leg (behaviours.sweep_on): the first waypoint of the stack's
         # current traversal (driven to, not swept), how far along the current leg (m) the camera
         # has covered, the point along it (m) the robot is driving back to (-1: none), and the
         # metres of its legs passed over unseen.
@@ -323,6 +324,7 @@ class World(NamedTuple):
     robot_order: np.ndarray  # (N,) int64: robots sorted by bucket
     slot_xy: np.ndarray  # (N, 2) float64: robot positions (m) in bucket order (see robot_order)
     slot_cells: np.ndarray  # (N, 2) int64: robot-hash cells in bucket order
+    hashed_xy: np.ndarray  # (N, 2) float64: each robot's position (m) as the hash was built
     messages: np.recarray  # (K,) MESSAGE
     report_heads: np.ndarray  # (cells,) int64: first report in each polar cell (-1 = none)
     report_rings: np.ndarray  # (n_rings + 1,) int64: first cell of each ring
@@ -363,6 +365,7 @@ class View(NamedTuple):
     seen: np.ndarray  # (cam_max,) int64: targets in the robot's camera view, nearest first
     near: np.ndarray  # (N, K) int64: each robot's neighbours
     n_near: np.ndarray  # (N,) int64: how many
+    hashed_xy: np.ndarray  # (N, 2) float64: each robot's position (m) as they were listed
     observation: np.recarray  # (1,) intents.OBSERVATION: the deciding robot's observation
     intents: np.recarray  # (N,) intents.INTENT: each robot's intent
 

@@ -260,6 +260,7 @@ def _view_of(view, part):
         seen=view.seen,
         near=view.near,
         n_near=view.n_near,
+        hashed_xy=view.hashed_xy,
         observation=view.observation,
         intents=view.intents,
     )
