@@ -372,6 +372,7 @@ def _settle(p, robots, bodies, near, n_near, suspects, marks, left):
     indices in ``left[:count]`` for the last resort. ``marks`` (N,) int64: scratch (marks from
     ``_CONTACT_PASSES`` on; the Jacobi passes used those below)."""
     n = bodies.shape[0]
+    touching2 = (2.0 * p.radius) * (2.0 * p.radius)
     mark = _CONTACT_PASSES
     for r in suspects:
         marks[r] = mark
@@ -382,7 +383,12 @@ def _settle(p, robots, bodies, near, n_near, suspects, marks, left):
             if marks[r] != mark:
                 continue
             for k in range(n_near[r]):
-                if not _settle_pair(p, robots, bodies, r, near[r, k]):
+                b = near[r, k]
+                dx = bodies[b, 0] - bodies[r, 0]
+                dy = bodies[b, 1] - bodies[r, 1]
+                if dx * dx + dy * dy >= touching2:  # apart, as _settle_pair would find: no call
+                    continue
+                if not _settle_pair(p, robots, bodies, r, b):
                     continue
                 for m in (r, near[r, k]):
                     later = _revisit_about(near, n_near, marks, m, r, mark, later)

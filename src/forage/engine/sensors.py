@@ -24,6 +24,8 @@ from .jit import jit, phase
 SONAR_LEFT = 1
 SONAR_CENTRE = 2
 SONAR_RIGHT = 4
+_ALL_RAYS = SONAR_LEFT | SONAR_CENTRE | SONAR_RIGHT
+_RAY_BITS = (SONAR_LEFT, SONAR_CENTRE, SONAR_RIGHT)
 
 
 # ------------------------------------------------------------------------------- robot spatial hash
@@ -257,8 +259,8 @@ def sonar(p, robots, hashed_xy, near, n_near, r):
 
     Each ray's range is the nearest of its wall range (the square's, the boundary's or an
     obstacle's, at most ``sonar_range``) and its hits on the neighbours' discs. The three rays go
-    through the neighbours together, so that each neighbour's record is read once, not three times
-    (in a crowd that read is most of the sonar's cost)."""
+    through the neighbours together, and a neighbour too far to change the reading is passed over
+    without tracing a ray (in a crowd, most are once the nearest has interrupted every ray)."""
     x = robots[r].x
     y = robots[r].y
     theta = robots[r].theta
@@ -274,19 +276,6 @@ def sonar(p, robots, hashed_xy, near, n_near, r):
     left = _wall_range(p, x, y, left_x, left_y)
     ahead = _wall_range(p, x, y, ahead_x, ahead_y)
     right = _wall_range(p, x, y, right_x, right_y)
-    for i in range(n_near[r]):
-        j = near[r, i]
-        cx = hashed_xy[j, 0]
-        cy = hashed_xy[j, 1]
-        hit = ray_hits_disc(x, y, left_x, left_y, cx, cy, p.radius)
-        if 0.0 <= hit < left:
-            left = hit
-        hit = ray_hits_disc(x, y, ahead_x, ahead_y, cx, cy, p.radius)
-        if 0.0 <= hit < ahead:
-            ahead = hit
-        hit = ray_hits_disc(x, y, right_x, right_y, cx, cy, p.radius)
-        if 0.0 <= hit < right:
-            right = hit
     mask = 0
     if left < p.sonar_trigger:
         mask |= SONAR_LEFT
@@ -294,7 +283,31 @@ def sonar(p, robots, hashed_xy, near, n_near, r):
         mask |= SONAR_CENTRE
     if right < p.sonar_trigger:
         mask |= SONAR_RIGHT
-    return mask, min(min(min(p.sonar_range, left), ahead), right)
+    nearest = min(min(min(p.sonar_range, left), ahead), right)
+    for i in range(n_near[r]):
+        # A neighbour changes the reading only if a ray meets it nearer than the nearest range
+        # yet, or nearer than the trigger distance on a ray not yet interrupted; no ray meets it
+        # nearer than its centre's distance less its radius (the margin covers rounding).
+        reach = nearest if mask == _ALL_RAYS else max(nearest, p.sonar_trigger)
+        reach += p.radius + 1e-9
+        j = near[r, i]
+        cx = hashed_xy[j, 0]
+        cy = hashed_xy[j, 1]
+        if (cx - x) ** 2 + (cy - y) ** 2 > reach * reach:
+            continue
+        for ray in range(3):
+            if ray == 0:
+                hit = ray_hits_disc(x, y, left_x, left_y, cx, cy, p.radius)
+            elif ray == 1:
+                hit = ray_hits_disc(x, y, ahead_x, ahead_y, cx, cy, p.radius)
+            else:
+                hit = ray_hits_disc(x, y, right_x, right_y, cx, cy, p.radius)
+            if hit < 0.0:
+                continue
+            if hit < p.sonar_trigger:
+                mask |= _RAY_BITS[ray]
+            nearest = min(nearest, hit)
+    return mask, nearest
 
 
 _SCAN_ALL_BELOW = 64  # robots: fewer than this, a full sonar range scan tests every robot
