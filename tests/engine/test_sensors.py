@@ -61,6 +61,42 @@ def test_neighbour_lists_hold_every_robot_within_the_cell_side_in_scan_order():
     assert wrapped > 0
 
 
+def _sonar_by_brute_force(p, xy, theta, r):
+    """Robot r's sonar reading (side bits, nearest range in m) traced ray by ray against the
+    square's walls and the disc of every robot within robot_cell of it."""
+    mask, nearest = 0, float(p.sonar_range)
+    others = [j for j in range(len(xy)) if j != r]
+    others = [j for j in others if np.hypot(*(xy[j] - xy[r])) <= p.robot_cell]
+    for bit, angle in ((1, p.sonar_side), (2, 0.0), (4, -p.sonar_side)):
+        d = np.array([math.cos(theta[r] + angle), math.sin(theta[r] + angle)])
+        with np.errstate(divide="ignore"):
+            walls = np.where(d > 0, (p.arena_half - xy[r]) / d, (-p.arena_half - xy[r]) / d)
+        ray = min(float(p.sonar_range), float(walls[np.abs(d) > 1e-12].min()))
+        for j in others:
+            f = xy[j] - xy[r]
+            along = f @ d
+            perp2 = f @ f - along * along
+            if along > 0 and perp2 <= p.radius**2:
+                ray = min(ray, max(0.0, along - math.sqrt(p.radius**2 - perp2)))
+        mask |= bit if ray < p.sonar_trigger else 0
+        nearest = min(nearest, ray)
+    return mask, nearest
+
+
+def test_the_sonar_reads_a_crowd_as_rays_traced_through_every_neighbour():
+    """sensors.sonar passes over neighbours too far to change its reading: in crowds, what it
+    reads is what tracing each ray through every neighbour reads."""
+    rng = np.random.default_rng(11)
+    for centre in ((0.0, 0.0), (8.6, 8.7)):  # open ground; a crowd in a corner, by two walls
+        xy = _lattice(rng, 0.37, 49, centre, 0.01)
+        theta = rng.uniform(-math.pi, math.pi, len(xy))
+        world = placed_world(np.column_stack([xy, theta]), **{"arena.size": 20.0})
+        for r in range(len(xy)):
+            mask, nearest = sonar_of(world, r)
+            expected = _sonar_by_brute_force(world.params[0], xy, theta, r)
+            assert mask == expected[0] and nearest == pytest.approx(expected[1], abs=1e-12), r
+
+
 @pytest.mark.parametrize(
     "pose", [(0.0, 3.0, 0.0), (2.3, -4.1, 1.1), (-5.0, -5.0, -2.7), (6.2, 6.0, math.pi)]
 )
