@@ -238,6 +238,15 @@ def believed_position(rob, tgt):
 
 # ------------------------------------------------------------------------------------------- sonar
 @jit
+def _ray_directions(p, theta):
+    """The unit directions of the sonar's three rays (left, centre, right) of a robot heading
+    ``theta`` (rad): (x components, y components)."""
+    dxs = (math.cos(theta + p.sonar_side), math.cos(theta), math.cos(theta - p.sonar_side))
+    dys = (math.sin(theta + p.sonar_side), math.sin(theta), math.sin(theta - p.sonar_side))
+    return dxs, dys
+
+
+@jit
 def _wall_range(p, x, y, dx, dy):
     """Range (m) along the unit ray (dx, dy) from (x, y) to the nearest wall (the square's, the
     boundary's or an obstacle's), at most ``sonar_range``."""
@@ -270,20 +279,14 @@ def sonar(p, robots, hashed_xy, near, n_near, r):
         walls_far = not wall_within(p, x, y, p.sonar_trigger)
     if n_near[r] == 0 and walls_far:
         return 0, p.sonar_range  # nothing within the trigger distance: no ray can fire
-    left_x, left_y = math.cos(theta + p.sonar_side), math.sin(theta + p.sonar_side)
-    ahead_x, ahead_y = math.cos(theta), math.sin(theta)
-    right_x, right_y = math.cos(theta - p.sonar_side), math.sin(theta - p.sonar_side)
-    left = _wall_range(p, x, y, left_x, left_y)
-    ahead = _wall_range(p, x, y, ahead_x, ahead_y)
-    right = _wall_range(p, x, y, right_x, right_y)
+    dxs, dys = _ray_directions(p, theta)
     mask = 0
-    if left < p.sonar_trigger:
-        mask |= SONAR_LEFT
-    if ahead < p.sonar_trigger:
-        mask |= SONAR_CENTRE
-    if right < p.sonar_trigger:
-        mask |= SONAR_RIGHT
-    nearest = min(min(min(p.sonar_range, left), ahead), right)
+    nearest = p.sonar_range
+    for ray in range(3):
+        wall = _wall_range(p, x, y, dxs[ray], dys[ray])
+        if wall < p.sonar_trigger:
+            mask |= _RAY_BITS[ray]
+        nearest = min(nearest, wall)
     for i in range(n_near[r]):
         # A neighbour changes the reading only if a ray meets it nearer than the nearest range
         # yet, or nearer than the trigger distance on a ray not yet interrupted; no ray meets it
@@ -296,12 +299,7 @@ def sonar(p, robots, hashed_xy, near, n_near, r):
         if (cx - x) ** 2 + (cy - y) ** 2 > reach * reach:
             continue
         for ray in range(3):
-            if ray == 0:
-                hit = ray_hits_disc(x, y, left_x, left_y, cx, cy, p.radius)
-            elif ray == 1:
-                hit = ray_hits_disc(x, y, ahead_x, ahead_y, cx, cy, p.radius)
-            else:
-                hit = ray_hits_disc(x, y, right_x, right_y, cx, cy, p.radius)
+            hit = ray_hits_disc(x, y, dxs[ray], dys[ray], cx, cy, p.radius)
             if hit < 0.0:
                 continue
             if hit < p.sonar_trigger:
@@ -322,8 +320,7 @@ def sonar_ranges(p, robots, buckets, order, slot_xy, slot_cells, r, out, at):
     x = robots[r].x
     y = robots[r].y
     theta = robots[r].theta
-    dxs = (math.cos(theta + p.sonar_side), math.cos(theta), math.cos(theta - p.sonar_side))
-    dys = (math.sin(theta + p.sonar_side), math.sin(theta), math.sin(theta - p.sonar_side))
+    dxs, dys = _ray_directions(p, theta)
     for k in range(3):
         out[at + k] = _wall_range(p, x, y, dxs[k], dys[k])
     n = robots.shape[0]

@@ -98,7 +98,7 @@ def make_params(scenario: Scenario, n_targets: int, keys: np.ndarray) -> np.reca
             s.sonar.trigger_distance + s.robots.radius,
         ),
         robot_mask=st.robot_hash_buckets(s.robots.count) - 1,
-        robot_shift=32 - st.robot_hash_buckets(s.robots.count).bit_length() + 1,
+        robot_shift=32 - int(math.log2(st.robot_hash_buckets(s.robots.count))),
         ring_width=ring_width,
         n_rings=len(rings) - 1,
         n_real=n_targets,
