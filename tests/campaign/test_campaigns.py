@@ -449,7 +449,7 @@ def test_the_progress_bar_says_when_the_first_run_waits_for_the_compiler(
     runs = [Scenario().replace({"duration": 60.0, "targets.count": 8, "seed": s}) for s in (1, 2)]
     run_scenarios(runs, tmp_path, workers=1, progress=True)
     shown = sys.stderr.getvalue()
-    note = "runs: compiling the engine of ddsa once (about half a minute"
+    note = "runs: compiling the engine of ddsa once (under a minute"
     assert (note in shown) == (not cached)
     if not cached:
         assert "0/2 [" in shown.split(note, 1)[1]  # the bar again, after the note

@@ -72,11 +72,11 @@ def lanes(algorithms: Sequence[str], count: int) -> list[list[str]]:
 
 def compile_note(algorithms: Collection[str]) -> str:
     """What a progress bar shows while the engine of ``algorithms`` compiles: what and how long
-    (docs/benchmarks.md: 14-31 s an algorithm on an idle CPU, side by side on several)."""
+    (README: 27-46 s an algorithm on an idle CPU, side by side on several)."""
     names = ", ".join(sorted(algorithms))
     return (
-        f"compiling the engine of {names} once (about half a minute on an idle machine, longer "
-        f"on a busy one; then cached in {cache_dir()})"
+        f"compiling the engine of {names} once (under a minute on an idle machine, longer on a "
+        f"busy one; then cached in {cache_dir()})"
     )
 
 
